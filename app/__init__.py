@@ -1,0 +1,1 @@
+"""legpress app: the service around the engine (web, API, database, worker, CLI)."""
