@@ -35,6 +35,9 @@ def test_engine_imports_in_a_fresh_interpreter_without_loading_the_app() -> None
     code = "import sys, engine; print(sorted(m for m in sys.modules if m.split('.')[0] in %r))"
     out = subprocess.run(
         [sys.executable, "-c", code % (FORBIDDEN,)],
-        cwd=ROOT, capture_output=True, text=True, check=True,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout.strip()
     assert out == "[]"
