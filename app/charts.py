@@ -1,0 +1,542 @@
+"""Plotly figures from plain data: pure functions, no database, no web.
+
+Each builder takes numbers the services already computed (SI units: seconds,
+metres per second, kilograms) and returns a Plotly figure as a plain ``dict``
+(``{"data": [...], "layout": {...}}``) that ``plotly.js`` draws in the page and
+that tests can inspect. :func:`to_json` serialises one for a template.
+
+Colours are the Okabe-Ito palette, distinguishable with the common colour
+vision deficiencies; every trace also differs by marker or dash so that the
+charts read in grey on a printed report.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000")
+PHASE_FILLS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9")
+DASHES = ("solid", "dash", "dot", "dashdot", "longdash")
+MARKERS = ("circle", "square", "diamond", "triangle-up", "cross", "x", "star")
+EXCLUDED_COLOUR = "#767676"
+
+Figure = dict
+
+
+# --- inputs -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RepSpan:
+    """One rep found in a recording: its concentric phase [s] and whether it is excluded."""
+
+    number: int
+    start_s: float
+    end_s: float
+    peak_velocity_m_s: float
+    excluded: bool = False
+
+
+@dataclass(frozen=True)
+class Curve:
+    """A measured rep and, optionally, the fitted model's curve for it."""
+
+    label: str
+    load_kg: float
+    t_s: Sequence[float]
+    v_m_s: Sequence[float]
+    model_t_s: Sequence[float] = ()
+    model_v_m_s: Sequence[float] = ()
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A value with its 95 % interval."""
+
+    value: float
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class TestDay:
+    """One test day of an athlete: R and M* [kg] with their intervals."""
+
+    __test__ = False  # not a pytest class, despite the name
+
+    date: dt.date
+    fast_fraction: Estimate | None
+    one_rm_kg: Estimate | None
+    e1rm_kg: float | None = None
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A dated phase of a training plan (``end`` inclusive)."""
+
+    name: str
+    start: dt.date
+    end: dt.date
+
+
+@dataclass(frozen=True)
+class MapPoint:
+    """An athlete's latest test on the team map."""
+
+    name: str
+    time_to_peak_s: float
+    peak_velocity_m_s: float
+    fast_fraction: float | None = None
+
+
+@dataclass(frozen=True)
+class ModelCurve:
+    """The forward model's (time to peak [s], peak velocity [m/s]) curve for one R over loads."""
+
+    fast_fraction: float
+    time_to_peak_s: Sequence[float]
+    peak_velocity_m_s: Sequence[float]
+    loads_kg: Sequence[float] = field(default_factory=tuple)
+
+
+# --- helpers ----------------------------------------------------------------
+
+
+def _layout(**overrides) -> dict:
+    base = {
+        "template": "none",
+        "font": {"family": "system-ui, sans-serif", "size": 13, "color": "#1a1a1a"},
+        "margin": {"l": 56, "r": 16, "t": 40, "b": 48},
+        "paper_bgcolor": "#ffffff",
+        "plot_bgcolor": "#ffffff",
+        "legend": {"orientation": "h", "y": -0.2, "x": 0},
+        "hovermode": "closest",
+        "autosize": True,
+    }
+    base.update(overrides)
+    return base
+
+
+def _axis(title: str, **extra) -> dict:
+    axis = {
+        "title": {"text": title},
+        "showgrid": True,
+        "gridcolor": "#e5e5e5",
+        "zeroline": False,
+        "linecolor": "#555555",
+        "ticks": "outside",
+        "automargin": True,
+    }
+    axis.update(extra)
+    return axis
+
+
+def _finish(fig: go.Figure) -> Figure:
+    return json.loads(fig.to_json())
+
+
+def to_json(figure: Figure) -> str:
+    """Serialise a figure for a ``<script type="application/json">`` data block.
+
+    ``<``, ``>`` and ``&`` are escaped so that a name typed by a coach cannot
+    close the block.
+    """
+    text = json.dumps(figure, separators=(",", ":"), allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+def _colour(i: int) -> str:
+    return PALETTE[i % len(PALETTE)]
+
+
+# --- recordings and fits ----------------------------------------------------
+
+
+def velocity_trace(
+    t_s: Sequence[float], v_m_s: Sequence[float], reps: Sequence[RepSpan], title: str = ""
+) -> Figure:
+    """The reconstructed stack velocity of a whole recording with the reps found shaded.
+
+    Excluded reps are shaded grey and labelled "excluded", kept reps in blue
+    with their number and peak velocity.
+    """
+    fig = go.Figure()
+    fig.add_trace(
+        go.Scatter(
+            x=list(t_s),
+            y=list(v_m_s),
+            mode="lines",
+            name="stack velocity",
+            line={"color": "#1a1a1a", "width": 1.5},
+            hovertemplate="%{x:.2f} s<br>%{y:.3f} m/s<extra></extra>",
+        )
+    )
+    for rep in reps:
+        colour = EXCLUDED_COLOUR if rep.excluded else PALETTE[0]
+        label = f"rep {rep.number}" + (" (excluded)" if rep.excluded else "")
+        fig.add_vrect(
+            x0=rep.start_s,
+            x1=rep.end_s,
+            fillcolor=colour,
+            opacity=0.12 if rep.excluded else 0.18,
+            line_width=0,
+            annotation_text=label,
+            annotation_position="top left",
+            annotation_font_size=11,
+        )
+    fig.update_layout(
+        _layout(
+            title={"text": title},
+            xaxis=_axis("time [s]"),
+            yaxis=_axis("velocity [m/s]"),
+            showlegend=False,
+        )
+    )
+    return _finish(fig)
+
+
+def fit_overlay(curves: Sequence[Curve], title: str = "") -> Figure:
+    """Measured rep velocities (markers) with the fitted model's curves (lines) over them.
+
+    One colour per load; the model's curve of a load is drawn once even when
+    several reps at that load share it.
+    """
+    fig = go.Figure()
+    loads = sorted({c.load_kg for c in curves})
+    colour_of = {load: _colour(i) for i, load in enumerate(loads)}
+    model_drawn: set[float] = set()
+    for curve in curves:
+        colour = colour_of[curve.load_kg]
+        fig.add_trace(
+            go.Scatter(
+                x=list(curve.t_s),
+                y=list(curve.v_m_s),
+                mode="markers",
+                marker={"size": 4, "color": colour, "opacity": 0.6},
+                name=f"{curve.label} measured",
+                legendgroup=f"{curve.load_kg:g}",
+                hovertemplate="%{x:.3f} s<br>%{y:.3f} m/s<extra>" + curve.label + "</extra>",
+            )
+        )
+        if len(curve.model_t_s) and curve.load_kg not in model_drawn:
+            model_drawn.add(curve.load_kg)
+            fig.add_trace(
+                go.Scatter(
+                    x=list(curve.model_t_s),
+                    y=list(curve.model_v_m_s),
+                    mode="lines",
+                    line={"color": colour, "width": 2.5},
+                    name=f"model {curve.load_kg:g} kg",
+                    legendgroup=f"{curve.load_kg:g}",
+                )
+            )
+    fig.update_layout(
+        _layout(
+            title={"text": title},
+            xaxis=_axis("time from rep start [s]", rangemode="tozero"),
+            yaxis=_axis("velocity [m/s]", rangemode="tozero"),
+        )
+    )
+    return _finish(fig)
+
+
+def load_velocity_profile(
+    loads_kg: Sequence[float],
+    mean_velocity_m_s: Sequence[float],
+    *,
+    slope: float | None,
+    intercept: float | None,
+    min_velocity_m_s: float,
+    e1rm_kg: float | None,
+    model_one_rm: Estimate | None = None,
+) -> Figure:
+    """Mean concentric velocity against load with the linear profile and both 1RM estimates.
+
+    The line ``v = intercept + slope * load`` is extended down to the minimum
+    velocity threshold, where it meets the load-velocity e1RM; the model's M*
+    and its interval are drawn beside it as a vertical line and band.
+    """
+    fig = go.Figure()
+    fig.add_trace(
+        go.Scatter(
+            x=list(loads_kg),
+            y=list(mean_velocity_m_s),
+            mode="markers",
+            marker={"size": 8, "color": PALETTE[0], "symbol": "circle"},
+            name="mean concentric velocity (per rep)",
+            hovertemplate="%{x:.1f} kg<br>%{y:.3f} m/s<extra></extra>",
+        )
+    )
+    x_high = max([*loads_kg, e1rm_kg or 0.0, model_one_rm.high if model_one_rm else 0.0])
+    if slope is not None and intercept is not None and e1rm_kg is not None:
+        x_low = min(loads_kg) if len(loads_kg) else 0.0
+        fig.add_trace(
+            go.Scatter(
+                x=[x_low, e1rm_kg],
+                y=[intercept + slope * x_low, intercept + slope * e1rm_kg],
+                mode="lines",
+                line={"color": PALETTE[0], "dash": "dash"},
+                name="load-velocity profile",
+            )
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=[e1rm_kg],
+                y=[min_velocity_m_s],
+                mode="markers+text",
+                marker={"size": 12, "symbol": "x", "color": PALETTE[1]},
+                text=[f"e1RM {e1rm_kg:.0f} kg"],
+                textposition="top center",
+                name="e1RM (load-velocity)",
+            )
+        )
+    fig.add_hline(
+        y=min_velocity_m_s,
+        line={"color": "#555555", "dash": "dot", "width": 1},
+        annotation_text=f"minimum velocity threshold {min_velocity_m_s:.2f} m/s",
+        annotation_position="bottom left",
+    )
+    if model_one_rm is not None:
+        fig.add_vrect(
+            x0=model_one_rm.low,
+            x1=model_one_rm.high,
+            fillcolor=PALETTE[2],
+            opacity=0.15,
+            line_width=0,
+        )
+        fig.add_vline(
+            x=model_one_rm.value,
+            line={"color": PALETTE[2], "width": 2},
+            annotation_text=f"model M* {model_one_rm.value:.0f} kg",
+            annotation_position="top right",
+        )
+    fig.update_layout(
+        _layout(
+            xaxis=_axis("load [kg]", range=[0, x_high * 1.08 if x_high > 0 else 1]),
+            yaxis=_axis("mean concentric velocity [m/s]", rangemode="tozero"),
+        )
+    )
+    return _finish(fig)
+
+
+# --- progress ---------------------------------------------------------------
+
+
+def _add_phases(fig: go.Figure, phases: Sequence[Phase], rows: int = 1) -> None:
+    for i, phase in enumerate(phases):
+        end = phase.end + dt.timedelta(days=1)
+        for row in range(1, rows + 1):
+            label = (
+                {"annotation_text": phase.name, "annotation_position": "top left"}
+                if row == 1
+                else {}
+            )
+            fig.add_vrect(
+                x0=phase.start.isoformat(),
+                x1=end.isoformat(),
+                fillcolor=PHASE_FILLS[i % len(PHASE_FILLS)],
+                opacity=0.08,
+                line_width=0,
+                layer="below",
+                row=row if rows > 1 else None,
+                col=1 if rows > 1 else None,
+                **label,
+            )
+
+
+def _band(fig: go.Figure, days: Sequence[tuple[dt.date, Estimate]], name: str, colour: str, row):
+    dates = [d.isoformat() for d, _ in days]
+    kwargs = {"row": row, "col": 1} if row else {}
+    fig.add_trace(
+        go.Scatter(
+            x=dates + dates[::-1],
+            y=[e.high for _, e in days] + [e.low for _, e in days][::-1],
+            fill="toself",
+            fillcolor=colour,
+            opacity=0.2,
+            line={"width": 0},
+            hoverinfo="skip",
+            name=f"{name} 95 % interval",
+            showlegend=False,
+        ),
+        **kwargs,
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=dates,
+            y=[e.value for _, e in days],
+            mode="lines+markers",
+            line={"color": colour, "width": 2},
+            marker={"size": 7},
+            name=name,
+            customdata=[[e.low, e.high] for _, e in days],
+            hovertemplate="%{x}<br>%{y:.2f} (95 %: %{customdata[0]:.2f} to %{customdata[1]:.2f})"
+            "<extra>" + name + "</extra>",
+        ),
+        **kwargs,
+    )
+
+
+def progress(days: Sequence[TestDay], phases: Sequence[Phase] = ()) -> Figure:
+    """R and M* per test day with their 95 % interval bands; plan phases shaded.
+
+    Two stacked panels sharing the date axis: the fast-twitch fraction R on
+    top, M* [kg] below (with the load-velocity e1RM as open markers when given).
+    """
+    fig = make_subplots(
+        rows=2,
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=0.08,
+        subplot_titles=("fast-twitch fraction R", "strength M* [kg]"),
+    )
+    r_days = [(d.date, d.fast_fraction) for d in days if d.fast_fraction is not None]
+    m_days = [(d.date, d.one_rm_kg) for d in days if d.one_rm_kg is not None]
+    _band(fig, r_days, "R", PALETTE[1], row=1)
+    _band(fig, m_days, "M*", PALETTE[0], row=2)
+    e1rm = [(d.date.isoformat(), d.e1rm_kg) for d in days if d.e1rm_kg is not None]
+    if e1rm:
+        fig.add_trace(
+            go.Scatter(
+                x=[d for d, _ in e1rm],
+                y=[v for _, v in e1rm],
+                mode="markers",
+                marker={"symbol": "diamond-open", "size": 9, "color": PALETTE[2]},
+                name="e1RM (load-velocity)",
+            ),
+            row=2,
+            col=1,
+        )
+    _add_phases(fig, phases, rows=2)
+    fig.update_layout(_layout(height=520))
+    fig.update_yaxes(_axis("R"), row=1, col=1, range=[0, 1])
+    fig.update_yaxes(_axis("M* [kg]"), row=2, col=1)
+    fig.update_xaxes(_axis("", type="date"), row=1, col=1)
+    fig.update_xaxes(_axis("test day", type="date"), row=2, col=1)
+    return _finish(fig)
+
+
+def velocity_per_load(
+    series: Mapping[float, Sequence[tuple[dt.date, float]]], phases: Sequence[Phase] = ()
+) -> Figure:
+    """Mean concentric velocity [m/s] at each load over time, one line per load."""
+    fig = go.Figure()
+    for i, load in enumerate(sorted(series)):
+        points = sorted(series[load])
+        fig.add_trace(
+            go.Scatter(
+                x=[d.isoformat() for d, _ in points],
+                y=[v for _, v in points],
+                mode="lines+markers",
+                line={"color": _colour(i), "dash": DASHES[i % len(DASHES)]},
+                marker={"symbol": MARKERS[i % len(MARKERS)], "size": 7},
+                name=f"{load:g} kg",
+                hovertemplate="%{x}<br>%{y:.3f} m/s<extra>" + f"{load:g} kg</extra>",
+            )
+        )
+    _add_phases(fig, phases)
+    fig.update_layout(
+        _layout(
+            xaxis=_axis("test day", type="date"),
+            yaxis=_axis("mean concentric velocity [m/s]"),
+        )
+    )
+    return _finish(fig)
+
+
+# --- team -------------------------------------------------------------------
+
+
+def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure:
+    """Mean peak velocity against mean time to peak per athlete over the model's R curves.
+
+    The thesis' figures 14-15 as a live chart: each model curve is the
+    forward model's (time to peak, peak velocity) over a range of loads for one
+    R; higher R lies higher and to the left.
+    """
+    fig = go.Figure()
+    for i, curve in enumerate(sorted(curves, key=lambda c: c.fast_fraction)):
+        text = [f"{w:.0f} kg" for w in curve.loads_kg] if len(curve.loads_kg) else None
+        fig.add_trace(
+            go.Scatter(
+                x=list(curve.time_to_peak_s),
+                y=list(curve.peak_velocity_m_s),
+                mode="lines",
+                line={"color": "#555555", "dash": DASHES[i % len(DASHES)], "width": 1.5},
+                name=f"model R = {curve.fast_fraction:g}",
+                text=text,
+                hovertemplate="model R = "
+                + f"{curve.fast_fraction:g}"
+                + "<br>%{x:.3f} s, %{y:.3f} m/s"
+                + ("<br>%{text}" if text else "")
+                + "<extra></extra>",
+            )
+        )
+    fig.add_trace(
+        go.Scatter(
+            x=[p.time_to_peak_s for p in points],
+            y=[p.peak_velocity_m_s for p in points],
+            mode="markers+text",
+            text=[p.name for p in points],
+            textposition="top center",
+            textfont={"size": 11},
+            marker={
+                "size": 11,
+                "color": [p.fast_fraction if p.fast_fraction is not None else 0.5 for p in points],
+                "colorscale": [[0, PALETTE[0]], [1, PALETTE[1]]],
+                "cmin": 0,
+                "cmax": 1,
+                "line": {"width": 1, "color": "#1a1a1a"},
+                "colorbar": {"title": {"text": "R"}, "thickness": 12},
+            },
+            name="athletes (latest test)",
+            hovertemplate="%{text}<br>time to peak %{x:.3f} s<br>peak %{y:.3f} m/s<extra></extra>",
+        )
+    )
+    fig.update_layout(
+        _layout(
+            xaxis=_axis("mean time to peak [s]", rangemode="tozero"),
+            yaxis=_axis("mean peak velocity [m/s]", rangemode="tozero"),
+            height=480,
+        )
+    )
+    return _finish(fig)
+
+
+def leaderboard(rows: Sequence[tuple[str, Estimate]], title: str, unit: str = "") -> Figure:
+    """A horizontal bar chart, best first, with each value's 95 % interval as error bars."""
+    ordered = sorted(rows, key=lambda r: r[1].value, reverse=True)
+    names = [n for n, _ in ordered]
+    values = [e.value for _, e in ordered]
+    fig = go.Figure(
+        go.Bar(
+            x=values,
+            y=names,
+            orientation="h",
+            marker={"color": PALETTE[0]},
+            error_x={
+                "type": "data",
+                "symmetric": False,
+                "array": [e.high - e.value for _, e in ordered],
+                "arrayminus": [e.value - e.low for _, e in ordered],
+                "color": "#1a1a1a",
+            },
+            hovertemplate="%{y}: %{x:.2f}" + (f" {unit}" if unit else "") + "<extra></extra>",
+        )
+    )
+    axis_title = f"{title} [{unit}]" if unit else title
+    fig.update_layout(
+        _layout(
+            xaxis=_axis(axis_title, rangemode="tozero"),
+            yaxis={"autorange": "reversed", "automargin": True},
+            height=max(220, 28 * len(names) + 90),
+            showlegend=False,
+        )
+    )
+    return _finish(fig)
