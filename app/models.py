@@ -1,0 +1,398 @@
+"""Tables of the service (SQLAlchemy 2, typed).
+
+Every row that belongs to a team reaches it through a foreign key, and deleting
+is scoped by ``ON DELETE CASCADE``: deleting an athlete removes their
+anthropometrics, test sessions, recordings, reps, fit jobs and fit results, and
+nothing else. The schema is created only by the migrations in ``migrations/``.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any, ClassVar
+
+import numpy as np
+from sqlalchemy import (
+    JSON,
+    CheckConstraint,
+    Date,
+    DateTime,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    LargeBinary,
+    MetaData,
+    String,
+    Text,
+    UniqueConstraint,
+    types,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+NAMING_CONVENTION = {
+    "ix": "ix_%(table_name)s_%(column_0_N_name)s",
+    "uq": "uq_%(table_name)s_%(column_0_N_name)s",
+    "ck": "ck_%(table_name)s_%(constraint_name)s",
+    "fk": "fk_%(table_name)s_%(column_0_name)s_%(referred_table_name)s",
+    "pk": "pk_%(table_name)s",
+}
+
+ROLES = ("owner", "coach")
+SEXES = ("female", "male", "other")
+JOB_STATUSES = ("queued", "running", "done", "failed")
+
+
+def utcnow() -> dt.datetime:
+    return dt.datetime.now(dt.UTC)
+
+
+class UTCDateTime(types.TypeDecorator[dt.datetime]):
+    """A timestamp stored in UTC and always returned timezone-aware (SQLite drops the zone)."""
+
+    impl = DateTime(timezone=True)
+    cache_ok = True
+
+    def process_bind_param(self, value: dt.datetime | None, dialect: Any) -> dt.datetime | None:
+        if value is None:
+            return None
+        if value.tzinfo is None:
+            raise ValueError("naive datetime given to a UTC column")
+        value = value.astimezone(dt.UTC)
+        return value.replace(tzinfo=None) if dialect.name == "sqlite" else value
+
+    def process_result_value(self, value: dt.datetime | None, dialect: Any) -> dt.datetime | None:
+        if value is None:
+            return None
+        return value.replace(tzinfo=dt.UTC) if value.tzinfo is None else value.astimezone(dt.UTC)
+
+
+class FloatArray(types.TypeDecorator[np.ndarray]):
+    """A 1-D float64 array stored as little-endian bytes (8 bytes per sample)."""
+
+    impl = LargeBinary
+    cache_ok = True
+
+    def process_bind_param(self, value: Any, dialect: Any) -> bytes | None:
+        if value is None:
+            return None
+        return np.ascontiguousarray(value, dtype="<f8").tobytes()
+
+    def process_result_value(self, value: bytes | None, dialect: Any) -> np.ndarray | None:
+        if value is None:
+            return None
+        return np.frombuffer(value, dtype="<f8").copy()
+
+
+class Base(DeclarativeBase):
+    metadata = MetaData(naming_convention=NAMING_CONVENTION)
+
+
+def _created() -> Mapped[dt.datetime]:
+    return mapped_column(UTCDateTime(), default=utcnow, nullable=False)
+
+
+class Team(Base):
+    __tablename__ = "teams"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    name: Mapped[str] = mapped_column(String(120), unique=True)
+    created_at: Mapped[dt.datetime] = _created()
+
+
+class Coach(Base):
+    """A coach's account, in exactly one team."""
+
+    __tablename__ = "coaches"
+    __table_args__ = (CheckConstraint(f"role IN {ROLES!r}", name="role"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
+    email: Mapped[str] = mapped_column(String(254), unique=True)
+    name: Mapped[str] = mapped_column(String(120), default="")
+    password_hash: Mapped[str] = mapped_column(String(255))
+    role: Mapped[str] = mapped_column(String(16), default="coach")
+    is_active: Mapped[bool] = mapped_column(default=True)
+    created_at: Mapped[dt.datetime] = _created()
+
+    team: Mapped[Team] = relationship(lazy="joined")
+
+
+class LoginSession(Base):
+    """A browser session: the cookie holds a random id, the table holds its hash."""
+
+    __tablename__ = "login_sessions"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    coach_id: Mapped[int] = mapped_column(ForeignKey("coaches.id", ondelete="CASCADE"), index=True)
+    created_at: Mapped[dt.datetime] = _created()
+    expires_at: Mapped[dt.datetime] = mapped_column(UTCDateTime())
+
+    coach: Mapped[Coach] = relationship(lazy="joined")
+
+
+class ApiToken(Base):
+    """A named bearer token of one team, stored hashed; revoked tokens stay for the record."""
+
+    __tablename__ = "api_tokens"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
+    name: Mapped[str] = mapped_column(String(120))
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    prefix: Mapped[str] = mapped_column(String(16))
+    created_by_coach_id: Mapped[int | None] = mapped_column(
+        ForeignKey("coaches.id", ondelete="SET NULL")
+    )
+    created_at: Mapped[dt.datetime] = _created()
+    revoked_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
+
+
+class TrainingPlan(Base):
+    __tablename__ = "training_plans"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
+    name: Mapped[str] = mapped_column(String(200))
+    start_date: Mapped[dt.date] = mapped_column(Date)
+    end_date: Mapped[dt.date] = mapped_column(Date)
+    goal: Mapped[str] = mapped_column(Text, default="")
+    notes: Mapped[str] = mapped_column(Text, default="")
+    created_at: Mapped[dt.datetime] = _created()
+
+    phases: Mapped[list[PlanPhase]] = relationship(
+        back_populates="plan",
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+        order_by="PlanPhase.start_date",
+        lazy="selectin",
+    )
+
+
+class PlanPhase(Base):
+    __tablename__ = "plan_phases"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    plan_id: Mapped[int] = mapped_column(
+        ForeignKey("training_plans.id", ondelete="CASCADE"), index=True
+    )
+    name: Mapped[str] = mapped_column(String(200))
+    start_date: Mapped[dt.date] = mapped_column(Date)
+    end_date: Mapped[dt.date] = mapped_column(Date)
+    goal: Mapped[str] = mapped_column(Text, default="")
+
+    plan: Mapped[TrainingPlan] = relationship(back_populates="phases")
+
+
+class Athlete(Base):
+    __tablename__ = "athletes"
+    __table_args__ = (
+        CheckConstraint(f"sex IS NULL OR sex IN {SEXES!r}", name="sex"),
+        Index(None, "team_id", "name"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"))
+    name: Mapped[str] = mapped_column(String(200))
+    sex: Mapped[str | None] = mapped_column(String(8))
+    birth_year: Mapped[int | None] = mapped_column(Integer)
+    notes: Mapped[str] = mapped_column(Text, default="")
+    plan_id: Mapped[int | None] = mapped_column(
+        ForeignKey("training_plans.id", ondelete="SET NULL"), index=True
+    )
+    created_at: Mapped[dt.datetime] = _created()
+
+    anthropometrics: Mapped[list[Anthropometrics]] = relationship(
+        back_populates="athlete",
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+        order_by="Anthropometrics.measured_on",
+        lazy="selectin",
+    )
+
+
+class Anthropometrics(Base):
+    """Body measures on a date: a fit uses the latest ones on or before its test day."""
+
+    __tablename__ = "anthropometrics"
+    __table_args__ = (
+        UniqueConstraint("athlete_id", "measured_on"),
+        CheckConstraint("body_mass_kg > 0", name="body_mass_positive"),
+        CheckConstraint("limb_length_m > 0", name="limb_length_positive"),
+        CheckConstraint("moment_arm_ratio > 0", name="moment_arm_ratio_positive"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    athlete_id: Mapped[int] = mapped_column(ForeignKey("athletes.id", ondelete="CASCADE"))
+    measured_on: Mapped[dt.date] = mapped_column(Date)
+    body_mass_kg: Mapped[float] = mapped_column(Float)
+    limb_length_m: Mapped[float] = mapped_column(Float)
+    moment_arm_ratio: Mapped[float] = mapped_column(Float)
+
+    athlete: Mapped[Athlete] = relationship(back_populates="anthropometrics")
+
+
+class Machine(Base):
+    __tablename__ = "machines"
+    __table_args__ = (UniqueConstraint("team_id", "name"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"))
+    name: Mapped[str] = mapped_column(String(200))
+    ramp_angle_deg: Mapped[float] = mapped_column(Float)
+    chair_mass_kg: Mapped[float] = mapped_column(Float, default=0.0)
+    notes: Mapped[str] = mapped_column(Text, default="")
+    created_at: Mapped[dt.datetime] = _created()
+
+
+class TestSession(Base):
+    """One athlete's test day on one machine; carries a summary of its latest fit for fast reads."""
+
+    __test__: ClassVar[bool] = False  # not a pytest test class
+    __tablename__ = "test_sessions"
+    __table_args__ = (
+        Index(None, "athlete_id", "test_date"),
+        Index(None, "team_id", "test_date"),
+        CheckConstraint(f"fit_status IS NULL OR fit_status IN {JOB_STATUSES!r}", name="fit_status"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"))
+    athlete_id: Mapped[int] = mapped_column(ForeignKey("athletes.id", ondelete="CASCADE"))
+    machine_id: Mapped[int] = mapped_column(
+        ForeignKey("machines.id", ondelete="RESTRICT"), index=True
+    )
+    test_date: Mapped[dt.date] = mapped_column(Date)
+    start_knee_angle_deg: Mapped[float] = mapped_column(Float, default=70.0)
+    notes: Mapped[str] = mapped_column(Text, default="")
+    created_at: Mapped[dt.datetime] = _created()
+
+    # Summary of the reps (kept up to date by ingest and rep exclusion).
+    rep_count: Mapped[int] = mapped_column(Integer, default=0)
+    mean_peak_velocity_m_s: Mapped[float | None] = mapped_column(Float)
+    mean_time_to_peak_s: Mapped[float | None] = mapped_column(Float)
+    # Summary of the latest fit (kept up to date by the fit task).
+    fit_status: Mapped[str | None] = mapped_column(String(16))
+    fit_r: Mapped[float | None] = mapped_column(Float)
+    fit_r_low: Mapped[float | None] = mapped_column(Float)
+    fit_r_high: Mapped[float | None] = mapped_column(Float)
+    fit_m_star_kg: Mapped[float | None] = mapped_column(Float)
+    fit_m_star_low_kg: Mapped[float | None] = mapped_column(Float)
+    fit_m_star_high_kg: Mapped[float | None] = mapped_column(Float)
+    e1rm_kg: Mapped[float | None] = mapped_column(Float)
+    body_mass_kg: Mapped[float | None] = mapped_column(Float)
+    fitted_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
+
+    athlete: Mapped[Athlete] = relationship(lazy="joined", innerjoin=True)
+    machine: Mapped[Machine] = relationship(lazy="joined", innerjoin=True)
+    recordings: Mapped[list[Recording]] = relationship(
+        back_populates="session",
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+        order_by="Recording.id",
+    )
+
+
+class Recording(Base):
+    """An uploaded file, kept verbatim, and what the engine found in it."""
+
+    __tablename__ = "recordings"
+    __table_args__ = (
+        UniqueConstraint("session_id", "sha256"),
+        CheckConstraint("load_kg > 0", name="load_positive"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    session_id: Mapped[int] = mapped_column(
+        ForeignKey("test_sessions.id", ondelete="CASCADE"), index=True
+    )
+    original_filename: Mapped[str] = mapped_column(String(255))
+    sha256: Mapped[str] = mapped_column(String(64))
+    content: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    format: Mapped[str] = mapped_column(String(64))
+    sample_rate_hz: Mapped[float | None] = mapped_column(Float)
+    load_kg: Mapped[float] = mapped_column(Float)
+    message: Mapped[str] = mapped_column(Text, default="")
+    mean_velocity_m_s: Mapped[float | None] = mapped_column(Float)
+    created_at: Mapped[dt.datetime] = _created()
+
+    session: Mapped[TestSession] = relationship(back_populates="recordings")
+    reps: Mapped[list[Rep]] = relationship(
+        back_populates="recording",
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+        order_by="Rep.index",
+        lazy="selectin",
+    )
+
+
+class Rep(Base):
+    """One repetition found in a recording; an excluded rep stays stored but is not fitted."""
+
+    __tablename__ = "reps"
+    __table_args__ = (UniqueConstraint("recording_id", "index"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    recording_id: Mapped[int] = mapped_column(ForeignKey("recordings.id", ondelete="CASCADE"))
+    index: Mapped[int] = mapped_column(Integer)
+    start_s: Mapped[float] = mapped_column(Float)
+    end_s: Mapped[float] = mapped_column(Float)
+    peak_velocity_m_s: Mapped[float] = mapped_column(Float)
+    time_to_peak_s: Mapped[float] = mapped_column(Float)
+    mean_velocity_m_s: Mapped[float] = mapped_column(Float)
+    mean_propulsive_velocity_m_s: Mapped[float] = mapped_column(Float)
+    duration_s: Mapped[float] = mapped_column(Float)
+    displacement_m: Mapped[float] = mapped_column(Float)
+    t_s: Mapped[np.ndarray] = mapped_column(FloatArray, deferred=True)
+    v_m_s: Mapped[np.ndarray] = mapped_column(FloatArray, deferred=True)
+    excluded: Mapped[bool] = mapped_column(default=False)
+
+    recording: Mapped[Recording] = relationship(back_populates="reps")
+
+
+class FitJob(Base):
+    """A request to fit a session. This row, not the queue, is the truth about the job."""
+
+    __tablename__ = "fit_jobs"
+    __table_args__ = (
+        CheckConstraint(f"status IN {JOB_STATUSES!r}", name="status"),
+        Index(None, "status", "heartbeat_at"),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    session_id: Mapped[int] = mapped_column(
+        ForeignKey("test_sessions.id", ondelete="CASCADE"), index=True
+    )
+    status: Mapped[str] = mapped_column(String(16), default="queued")
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    claim_token: Mapped[str | None] = mapped_column(String(32))
+    enqueued_at: Mapped[dt.datetime] = _created()
+    started_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
+    heartbeat_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
+    finished_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
+    error: Mapped[str | None] = mapped_column(Text)
+
+
+class FitResult(Base):
+    """Everything the engine's fit returned, with its model version and the inputs it used."""
+
+    __tablename__ = "fit_results"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    job_id: Mapped[int] = mapped_column(ForeignKey("fit_jobs.id", ondelete="CASCADE"), unique=True)
+    session_id: Mapped[int] = mapped_column(
+        ForeignKey("test_sessions.id", ondelete="CASCADE"), index=True
+    )
+    model_version: Mapped[str] = mapped_column(String(64))
+    result: Mapped[dict[str, Any]] = mapped_column(JSON)
+    inputs: Mapped[dict[str, Any]] = mapped_column(JSON)
+    r: Mapped[float] = mapped_column(Float)
+    r_low: Mapped[float | None] = mapped_column(Float)
+    r_high: Mapped[float | None] = mapped_column(Float)
+    m_star_kg: Mapped[float] = mapped_column(Float)
+    m_star_low_kg: Mapped[float | None] = mapped_column(Float)
+    m_star_high_kg: Mapped[float | None] = mapped_column(Float)
+    e1rm_kg: Mapped[float | None] = mapped_column(Float)
+    created_at: Mapped[dt.datetime] = _created()
