@@ -1,0 +1,1 @@
+"""The coach's browser: server-rendered HTML pages over the services' use cases."""

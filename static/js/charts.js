@@ -1,0 +1,38 @@
+// Draws every chart of the page from its JSON data block (no inline scripts: CSP).
+// <div class="plot" data-figure="ID"> reads <script type="application/json" id="ID">.
+(function () {
+  "use strict";
+  var CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+
+  function draw(el, figure) {
+    if (!window.Plotly) { el.textContent = "The chart library did not load."; return Promise.resolve(); }
+    var layout = figure.layout || {};
+    if (window.matchMedia && window.matchMedia("(max-width: 40rem)").matches) {
+      layout.margin = { l: 48, r: 8, t: 32, b: 40 };
+    }
+    return window.Plotly.react(el, figure.data || [], layout, CONFIG).then(function () {
+      el.dataset.drawn = String((figure.data || []).length);
+    });
+  }
+
+  function drawAll(root) {
+    var plots = (root || document).querySelectorAll(".plot[data-figure]");
+    Array.prototype.forEach.call(plots, function (el) {
+      var block = document.getElementById(el.dataset.figure);
+      if (!block) { return; }
+      draw(el, JSON.parse(block.textContent));
+    });
+  }
+
+  window.legpressCharts = { draw: draw, drawAll: drawAll };
+  if (document.readyState === "loading") {
+    document.addEventListener("DOMContentLoaded", function () { drawAll(); });
+  } else {
+    drawAll();
+  }
+  window.addEventListener("beforeprint", function () {
+    Array.prototype.forEach.call(document.querySelectorAll(".plot[data-drawn]"), function (el) {
+      if (window.Plotly) { window.Plotly.Plots.resize(el); }
+    });
+  });
+})();
