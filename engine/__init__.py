@@ -12,12 +12,51 @@ from engine.errors import (
     RecordingError,
     SolverError,
 )
+from engine.fibres import kinetic_parameters, v_max_m_s
+from engine.params import (
+    GRAVITY_M_S2,
+    THESIS_SINGLE_FIBRE,
+    Athlete,
+    FibreProperties,
+    Lift,
+    Machine,
+    ModelParameters,
+    nondimensionalise,
+)
+from engine.simulate import (
+    BatchTrajectory,
+    LiftMetrics,
+    NondimensionalTrajectory,
+    Trajectory,
+    one_rm_at_start_angle_kg,
+    simulate,
+    simulate_batch,
+    simulate_nondimensional,
+)
 
 __all__ = [
+    "GRAVITY_M_S2",
+    "THESIS_SINGLE_FIBRE",
+    "Athlete",
+    "BatchTrajectory",
+    "FibreProperties",
     "FitError",
     "LegpressError",
+    "Lift",
     "LiftFailedError",
+    "LiftMetrics",
+    "Machine",
     "ModelError",
+    "ModelParameters",
+    "NondimensionalTrajectory",
     "RecordingError",
     "SolverError",
+    "Trajectory",
+    "kinetic_parameters",
+    "nondimensionalise",
+    "one_rm_at_start_angle_kg",
+    "simulate",
+    "simulate_batch",
+    "simulate_nondimensional",
+    "v_max_m_s",
 ]

@@ -1,0 +1,272 @@
+"""Equations of motion: the knee equation and Descherevskii's kinetics (thesis §2.2).
+
+Non-dimensional throughout (time T = √(L/g), velocity V = √(gL), masses in
+units of M_a; dots are d/dt̄). The state is ``y = (φ, φ̇, n̄, m̄)``.
+
+Knee equation (section 2.2.1, MODEL.md), with μ = μ_T + μ_w::
+
+    (1 + 4μ sin²φ) φ̈ + 4μ sinφ cosφ φ̇² = B sinφ − cosγ cosφ − 2 F̄ S
+    B = (1 + 2μ_T) sinγ + 2μ_w,    S = μ* + (μ_T + ½) sinγ
+
+Descherevskii kinetics, unsteady form (section 2.2.2)::
+
+    dn̄/dt̄ = (1 − m̄ − n̄)/τ̄₁ − ṽ n̄/τ̄₂
+    dm̄/dt̄ = ṽ n̄/τ̄₂ − m̄/τ̄₂,        F̄ = n̄ − m̄,   ṽ = −k G φ̇
+
+with coupling factor k = 1 (``"thesis"``, the default, which reproduces the
+thesis' figures) or k = 2 (``"work-consistent"``: the torque term does work
+−2 F r dφ, so the muscle must shorten at −2 r φ' for its power F·v to equal
+the knee power; see :func:`muscle_power` and :func:`mechanical_energy`).
+
+Steady force-velocity relation
+------------------------------
+At a constant relative shortening velocity ṽ the kinetics are linear with
+constant coefficients and relax to their fixed point. From dm̄/dt̄ = 0,
+m̄ = ṽ n̄; from dn̄/dt̄ = 0 with ρ = τ̄₁/τ̄₂, 1 − n̄(1 + ṽ) − ρ ṽ n̄ = 0, so ::
+
+    n̄ = 1/(1 + (1 + ρ) ṽ),   F̄ = n̄ − m̄ = (1 − ṽ)/(1 + (1 + ρ) ṽ).
+
+With a = 1/(1 + ρ) this is Hill's hyperbola (F̄ + a)(ṽ + a) = a(1 + a):
+F̄ = 1 isometric (ṽ = 0), F̄ = 0 at the unloaded velocity ṽ = 1 (v = v_max),
+and Hill's constant a/F_o = b/v_max = 1/(1 + ρ) = 0.2 for Wilkie's ρ = 4
+(Hill's classic value is about 0.25). :func:`steady_force` implements it.
+The relaxation rates are the eigenvalues of the 2×2 kinetic matrix, of order
+1/τ̄₂ ≈ 100-200: the system is stiff for explicit schemes, which is why
+:func:`kinetics_step` advances the kinetics exactly for a frozen ṽ.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from engine.errors import ModelError
+from engine.params import GRAVITY_M_S2, Athlete, Lift, Machine, ModelParameters, torso_mass_kg
+
+#: Coupling factor k in ṽ = −k G φ̇, by name.
+COUPLINGS: dict[str, float] = {"thesis": 1.0, "work-consistent": 2.0}
+
+
+def coupling_factor(coupling: str) -> float:
+    """The factor k of ṽ = −k G φ̇ for a coupling name (``"thesis"`` or ``"work-consistent"``)."""
+    try:
+        return COUPLINGS[coupling]
+    except KeyError:
+        raise ModelError(
+            f"coupling must be one of {', '.join(COUPLINGS)}, got {coupling!r}"
+        ) from None
+
+
+def relative_shortening_velocity(phidot: ArrayLike, G: ArrayLike, coupling: str = "thesis"):
+    """ṽ = v/v_max = −k G φ̇ [-] (section 2.2.2; k from :func:`coupling_factor`)."""
+    return -coupling_factor(coupling) * np.asarray(G) * np.asarray(phidot)
+
+
+def knee_acceleration(
+    phi: ArrayLike,
+    phidot: ArrayLike,
+    force: ArrayLike,
+    mu_torso: ArrayLike,
+    mu_load: ArrayLike,
+    gamma_rad: ArrayLike,
+    strength: ArrayLike,
+):
+    """φ̈ from the knee equation (section 2.2.1) [-]; broadcasts over arrays.
+
+    Parameters
+    ----------
+    phi, phidot : array_like
+        φ [rad] and φ̇ [-].
+    force : array_like
+        F̄ = F/F_o [-].
+    mu_torso, mu_load : array_like
+        μ_T and μ_w [-].
+    gamma_rad : array_like
+        Ramp angle γ [rad].
+    strength : array_like
+        S = μ* + (μ_T + ½) sin γ [-] (:attr:`ModelParameters.strength`).
+    """
+    s, c = np.sin(phi), np.cos(phi)
+    mu = np.add(mu_torso, mu_load)
+    drive = (
+        ((1.0 + 2.0 * np.asarray(mu_torso)) * np.sin(gamma_rad) + 2.0 * np.asarray(mu_load)) * s
+        - np.cos(gamma_rad) * c
+        - 2.0 * np.asarray(force) * strength
+    )
+    return (drive - 4.0 * mu * s * c * np.square(phidot)) / (1.0 + 4.0 * mu * s * s)
+
+
+def kinetics_rates(n: ArrayLike, m: ArrayLike, vt: ArrayLike, tau1: ArrayLike, tau2: ArrayLike):
+    """(dn̄/dt̄, dm̄/dt̄) of Descherevskii's unsteady kinetics (section 2.2.2)."""
+    n, m, vt = np.asarray(n), np.asarray(m), np.asarray(vt)
+    attach = vt * n / tau2
+    return (1.0 - m - n) / tau1 - attach, attach - m / tau2
+
+
+def steady_force(vt: ArrayLike, tau_ratio: ArrayLike = 4.0):
+    """Steady Hill-type force F̄(ṽ) = (1 − ṽ)/(1 + (1 + ρ)ṽ) [-], ρ = τ₁/τ₂ (derived above)."""
+    vt = np.asarray(vt, dtype=float)
+    return (1.0 - vt) / (1.0 + (1.0 + np.asarray(tau_ratio)) * vt)
+
+
+def steady_state(vt: ArrayLike, tau_ratio: ArrayLike = 4.0):
+    """Fixed point (n̄*, m̄*) of the kinetics at constant ṽ: n̄* = 1/(1 + (1+ρ)ṽ), m̄* = ṽ n̄*."""
+    vt = np.asarray(vt, dtype=float)
+    n = 1.0 / (1.0 + (1.0 + np.asarray(tau_ratio)) * vt)
+    return n, vt * n
+
+
+def kinetics_step(n, m, vt, tau1, tau2, h):
+    """Advance the kinetics exactly over a step h at frozen ṽ (batched).
+
+    With x = (n̄, m̄) the kinetics read ẋ = A x + b with
+    A = [[−1/τ̄₁ − ṽ/τ̄₂, −1/τ̄₁], [ṽ/τ̄₂, −1/τ̄₂]], b = (1/τ̄₁, 0), so
+    x(h) = x* + exp(hA)(x − x*) with the fixed point x* of :func:`steady_state`.
+    exp(hA) follows from Cayley-Hamilton: with s = tr A/2 and δ² = s² − det A,
+    exp(hA) = e^{hs} [C I + S (A − s I)], C = cosh(hδ), S = sinh(hδ)/δ (their
+    trigonometric forms when δ² < 0, i.e. complex eigenvalues).
+    """
+    a = 1.0 / tau1
+    b = 1.0 / tau2
+    c = vt * b
+    a11 = -a - c
+    a22 = -b
+    s = 0.5 * (a11 + a22)
+    det = a11 * a22 + a * c
+    q = s * s - det
+    r = np.sqrt(np.abs(q))
+    hr = h * r
+    real = q >= 0.0
+    C = np.where(real, np.cosh(hr), np.cos(hr))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        S = np.where(real, np.sinh(hr), np.sin(hr)) / r
+    S = np.where(hr > 1e-12, S, h)
+    e = np.exp(h * s)
+    n_star = a / (a * (1.0 + vt) + c)
+    m_star = vt * n_star
+    dn = n - n_star
+    dm = m - m_star
+    # exp(hA) (dn, dm) with A - sI = [[a11 - s, -a], [c, a22 - s]]
+    n_new = n_star + e * (C * dn + S * ((a11 - s) * dn - a * dm))
+    m_new = m_star + e * (C * dm + S * (c * dn + (a22 - s) * dm))
+    return n_new, m_new
+
+
+def rhs(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "thesis"):
+    """Right-hand side dy/dt̄ of the non-dimensional system, y = (φ, φ̇, n̄, m̄).
+
+    Works on a state of shape (4,) or (4, N) (then the fields of ``p`` may be
+    arrays of length N). Suitable for :func:`scipy.integrate.solve_ivp`.
+    """
+    phi, phidot, n, m = y
+    vt = -coupling_factor(coupling) * p.G * phidot
+    dn, dm = kinetics_rates(n, m, vt, p.tau1, p.tau2)
+    acc = knee_acceleration(phi, phidot, n - m, p.mu_torso, p.mu_load, p.gamma_rad, p.strength)
+    return np.array([phidot, acc, dn, dm])
+
+
+def jacobian(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "thesis"):
+    """Analytic Jacobian ∂(dy/dt̄)/∂y of :func:`rhs` for one state y (4,) (for Radau/BDF)."""
+    phi, phidot, n, m = y
+    k = coupling_factor(coupling)
+    mu = p.mu_torso + p.mu_load
+    sg, cg = math.sin(p.gamma_rad), math.cos(p.gamma_rad)
+    B = (1.0 + 2.0 * p.mu_torso) * sg + 2.0 * p.mu_load
+    S = p.strength
+    s, c = math.sin(phi), math.cos(phi)
+    mass = 1.0 + 4.0 * mu * s * s
+    num = B * s - cg * c - 2.0 * (n - m) * S - 4.0 * mu * s * c * phidot**2
+    dnum_dphi = B * c + cg * s - 4.0 * mu * (c * c - s * s) * phidot**2
+    dmass_dphi = 8.0 * mu * s * c
+    vt = -k * p.G * phidot
+    J = np.zeros((4, 4))
+    J[0, 1] = 1.0
+    J[1, 0] = (dnum_dphi * mass - num * dmass_dphi) / mass**2
+    J[1, 1] = -8.0 * mu * s * c * phidot / mass
+    J[1, 2] = -2.0 * S / mass
+    J[1, 3] = 2.0 * S / mass
+    J[2, 1] = k * p.G * n / p.tau2
+    J[2, 2] = -1.0 / p.tau1 - vt / p.tau2
+    J[2, 3] = -1.0 / p.tau1
+    J[3, 1] = -k * p.G * n / p.tau2
+    J[3, 2] = vt / p.tau2
+    J[3, 3] = -1.0 / p.tau2
+    return J
+
+
+def mechanical_energy(phi: ArrayLike, phidot: ArrayLike, p: ModelParameters):
+    """Kinetic plus potential energy of limbs, torso/chair and stack, in units of M_a g L.
+
+    Knee (mass 1) at (sin φ, cos φ), hip and stack at z_M = 2 cos φ moving with
+    ż_M = −2 sin φ φ̇; gravity along x cos γ + z sin γ for limbs and torso, and
+    straight down the cables for the stack (no sin γ). The Lagrange equation
+    of this energy with the generalised force −2 F r reproduces the knee
+    equation exactly (MODEL.md).
+    """
+    phi, phidot = np.asarray(phi), np.asarray(phidot)
+    s, c = np.sin(phi), np.cos(phi)
+    mu = p.mu_torso + p.mu_load
+    kinetic = 0.5 * phidot**2 * (1.0 + 4.0 * mu * s * s)
+    sg, cg = math.sin(p.gamma_rad), math.cos(p.gamma_rad)
+    potential = s * cg + c * sg + 2.0 * c * (p.mu_torso * sg + p.mu_load)
+    return kinetic + potential
+
+
+def muscle_power(force: ArrayLike, vt: ArrayLike, p: ModelParameters):
+    """Power the muscle delivers, F·v = F̄ F_o ṽ v_max, in units of M_a g √(gL).
+
+    Since F_o = g M_a (L/r) S and v_max = r √(g/L)/G, this is F̄ S ṽ / G. With the
+    work-consistent coupling it equals the rate of change of
+    :func:`mechanical_energy`; with the thesis' coupling it is half of it.
+    """
+    return np.asarray(force) * p.strength * np.asarray(vt) / p.G
+
+
+def rhs_dimensional(
+    t_s: float,
+    y: NDArray[np.float64],
+    athlete: Athlete,
+    machine: Machine,
+    lift: Lift,
+    coupling: str = "thesis",
+):
+    """Right-hand side in SI units, y = (φ [rad], dφ/dt [rad/s], n̄, m̄), t in s.
+
+    An independent, dimensional statement of the same model (used to check the
+    non-dimensionalisation)::
+
+        (M_a + 4(M_T + M_w) sin²φ) L φ'' + 4(M_T + M_w) L sinφ cosφ φ'²
+            = ((M_a + 2M_T) sinγ + 2M_w) g sinφ − M_a g cosγ cosφ − 2 F r/L
+        F = F_o (n̄ − m̄),  F_o = (g/(r/L)) (M* + (M_T + M_a/2) sinγ)
+        dn̄/dt = (1 − m̄ − n̄)/τ₁ − (v/v_max) n̄/τ₂,  dm̄/dt = (v/v_max) n̄/τ₂ − m̄/τ₂
+        v = −k r φ',  τ₂ = (L/l_sc) l / v_max,  τ₁ = (τ₁/τ₂) τ₂
+    """
+    from engine.fibres import detachment_time_s, v_max_m_s
+
+    phi, dphi, n, m = y
+    g = GRAVITY_M_S2
+    L = athlete.limb_length_m
+    r = athlete.moment_arm_m
+    m_a = athlete.limb_mass_kg
+    m_t = torso_mass_kg(athlete, machine)
+    m_w = lift.load_kg
+    gam = machine.ramp_angle_rad
+    vmax = float(v_max_m_s(athlete.fast_fraction, L, athlete.fibres, athlete.striation))
+    tau2 = float(detachment_time_s(vmax, L, athlete.fibres))
+    tau1 = athlete.fibres.tau_ratio * tau2
+    f_o = g / athlete.moment_arm_ratio * (athlete.one_rm_kg + (m_t + m_a / 2) * math.sin(gam))
+    force = f_o * (n - m)
+    s, c = math.sin(phi), math.cos(phi)
+    rhs_knee = (
+        ((m_a + 2 * m_t) * math.sin(gam) + 2 * m_w) * g * s
+        - m_a * g * math.cos(gam) * c
+        - 2 * force * r / L
+        - 4 * (m_t + m_w) * L * s * c * dphi**2
+    )
+    ddphi = rhs_knee / ((m_a + 4 * (m_t + m_w) * s * s) * L)
+    vt = -coupling_factor(coupling) * r * dphi / vmax
+    dn = (1 - m - n) / tau1 - vt * n / tau2
+    dm = vt * n / tau2 - m / tau2
+    return np.array([dphi, ddphi, dn, dm])

@@ -1,0 +1,360 @@
+"""Parameters of the leg-press model: athlete, machine, fibre properties and lift.
+
+All quantities are SI (kg, m, s, rad) unless a name says otherwise (``_deg``,
+``_per_s``). Defaults are those of ``shared/design/MODEL.md``, which follows the
+thesis (sections 2.2 and 3, tables 1 and 2).
+
+The dimensional dataclasses (:class:`Athlete`, :class:`Machine`, :class:`Lift`,
+:class:`FibreProperties`) map onto the thesis' non-dimensional groups in
+:class:`ModelParameters` through :func:`nondimensionalise`; the thesis' own
+non-dimensional runs (figures 5, 6, 10, 11, 14, 15) are given directly as
+:class:`ModelParameters` constants at the bottom of this module.
+
+References
+----------
+.. [1] Thesis, section 2.2.1, table 1 (kinematics) and figure 4 (geometry).
+.. [2] Thesis, section 3.1, table 2 (fibre "matrix" model parameters).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+from engine.errors import ModelError
+
+#: Standard gravity [m/s²] (MODEL.md).
+GRAVITY_M_S2 = 9.81
+
+#: Fibre arrangements understood by :func:`engine.fibres.v_max_m_s`.
+STRIATIONS = ("horizontal", "vertical", "random")
+Striation = Literal["horizontal", "vertical", "random"]
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise ModelError(message)
+
+
+def _finite(name: str, value: float) -> None:
+    _require(
+        isinstance(value, int | float) and math.isfinite(value),
+        f"{name} must be a finite number, got {value!r}",
+    )
+
+
+@dataclass(frozen=True)
+class FibreProperties:
+    """Properties of slow- and fast-twitch fibres and of their sarcomeres (table 2).
+
+    Parameters
+    ----------
+    v_slow_per_s : float
+        Unloaded shortening velocity of slow-twitch fibres, v_s [fibre lengths/s];
+        1.66 (table 2, ref. [17] of the thesis).
+    v_fast_per_s : float
+        Unloaded shortening velocity of fast-twitch fibres, v_f [fibre lengths/s];
+        3.42 (table 2).
+    sarcomere_length_m : float
+        Sarcomere length l_sc [m]; 2.5e-6 (table 2, ref. [13]).
+    power_stroke_m : float
+        Length of one myosin power stroke l [m]; 11e-9 (table 2, ref. [18]).
+    area_ratio_slow_fast : float
+        Fibre cross-section ratio A_s/A_f [-]; 7.85/8.01 (table 2).
+    stiffness_ratio_fast_slow : float
+        Fibre stiffness ratio k_f/k_s [-]; 1 (thesis assumption, section 3.2).
+    tau_ratio : float
+        Kinetic time-scale ratio τ₁/τ₂ [-]; 4 (Wilkie, thesis section 3.1).
+    """
+
+    v_slow_per_s: float = 1.66
+    v_fast_per_s: float = 3.42
+    sarcomere_length_m: float = 2.5e-6
+    power_stroke_m: float = 11e-9
+    area_ratio_slow_fast: float = 7.85 / 8.01
+    stiffness_ratio_fast_slow: float = 1.0
+    tau_ratio: float = 4.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "v_slow_per_s",
+            "v_fast_per_s",
+            "sarcomere_length_m",
+            "power_stroke_m",
+            "area_ratio_slow_fast",
+            "stiffness_ratio_fast_slow",
+            "tau_ratio",
+        ):
+            value = getattr(self, name)
+            _finite(name, value)
+            _require(value > 0, f"{name} must be positive, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Athlete:
+    """The athlete: body, strength and fibre composition.
+
+    Parameters
+    ----------
+    body_mass_kg : float
+        Body mass BM [kg], entered by the coach.
+    one_rm_kg : float
+        Model 1RM M* [kg]: the heaviest stack the athlete could start to lift
+        from the fully bent knee (φ = π/2), the thesis' strength parameter
+        (section 2.2.2). From the protocol's start angle the athlete can start
+        heavier loads, see :func:`engine.simulate.one_rm_at_start_angle_kg`.
+    fast_fraction : float
+        Fast-twitch fibre fraction R [-], in [0, 1] (section 3.2).
+    limb_length_m : float
+        Limb segment length L (thigh = shank) [m]; 0.48 (table 1). Also the
+        muscle length L_m used for v_max (MODEL.md).
+    moment_arm_ratio : float
+        Knee moment arm over limb length r/L [-]; 0.075 (table 1, range 0.05-0.12).
+    limb_mass_fraction : float
+        Mass of both lower limbs, lumped at the knee, as a fraction of BM [-];
+        0.20 (table 1). The rest of BM sits at the hip with the chair.
+    striation : {"horizontal", "vertical", "random"}
+        Fibre arrangement for v_max(R) (section 3.2); "horizontal" (default, the
+        thesis' approximation for a random arrangement).
+    fibres : FibreProperties
+        Fibre and sarcomere properties (table 2).
+    """
+
+    body_mass_kg: float
+    one_rm_kg: float
+    fast_fraction: float
+    limb_length_m: float = 0.48
+    moment_arm_ratio: float = 0.075
+    limb_mass_fraction: float = 0.20
+    striation: Striation = "horizontal"
+    fibres: FibreProperties = field(default_factory=FibreProperties)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "body_mass_kg",
+            "one_rm_kg",
+            "fast_fraction",
+            "limb_length_m",
+            "moment_arm_ratio",
+            "limb_mass_fraction",
+        ):
+            _finite(name, getattr(self, name))
+        _require(
+            self.body_mass_kg > 0, f"body_mass_kg must be positive, got {self.body_mass_kg} kg"
+        )
+        _require(
+            self.one_rm_kg > 0,
+            f"one_rm_kg (model 1RM M*) must be positive, got {self.one_rm_kg} kg",
+        )
+        _require(
+            0.0 <= self.fast_fraction <= 1.0,
+            f"fast_fraction R must lie in [0, 1], got {self.fast_fraction}",
+        )
+        _require(
+            0.1 <= self.limb_length_m <= 1.0,
+            f"limb_length_m must be a thigh/shank length in [0.1, 1.0] m, "
+            f"got {self.limb_length_m} m",
+        )
+        _require(
+            0.0 < self.moment_arm_ratio < 0.5,
+            f"moment_arm_ratio r/L must lie in (0, 0.5) (typically 0.05-0.12), "
+            f"got {self.moment_arm_ratio}",
+        )
+        _require(
+            0.0 < self.limb_mass_fraction < 1.0,
+            f"limb_mass_fraction must lie in (0, 1), got {self.limb_mass_fraction}",
+        )
+        _require(
+            self.striation in STRIATIONS,
+            f"striation must be one of {', '.join(STRIATIONS)}, got {self.striation!r}",
+        )
+        _require(
+            isinstance(self.fibres, FibreProperties),
+            "fibres must be a FibreProperties instance",
+        )
+
+    @property
+    def limb_mass_kg(self) -> float:
+        """Mass of the lower limbs lumped at the knee, M_a [kg]."""
+        return self.limb_mass_fraction * self.body_mass_kg
+
+    @property
+    def moment_arm_m(self) -> float:
+        """Knee moment arm r [m]."""
+        return self.moment_arm_ratio * self.limb_length_m
+
+
+@dataclass(frozen=True)
+class Machine:
+    """The leg-press machine.
+
+    Parameters
+    ----------
+    ramp_angle_rad : float
+        Ramp angle from the horizontal γ [rad], in [0, π/2]; π/6 (MIT Z Center
+        machine, table 1).
+    chair_mass_kg : float
+        Moving mass of the chair/sled M_c [kg], added to the torso at the hip;
+        0 by default (machine profile).
+    """
+
+    ramp_angle_rad: float = math.pi / 6
+    chair_mass_kg: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite("ramp_angle_rad", self.ramp_angle_rad)
+        _finite("chair_mass_kg", self.chair_mass_kg)
+        _require(
+            0.0 <= self.ramp_angle_rad <= math.pi / 2,
+            f"ramp_angle_rad must lie in [0, π/2] (0 to 90°), got {self.ramp_angle_rad} rad",
+        )
+        _require(
+            self.chair_mass_kg >= 0.0,
+            f"chair_mass_kg must be zero or positive, got {self.chair_mass_kg} kg",
+        )
+
+
+@dataclass(frozen=True)
+class Lift:
+    """One lift.
+
+    Parameters
+    ----------
+    load_kg : float
+        Mass of the weight stack lifted M_w [kg], ≥ 0.
+    knee_angle_deg : float
+        Inner knee angle at the start θ₀ [deg], in [0, 180); 70 (thesis protocol,
+        figure 12). θ₀ = 0 is the fully bent knee of the thesis' runs (φ₀ = π/2).
+    """
+
+    load_kg: float
+    knee_angle_deg: float = 70.0
+
+    def __post_init__(self) -> None:
+        _finite("load_kg", self.load_kg)
+        _finite("knee_angle_deg", self.knee_angle_deg)
+        _require(self.load_kg >= 0.0, f"load_kg must be zero or positive, got {self.load_kg} kg")
+        _require(
+            0.0 <= self.knee_angle_deg < 180.0,
+            f"knee_angle_deg (inner knee angle at the start) must lie in [0, 180), "
+            f"got {self.knee_angle_deg}°",
+        )
+
+    @property
+    def start_angle_rad(self) -> float:
+        """Start angle of each leg segment to the ramp axis φ₀ = (π − θ₀)/2 [rad]."""
+        return start_angle_rad(self.knee_angle_deg)
+
+
+def start_angle_rad(knee_angle_deg: float) -> float:
+    """Segment angle φ₀ [rad] for an inner knee angle θ₀ [deg]: φ₀ = (π − θ₀)/2 (figure 4)."""
+    return (math.pi - math.radians(knee_angle_deg)) / 2.0
+
+
+@dataclass(frozen=True)
+class ModelParameters:
+    """The non-dimensional groups the equations of motion depend on (section 2.2).
+
+    Masses are in units of the limb mass M_a (μ_X = M_X/M_a), time in
+    T = √(L/g), velocity in V = √(gL).
+
+    Parameters
+    ----------
+    mu_torso : float
+        μ_T = M_T/M_a, torso plus chair at the hip [-].
+    mu_load : float
+        μ_w = M_w/M_a, weight stack [-].
+    mu_star : float
+        μ* = M*/M_a, strength [-].
+    gamma_rad : float
+        Ramp angle γ [rad].
+    G : float
+        Geometric factor mapping φ̇ to the relative shortening velocity,
+        G = (r/v_max)√(g/L) [-] (section 3.1).
+    tau1 : float
+        τ̄₁ = τ₁√(g/L), attachment → force-generation time scale [-].
+    tau2 : float
+        τ̄₂ = τ₂√(g/L), detachment time scale [-].
+    phi0_rad : float
+        Start angle φ₀ [rad], in (0, π/2].
+    """
+
+    mu_torso: float
+    mu_load: float
+    mu_star: float
+    gamma_rad: float
+    G: float
+    tau1: float
+    tau2: float
+    phi0_rad: float = math.pi / 2
+
+    def __post_init__(self) -> None:
+        for name in ("mu_torso", "mu_load", "mu_star", "gamma_rad", "G", "tau1", "tau2"):
+            _finite(name, getattr(self, name))
+        _finite("phi0_rad", self.phi0_rad)
+        _require(self.mu_torso >= 0, f"mu_torso must be ≥ 0, got {self.mu_torso}")
+        _require(self.mu_load >= 0, f"mu_load must be ≥ 0, got {self.mu_load}")
+        _require(self.mu_star > 0, f"mu_star must be positive, got {self.mu_star}")
+        for name in ("G", "tau1", "tau2"):
+            _require(getattr(self, name) > 0, f"{name} must be positive")
+        _require(
+            0.0 < self.phi0_rad <= math.pi / 2,
+            f"phi0_rad must lie in (0, π/2], got {self.phi0_rad}",
+        )
+
+    @property
+    def strength(self) -> float:
+        """S = μ* + (μ_T + ½) sin γ, so that F_o = g M_a (L/r) S (section 2.2.2)."""
+        return self.mu_star + (self.mu_torso + 0.5) * math.sin(self.gamma_rad)
+
+
+def torso_mass_kg(athlete: Athlete, machine: Machine) -> float:
+    """Torso plus chair mass at the hip M_T = (1 − f_a) BM + M_c [kg] (MODEL.md)."""
+    return (1.0 - athlete.limb_mass_fraction) * athlete.body_mass_kg + machine.chair_mass_kg
+
+
+def nondimensionalise(athlete: Athlete, machine: Machine, lift: Lift) -> ModelParameters:
+    """Non-dimensional model parameters of one lift.
+
+    G and τ̄ come from v_max(R) (:mod:`engine.fibres`, section 3.1); the mass
+    ratios from table 1's lumped masses.
+    """
+    from engine.fibres import kinetic_parameters  # fibres imports this module
+
+    G, tau1, tau2 = kinetic_parameters(
+        athlete.fast_fraction,
+        limb_length_m=athlete.limb_length_m,
+        moment_arm_ratio=athlete.moment_arm_ratio,
+        fibres=athlete.fibres,
+        striation=athlete.striation,
+    )
+    m_a = athlete.limb_mass_kg
+    return ModelParameters(
+        mu_torso=torso_mass_kg(athlete, machine) / m_a,
+        mu_load=lift.load_kg / m_a,
+        mu_star=athlete.one_rm_kg / m_a,
+        gamma_rad=machine.ramp_angle_rad,
+        G=float(G),
+        tau1=float(tau1),
+        tau2=float(tau2),
+        phi0_rad=lift.start_angle_rad,
+    )
+
+
+def _thesis_run(mu_torso: float, mu_load: float, mu_star: float, **kw: float) -> ModelParameters:
+    return ModelParameters(
+        mu_torso=mu_torso,
+        mu_load=mu_load,
+        mu_star=mu_star,
+        gamma_rad=math.pi / 6,
+        **kw,
+    )
+
+
+#: The thesis' single-fibre-type run of figures 5 and 6 (section 2.2.2):
+#: τ̄₂ = 0.04, τ̄₁ = 6 τ̄₂, G = 0.17, μ* = 15, φ₀ = π/2. The thesis gives
+#: neither μ_T nor γ for it: μ_T = 5 (figure 10's value, per MODEL.md) and
+#: γ = π/6 (the MIT machine). μ_w is a placeholder; vary it with
+#: ``dataclasses.replace``.
+THESIS_SINGLE_FIBRE = _thesis_run(5.0, 7.5, 15.0, G=0.17, tau1=0.24, tau2=0.04)

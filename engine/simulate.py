@@ -1,0 +1,750 @@
+"""Simulate leg-press lifts: one lift (reference solver) or many at once (batched).
+
+:func:`simulate` integrates one lift with :func:`scipy.integrate.solve_ivp`
+(Radau, analytic Jacobian, explicit tolerances) and locates the lift's end and
+velocity peak with root-finding events. :func:`simulate_batch` integrates
+thousands of lifts at once on a common time grid with a fixed-step,
+vectorised splitting scheme (see :func:`simulate_batch`).
+
+The lift (MODEL.md): start at φ = φ₀, φ̇ = 0, n̄ = 1, m̄ = 0 (maximal isometric
+effort); end at the first of lock-out (φ = 0) or the stack velocity returning
+to 0 after having been positive. A load at or above the 1RM at the start
+angle cannot start: :class:`~engine.errors.LiftFailedError`.
+
+Outputs: stack (= hip) velocity v = −2 sinφ φ̇ V, displacement
+z = 2(cos φ − cos φ₀) L, force F̄ = n̄ − m̄, time t = t̄ T with T = √(L/g),
+V = √(gL).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+
+from engine.dynamics import (
+    coupling_factor,
+    jacobian,
+    kinetics_step,
+    knee_acceleration,
+    rhs,
+)
+from engine.errors import LiftFailedError, ModelError, SolverError
+from engine.fibres import kinetic_parameters
+from engine.params import (
+    GRAVITY_M_S2,
+    Athlete,
+    Lift,
+    Machine,
+    ModelParameters,
+    nondimensionalise,
+    start_angle_rad,
+    torso_mass_kg,
+)
+
+#: Default tolerances of the single-lift reference solver (Radau).
+RTOL = 1e-8
+ATOL = 1e-10
+#: Default output step of :func:`simulate` [s].
+OUTPUT_DT_S = 1e-3
+#: Default integration/output step of :func:`simulate_batch` [s].
+BATCH_DT_S = 2e-3
+#: Default longest lift simulated [s]; lifts near the start-angle 1RM last longer.
+MAX_DURATION_S = 30.0
+
+
+# ----------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class LiftMetrics:
+    """Summary of one lift's concentric phase.
+
+    Attributes
+    ----------
+    peak_velocity_m_s : float
+        Highest stack velocity [m/s].
+    time_to_peak_s : float
+        Time from the start of the lift to the peak velocity [s].
+    duration_s : float
+        Time from the start to the end of the lift (lock-out or stall) [s].
+    mean_velocity_m_s : float
+        Mean concentric velocity, displacement / duration [m/s].
+    displacement_m : float
+        Stack displacement at the end of the lift [m].
+    """
+
+    peak_velocity_m_s: float
+    time_to_peak_s: float
+    duration_s: float
+    mean_velocity_m_s: float
+    displacement_m: float
+
+
+@dataclass(frozen=True)
+class NondimensionalTrajectory:
+    """One lift in the thesis' non-dimensional variables (t̄, v̄, z̄ in T, V, L).
+
+    Arrays are sampled on a uniform grid of t̄ plus the exact end of the lift.
+    ``peak_velocity``, ``time_to_peak``, ``duration``, ``displacement`` are
+    located by the solver's events, not read off the grid.
+    """
+
+    t: NDArray[np.float64]
+    v: NDArray[np.float64]
+    z: NDArray[np.float64]
+    force: NDArray[np.float64]
+    phi_rad: NDArray[np.float64]
+    peak_velocity: float
+    time_to_peak: float
+    duration: float
+    displacement: float
+    end_reason: str
+    parameters: ModelParameters
+
+    @property
+    def mean_velocity(self) -> float:
+        """Mean concentric velocity z̄_end / t̄_end [-]."""
+        return self.displacement / self.duration
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One simulated lift in SI units.
+
+    Attributes
+    ----------
+    t_s : ndarray
+        Time since the start of the lift [s]; uniform step plus the exact end.
+    v_m_s : ndarray
+        Stack velocity along its path [m/s].
+    z_m : ndarray
+        Stack displacement from the start [m].
+    force : ndarray
+        Relative muscle force F̄ = F/F_o [-].
+    phi_rad : ndarray
+        Segment angle φ to the ramp axis [rad].
+    end_reason : str
+        ``"lockout"`` (φ reached 0) or ``"stall"`` (velocity back to 0).
+    parameters : ModelParameters
+        The non-dimensional groups that were integrated.
+    time_scale_s, velocity_scale_m_s, length_scale_m : float
+        T = √(L/g) [s], V = √(gL) [m/s], L [m].
+    """
+
+    t_s: NDArray[np.float64]
+    v_m_s: NDArray[np.float64]
+    z_m: NDArray[np.float64]
+    force: NDArray[np.float64]
+    phi_rad: NDArray[np.float64]
+    metrics: LiftMetrics
+    end_reason: str
+    parameters: ModelParameters
+    time_scale_s: float
+    velocity_scale_m_s: float
+    length_scale_m: float
+
+
+# ----------------------------------------------------------------------------- strength
+
+
+def start_angle_one_rm_ratio(
+    mu_star: ArrayLike, mu_torso: ArrayLike, gamma_rad: ArrayLike, phi0_rad: ArrayLike
+):
+    """μ_w,max(φ₀): largest μ_w whose initial acceleration at φ₀ with F̄ = 1 extends the knee.
+
+    μ_w,max = [2S + cosγ cosφ₀ − (1 + 2μ_T) sinγ sinφ₀] / (2 sinφ₀),
+    S = μ* + (μ_T + ½) sinγ (MODEL.md, "Strength"); equals μ* at φ₀ = π/2.
+    """
+    sg, cg = np.sin(gamma_rad), np.cos(gamma_rad)
+    sp, cp = np.sin(phi0_rad), np.cos(phi0_rad)
+    strength = np.asarray(mu_star) + (np.asarray(mu_torso) + 0.5) * sg
+    return (2.0 * strength + cg * cp - (1.0 + 2.0 * np.asarray(mu_torso)) * sg * sp) / (2.0 * sp)
+
+
+def one_rm_at_start_angle_kg(athlete: Athlete, machine: Machine, knee_angle_deg: float) -> float:
+    """1RM at a start knee angle [kg]: M_a · μ_w,max(φ₀), φ₀ = (π − θ₀)/2.
+
+    The heaviest stack whose initial acceleration from inner knee angle θ₀
+    (``knee_angle_deg``) with a maximal isometric force is still extending.
+    Larger than ``athlete.one_rm_kg`` (M*, defined at the fully bent knee)
+    for θ₀ > 0.
+    """
+    lift = Lift(load_kg=0.0, knee_angle_deg=knee_angle_deg)
+    m_a = athlete.limb_mass_kg
+    ratio = start_angle_one_rm_ratio(
+        athlete.one_rm_kg / m_a,
+        torso_mass_kg(athlete, machine) / m_a,
+        machine.ramp_angle_rad,
+        lift.start_angle_rad,
+    )
+    return float(ratio * m_a)
+
+
+def initial_acceleration(p: ModelParameters) -> float:
+    """φ̈ at t = 0 (φ = φ₀, φ̇ = 0, F̄ = 1); the lift can start only if it is negative."""
+    return float(
+        knee_acceleration(p.phi0_rad, 0.0, 1.0, p.mu_torso, p.mu_load, p.gamma_rad, p.strength)
+    )
+
+
+# ----------------------------------------------------------------------------- one lift
+
+
+def _stack_velocity(y: NDArray[np.float64]) -> NDArray[np.float64]:
+    return -2.0 * np.sin(y[0]) * y[1]
+
+
+def simulate_nondimensional(
+    p: ModelParameters,
+    *,
+    coupling: str = "thesis",
+    dt: float = 0.01,
+    max_duration: float = 200.0,
+    rtol: float = RTOL,
+    atol: float = ATOL,
+) -> NondimensionalTrajectory:
+    """Integrate one lift in non-dimensional form (the thesis' figures 5, 6, 10, 11, 14, 15).
+
+    Parameters
+    ----------
+    p : ModelParameters
+        Non-dimensional groups, including the start angle φ₀.
+    coupling : {"thesis", "work-consistent"}
+        ṽ = −G φ̇ (thesis) or −2 G φ̇ (power-balanced), see :mod:`engine.dynamics`.
+    dt : float
+        Output step in t̄ [-].
+    max_duration : float
+        Longest lift integrated, in t̄ [-]; a lift not over by then raises
+        :class:`~engine.errors.SolverError`.
+    rtol, atol : float
+        Tolerances of the Radau solver.
+
+    Raises
+    ------
+    LiftFailedError
+        The initial acceleration does not extend the knee (μ_w ≥ μ_w,max(φ₀)).
+    SolverError
+        The solver failed or the lift did not end within ``max_duration``.
+    """
+    coupling_factor(coupling)  # validates the name before any work
+    if initial_acceleration(p) >= 0.0:
+        limit = float(start_angle_one_rm_ratio(p.mu_star, p.mu_torso, p.gamma_rad, p.phi0_rad))
+        raise LiftFailedError(
+            f"lift fails: the load ({p.mu_load:.3g} M_a) is at or above the 1RM at the start "
+            f"angle ({limit:.3g} M_a); use a lighter load or a stronger athlete"
+        )
+
+    def lockout(t, y, *_):
+        return y[0]
+
+    def stall(t, y, *_):
+        return -y[1]
+
+    def peak(t, y, *_):
+        d = rhs(t, y, p, coupling)
+        return -2.0 * (math.cos(y[0]) * y[1] ** 2 + math.sin(y[0]) * d[1])
+
+    lockout.terminal, lockout.direction = True, -1
+    stall.terminal, stall.direction = True, -1
+    peak.terminal, peak.direction = False, -1
+
+    y0 = np.array([p.phi0_rad, 0.0, 1.0, 0.0])
+    sol = solve_ivp(
+        rhs,
+        (0.0, max_duration),
+        y0,
+        method="Radau",
+        args=(p, coupling),
+        jac=jacobian,
+        rtol=rtol,
+        atol=atol,
+        events=(lockout, stall, peak),
+        dense_output=True,
+    )
+    if sol.status == -1:
+        raise SolverError(f"the lift's ODE solver failed: {sol.message}")
+    if sol.status == 0:
+        raise SolverError(
+            f"the lift did not end within t̄ = {max_duration:g} (load too close to the "
+            "1RM at the start angle); raise max_duration"
+        )
+    t_end = float(sol.t[-1])
+    end_reason = "lockout" if sol.t_events[0].size else "stall"
+    t = np.append(np.arange(0.0, t_end, dt), t_end)
+    y = sol.sol(t)
+    y[:, -1] = sol.y[:, -1]
+    if end_reason == "lockout":
+        y[0, -1] = 0.0
+    v = _stack_velocity(y)
+    peaks_t = sol.t_events[2]
+    if peaks_t.size:
+        peaks_v = _stack_velocity(np.asarray(sol.y_events[2]).T)
+        best = int(np.argmax(peaks_v))
+        t_peak, v_peak = float(peaks_t[best]), float(peaks_v[best])
+    else:  # monotone until the end (cannot happen at lock-out, where v = 0)
+        t_peak, v_peak = t_end, float(v[-1])
+    z = 2.0 * (np.cos(y[0]) - math.cos(p.phi0_rad))
+    return NondimensionalTrajectory(
+        t=t,
+        v=v,
+        z=z,
+        force=y[2] - y[3],
+        phi_rad=y[0],
+        peak_velocity=v_peak,
+        time_to_peak=t_peak,
+        duration=t_end,
+        displacement=float(z[-1]),
+        end_reason=end_reason,
+        parameters=p,
+    )
+
+
+def simulate(
+    athlete: Athlete,
+    machine: Machine,
+    lift: Lift,
+    *,
+    coupling: str = "thesis",
+    dt_s: float = OUTPUT_DT_S,
+    max_duration_s: float = MAX_DURATION_S,
+    rtol: float = RTOL,
+    atol: float = ATOL,
+) -> Trajectory:
+    """Simulate one lift (reference accuracy: Radau, rtol 1e-8 by default).
+
+    Parameters
+    ----------
+    athlete, machine, lift : Athlete, Machine, Lift
+        The model's inputs (SI units, see :mod:`engine.params`).
+    coupling : {"thesis", "work-consistent"}
+        Kinetics coupling, see :mod:`engine.dynamics`.
+    dt_s : float
+        Output step [s]; the arrays hold a uniform grid plus the exact end.
+    max_duration_s : float
+        Longest lift simulated [s].
+    rtol, atol : float
+        Solver tolerances (non-dimensional state).
+
+    Raises
+    ------
+    LiftFailedError
+        ``lift.load_kg`` is at or above :func:`one_rm_at_start_angle_kg`.
+    SolverError
+        The lift did not end within ``max_duration_s``.
+    """
+    p = nondimensionalise(athlete, machine, lift)
+    if initial_acceleration(p) >= 0.0:
+        limit = one_rm_at_start_angle_kg(athlete, machine, lift.knee_angle_deg)
+        raise LiftFailedError(
+            f"lift fails: the load of {lift.load_kg:.1f} kg is at or above the athlete's 1RM "
+            f"of {limit:.1f} kg at a start knee angle of {lift.knee_angle_deg:g}° "
+            f"(model 1RM M* = {athlete.one_rm_kg:.1f} kg); use a lighter load or a larger "
+            "one_rm_kg"
+        )
+    L = athlete.limb_length_m
+    T = math.sqrt(L / GRAVITY_M_S2)
+    V = math.sqrt(GRAVITY_M_S2 * L)
+    nd = simulate_nondimensional(
+        p,
+        coupling=coupling,
+        dt=dt_s / T,
+        max_duration=max_duration_s / T,
+        rtol=rtol,
+        atol=atol,
+    )
+    displacement = nd.displacement * L
+    duration = nd.duration * T
+    metrics = LiftMetrics(
+        peak_velocity_m_s=nd.peak_velocity * V,
+        time_to_peak_s=nd.time_to_peak * T,
+        duration_s=duration,
+        mean_velocity_m_s=displacement / duration,
+        displacement_m=displacement,
+    )
+    return Trajectory(
+        t_s=nd.t * T,
+        v_m_s=nd.v * V,
+        z_m=nd.z * L,
+        force=nd.force,
+        phi_rad=nd.phi_rad,
+        metrics=metrics,
+        end_reason=nd.end_reason,
+        parameters=p,
+        time_scale_s=T,
+        velocity_scale_m_s=V,
+        length_scale_m=L,
+    )
+
+
+# ----------------------------------------------------------------------------- batch
+
+
+@dataclass(frozen=True)
+class BatchTrajectory:
+    """Many simulated lifts on one common time grid (SI units).
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n_t,)
+        Common time grid t_k = k·dt_s [s], from 0 to the end of the longest lift.
+    v_m_s, z_m : ndarray, shape (N, n_t)
+        Stack velocity [m/s] and displacement [m] of each lift at t_s; NaN
+        after the lift's end (and for failed lifts). These are the integrator's
+        own nodes (no interpolation), accurate to the scheme's error (see
+        :func:`simulate_batch`), so linear interpolation between nodes adds an
+        error of at most dt²/8 · max|dv/dt|, i.e. ≈ 1e-5 m/s at dt = 2 ms.
+    peak_velocity_m_s, time_to_peak_s, duration_s, mean_velocity_m_s, displacement_m : ndarray (N,)
+        Lift metrics (NaN for failed lifts); the peak is refined between
+        nodes by a parabola through the three nodes around the largest
+        sample, the end by interpolating the end condition between nodes.
+    failed : ndarray of bool, shape (N,)
+        The load is at or above the 1RM at the start angle (not integrated).
+    finished : ndarray of bool, shape (N,)
+        The lift ended (lock-out or stall) within ``max_duration_s``; an
+        unfinished lift has NaN duration, displacement and mean velocity.
+    one_rm_at_start_kg : ndarray (N,)
+        1RM at each lift's start angle [kg].
+    dt_s : float
+        Grid step [s].
+    """
+
+    t_s: NDArray[np.float64]
+    v_m_s: NDArray[np.float64]
+    z_m: NDArray[np.float64]
+    peak_velocity_m_s: NDArray[np.float64]
+    time_to_peak_s: NDArray[np.float64]
+    duration_s: NDArray[np.float64]
+    mean_velocity_m_s: NDArray[np.float64]
+    displacement_m: NDArray[np.float64]
+    failed: NDArray[np.bool_]
+    finished: NDArray[np.bool_]
+    one_rm_at_start_kg: NDArray[np.float64]
+    dt_s: float
+
+    def __len__(self) -> int:
+        return int(self.failed.size)
+
+    def metrics(self, i: int) -> LiftMetrics:
+        """The :class:`LiftMetrics` of lift ``i``."""
+        return LiftMetrics(
+            peak_velocity_m_s=float(self.peak_velocity_m_s[i]),
+            time_to_peak_s=float(self.time_to_peak_s[i]),
+            duration_s=float(self.duration_s[i]),
+            mean_velocity_m_s=float(self.mean_velocity_m_s[i]),
+            displacement_m=float(self.displacement_m[i]),
+        )
+
+
+@dataclass
+class _BatchConstants:
+    """Per-lift constants of the integrator (non-dimensional), one array each."""
+
+    B: NDArray[np.float64]  # (1 + 2μ_T) sinγ + 2μ_w
+    cg: NDArray[np.float64]  # cos γ
+    S2: NDArray[np.float64]  # 2S
+    mu4: NDArray[np.float64]  # 4(μ_T + μ_w)
+    k_g: NDArray[np.float64]  # k G
+    tau1: NDArray[np.float64]
+    tau2: NDArray[np.float64]
+    h: NDArray[np.float64]  # step in t̄
+    phi0: NDArray[np.float64]
+    V: NDArray[np.float64]  # velocity scale [m/s]
+    L: NDArray[np.float64]
+
+    def take(self, idx: NDArray[np.intp]) -> _BatchConstants:
+        return _BatchConstants(**{k: v[idx] for k, v in vars(self).items()})
+
+
+def _acc(phi, w, F, c: _BatchConstants):
+    s = np.sin(phi)
+    co = np.cos(phi)
+    sc = s * co
+    return (c.B * s - c.cg * co - c.S2 * F - c.mu4 * sc * w * w) / (1.0 + c.mu4 * s * s)
+
+
+def _mechanics_rk4(phi, w, F, c: _BatchConstants):
+    """RK4 step of (φ, φ̇) over h at frozen F̄ (the non-stiff half of the split)."""
+    h = c.h
+    a1 = _acc(phi, w, F, c)
+    p2, w2 = phi + 0.5 * h * w, w + 0.5 * h * a1
+    a2 = _acc(p2, w2, F, c)
+    p3, w3 = phi + 0.5 * h * w2, w + 0.5 * h * a2
+    a3 = _acc(p3, w3, F, c)
+    p4, w4 = phi + h * w3, w + h * a3
+    a4 = _acc(p4, w4, F, c)
+    phi_new = phi + h / 6.0 * (w + 2.0 * w2 + 2.0 * w3 + w4)
+    w_new = w + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    return phi_new, w_new
+
+
+def _strang_step(phi, w, n, m, c: _BatchConstants):
+    """One Strang step: kinetics h/2 (exact) · mechanics h (RK4) · kinetics h/2 (exact)."""
+    half = 0.5 * c.h
+    n, m = kinetics_step(n, m, -c.k_g * w, c.tau1, c.tau2, half)
+    phi, w = _mechanics_rk4(phi, w, n - m, c)
+    n, m = kinetics_step(n, m, -c.k_g * w, c.tau1, c.tau2, half)
+    return phi, w, n, m
+
+
+def simulate_batch(
+    *,
+    fast_fraction: ArrayLike,
+    one_rm_kg: ArrayLike,
+    load_kg: ArrayLike,
+    knee_angle_deg: ArrayLike = 70.0,
+    body_mass_kg: ArrayLike,
+    limb_length_m: ArrayLike = 0.48,
+    moment_arm_ratio: ArrayLike = 0.075,
+    ramp_angle_rad: ArrayLike = math.pi / 6,
+    chair_mass_kg: ArrayLike = 0.0,
+    limb_mass_fraction: ArrayLike = 0.20,
+    coupling: str = "thesis",
+    striation: str = "horizontal",
+    dt_s: float = BATCH_DT_S,
+    max_duration_s: float = MAX_DURATION_S,
+) -> BatchTrajectory:
+    """Simulate N lifts at once on a common time grid (the fitter's forward model).
+
+    All array-like inputs broadcast to N lifts (same meaning and units as
+    :class:`~engine.params.Athlete`, :class:`~engine.params.Machine`,
+    :class:`~engine.params.Lift`; fibre properties are table 2's defaults).
+
+    Method: a fixed step in time, dt_s, shared by all lifts (each lift's
+    non-dimensional step is dt_s/T with its own T = √(L/g)); each step is a
+    Strang splitting — the kinetics (linear in n̄, m̄ for a frozen φ̇) advanced
+    exactly over dt/2, the mechanics (φ, φ̇) at frozen F̄ by classical RK4 over
+    dt, then the kinetics again over dt/2. The exact kinetic sub-step removes
+    the stiffness (τ̄₂ ≈ 0.006-0.012), so dt is limited by the mechanics'
+    accuracy only; the scheme is second order. At the default dt_s = 2 ms the
+    peak velocity agrees with Radau (rtol 1e-9) to better than 0.2 % and the
+    time to peak to better than 1 ms (``tests/engine/test_simulate.py``,
+    ``benchmarks/simulate_speed.py``). Lifts that have ended leave the working
+    set, so the cost is proportional to the total simulated time.
+
+    Failed lifts (load at or above the start-angle 1RM) are flagged in
+    ``failed`` rather than raised, with NaN trajectories and metrics.
+
+    Raises
+    ------
+    ModelError
+        Inputs outside the model's domain (e.g. R outside [0, 1], non-positive masses).
+    """
+    k = coupling_factor(coupling)
+    arrays = np.broadcast_arrays(
+        *(
+            np.asarray(a, dtype=float)
+            for a in (
+                fast_fraction,
+                one_rm_kg,
+                load_kg,
+                knee_angle_deg,
+                body_mass_kg,
+                limb_length_m,
+                moment_arm_ratio,
+                ramp_angle_rad,
+                chair_mass_kg,
+                limb_mass_fraction,
+            )
+        )
+    )
+    R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a = (np.ravel(a).copy() for a in arrays)
+    _validate_batch(R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, dt_s, max_duration_s)
+    N = R.size
+
+    m_a = f_a * bm
+    mu_t = ((1.0 - f_a) * bm + m_c) / m_a
+    mu_w = m_w / m_a
+    mu_star = m_star / m_a
+    phi0 = start_angle_rad(0.0) - np.radians(theta0) / 2.0
+    G, tau1, tau2 = kinetic_parameters(
+        R, limb_length_m=L, moment_arm_ratio=r_l, striation=striation
+    )
+    sg = np.sin(gam)
+    strength = mu_star + (mu_t + 0.5) * sg
+    T = np.sqrt(L / GRAVITY_M_S2)
+    V = np.sqrt(GRAVITY_M_S2 * L)
+    consts = _BatchConstants(
+        B=(1.0 + 2.0 * mu_t) * sg + 2.0 * mu_w,
+        cg=np.cos(gam),
+        S2=2.0 * strength,
+        mu4=4.0 * (mu_t + mu_w),
+        k_g=k * G,
+        tau1=tau1,
+        tau2=tau2,
+        h=dt_s / T,
+        phi0=phi0,
+        V=V,
+        L=L,
+    )
+    one_rm_start = start_angle_one_rm_ratio(mu_star, mu_t, gam, phi0) * m_a
+    acc0 = _acc(phi0, np.zeros(N), np.ones(N), consts)
+    failed = acc0 >= 0.0
+    return _integrate_batch(consts, failed, one_rm_start, dt_s, max_duration_s)
+
+
+def _validate_batch(R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, dt_s, max_duration_s):
+    checks = [
+        (np.all((R >= 0) & (R <= 1)), "fast_fraction must lie in [0, 1]"),
+        (np.all(m_star > 0), "one_rm_kg must be positive"),
+        (np.all(m_w >= 0), "load_kg must be zero or positive"),
+        (np.all((theta0 >= 0) & (theta0 < 180)), "knee_angle_deg must lie in [0, 180)"),
+        (np.all(bm > 0), "body_mass_kg must be positive"),
+        (np.all((L >= 0.1) & (L <= 1.0)), "limb_length_m must lie in [0.1, 1.0] m"),
+        (np.all((r_l > 0) & (r_l < 0.5)), "moment_arm_ratio must lie in (0, 0.5)"),
+        (np.all((gam >= 0) & (gam <= math.pi / 2)), "ramp_angle_rad must lie in [0, π/2]"),
+        (np.all(m_c >= 0), "chair_mass_kg must be zero or positive"),
+        (np.all((f_a > 0) & (f_a < 1)), "limb_mass_fraction must lie in (0, 1)"),
+        (0 < dt_s <= 0.02, "dt_s must lie in (0, 0.02] s"),
+        (max_duration_s > 0, "max_duration_s must be positive"),
+    ]
+    for ok, message in checks:
+        if not ok:
+            raise ModelError(f"simulate_batch: {message} (check the inputs)")
+
+
+def _integrate_batch(
+    consts: _BatchConstants,
+    failed: NDArray[np.bool_],
+    one_rm_start: NDArray[np.float64],
+    dt_s: float,
+    max_duration_s: float,
+) -> BatchTrajectory:
+    N = failed.size
+    n_max = math.ceil(max_duration_s / dt_s) + 1
+    nan = np.full(N, np.nan)
+    peak_v, t_peak, duration, displacement = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+    finished = np.zeros(N, dtype=bool)
+
+    idx = np.flatnonzero(~failed)
+    c = consts.take(idx)
+    phi = c.phi0.copy()
+    w = np.zeros(idx.size)
+    n = np.ones(idx.size)
+    m = np.zeros(idx.size)
+    cos_phi0 = np.cos(c.phi0)
+    # running peak: best sample and its two neighbours (for the parabola)
+    best_v = np.zeros(idx.size)
+    best_k = np.zeros(idx.size, dtype=np.intp)
+    v_before_best = np.zeros(idx.size)
+    v_after_best = np.full(idx.size, np.nan)
+    v_prev = np.zeros(idx.size)
+
+    capacity = min(n_max, 512)
+    v_buf = np.full((capacity, N), np.nan)
+    z_buf = np.full((capacity, N), np.nan)
+    v_buf[0, idx] = 0.0
+    z_buf[0, idx] = 0.0
+    k_step = 0
+    while idx.size and k_step < n_max - 1:
+        k_step += 1
+        phi_old, w_old = phi, w
+        phi, w, n, m = _strang_step(phi, w, n, m, c)
+        s = np.sin(phi)
+        v = -2.0 * s * w
+        locked = phi <= 0.0
+        stalled = (w >= 0.0) & ~locked
+        ended = locked | stalled
+
+        # peak bookkeeping (on the velocity before any end)
+        just_after = best_k == k_step - 1
+        v_after_best = np.where(just_after, v, v_after_best)
+        better = (v > best_v) & ~ended
+        v_before_best = np.where(better, v_prev, v_before_best)
+        best_v = np.where(better, v, best_v)
+        best_k = np.where(better, k_step, best_k)
+        v_after_best = np.where(better, np.nan, v_after_best)
+
+        if k_step >= capacity:
+            v_buf = _grow(v_buf)
+            z_buf = _grow(z_buf)
+            capacity = v_buf.shape[0]
+        live = ~ended
+        v_buf[k_step, idx[live]] = v[live] * c.V[live]
+        z_buf[k_step, idx[live]] = 2.0 * (np.cos(phi[live]) - cos_phi0[live]) * c.L[live]
+
+        if ended.any():
+            e = np.flatnonzero(ended)
+            # fraction of the step at which the end condition was met
+            frac = np.where(
+                locked[e],
+                phi_old[e] / (phi_old[e] - phi[e]),
+                w_old[e] / (w_old[e] - w[e]),
+            )
+            frac = np.clip(frac, 0.0, 1.0)
+            t_end = (k_step - 1 + frac) * dt_s
+            phi_end = np.where(locked[e], 0.0, phi_old[e] + frac * (phi[e] - phi_old[e]))
+            gi = idx[e]
+            duration[gi] = t_end
+            displacement[gi] = 2.0 * (np.cos(phi_end) - cos_phi0[e]) * c.L[e]
+            finished[gi] = True
+            after = np.where(np.isnan(v_after_best[e]), 0.0, v_after_best[e])
+            pv, tp = _parabola_peak(v_before_best[e], best_v[e], after, best_k[e], dt_s)
+            peak_v[gi] = pv * c.V[e]
+            t_peak[gi] = tp
+            keep = np.flatnonzero(~ended)
+            idx = idx[keep]
+            c = c.take(keep)
+            phi, w, n, m = phi[keep], w[keep], n[keep], m[keep]
+            v = v[keep]
+            cos_phi0 = cos_phi0[keep]
+            best_v, best_k = best_v[keep], best_k[keep]
+            v_before_best, v_after_best = v_before_best[keep], v_after_best[keep]
+        v_prev = v
+
+    if idx.size:  # not finished within max_duration_s: report the peak so far
+        after = np.where(np.isnan(v_after_best), best_v, v_after_best)
+        pv, tp = _parabola_peak(v_before_best, best_v, after, best_k, dt_s)
+        peak_v[idx] = pv * c.V
+        t_peak[idx] = tp
+
+    n_t = k_step + 1
+    t_s = np.arange(n_t) * dt_s
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_v = displacement / duration
+    return BatchTrajectory(
+        t_s=t_s,
+        v_m_s=np.ascontiguousarray(v_buf[:n_t].T),
+        z_m=np.ascontiguousarray(z_buf[:n_t].T),
+        peak_velocity_m_s=peak_v,
+        time_to_peak_s=t_peak,
+        duration_s=duration,
+        mean_velocity_m_s=mean_v,
+        displacement_m=displacement,
+        failed=failed,
+        finished=finished,
+        one_rm_at_start_kg=one_rm_start,
+        dt_s=dt_s,
+    )
+
+
+def _grow(buf: NDArray[np.float64]) -> NDArray[np.float64]:
+    out = np.full((2 * buf.shape[0], buf.shape[1]), np.nan)
+    out[: buf.shape[0]] = buf
+    return out
+
+
+def _parabola_peak(v_minus, v0, v_plus, k, dt_s):
+    """Vertex of the parabola through (k−1, v₋), (k, v₀), (k+1, v₊) on a grid of step dt_s."""
+    denom = v_minus - 2.0 * v0 + v_plus
+    with np.errstate(invalid="ignore", divide="ignore"):
+        offset = np.where(denom < 0.0, 0.5 * (v_minus - v_plus) / denom, 0.0)
+    offset = np.clip(offset, -1.0, 1.0)
+    peak = v0 - 0.25 * (v_minus - v_plus) * offset
+    return peak, (k + offset) * dt_s
+
+
+__all__ = [
+    "BatchTrajectory",
+    "LiftMetrics",
+    "NondimensionalTrajectory",
+    "Trajectory",
+    "one_rm_at_start_angle_kg",
+    "simulate",
+    "simulate_batch",
+    "simulate_nondimensional",
+    "start_angle_one_rm_ratio",
+]
