@@ -1,0 +1,1 @@
+"""Readers for the phone-sensor exports (used by :mod:`engine.recordings`)."""

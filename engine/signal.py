@@ -1,0 +1,481 @@
+"""From a phone's acceleration samples to the weight stack's concentric velocity, rep by rep.
+
+The phone lies on the top plate of the weight stack, which moves vertically
+on its guide rods, so the stack's velocity is the integral of the phone's
+acceleration along the vertical. The steps:
+
+1. resample onto a uniform time grid (irregular timestamps, dropped samples);
+2. find the quiet stretches (the stack at rest between reps, or held at the
+   top) from the rolling spread of the low-passed signal;
+3. the vertical from the mean specific force in the quiet stretches (any
+   orientation, tilt, whether or not the app removed gravity); the mean also
+   carries the sensor offset along the vertical, which is removed with it.
+   When the app removed gravity the motion's principal axis is the vertical;
+4. low-pass the vertical acceleration (zero-phase Butterworth,
+   :func:`scipy.signal.sosfiltfilt`, cut-off suited to the rate) and
+   integrate it to velocity;
+5. zero-velocity updates: a quiet stretch is kept as a rest only if the
+   velocity integrated up to it is small (a stack moving at constant speed is
+   quiet too), velocity is zero in rests and the drift between two rests is
+   removed as a linear ramp;
+6. concentric phases are the upward excursions whose peak, displacement and
+   duration pass thresholds (this ignores the eccentric lowering, the pauses
+   and the touchdown ringing); each starts and ends where the velocity
+   crosses a threshold, extrapolated to zero with the local acceleration.
+
+Per rep it reports the quantities of the thesis (section 4, figures 5-6 and
+10-15: peak velocity and time to peak; MODEL.md "Outputs"), plus mean
+concentric and mean propulsive velocity (the part of the concentric phase
+with acceleration above -g, Sanchez-Medina et al. 2010).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import integrate, ndimage
+from scipy import signal as sps
+
+from engine.errors import RecordingError
+from engine.recordings import Recording, read_recording
+
+#: Gravity [m/s²] used for the propulsive phase (MODEL.md).
+G_M_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class SignalOptions:
+    """Tuning of :func:`analyze` (defaults chosen with ``benchmarks/signal_accuracy.py``).
+
+    Attributes
+    ----------
+    max_rate_hz : float
+        Resampling rate cap [Hz]; faster recordings are resampled to this.
+    cutoff_hz : float
+        Low-pass cut-off of the vertical acceleration [Hz], capped at
+        ``cutoff_fraction`` of the rate.
+    cutoff_fraction : float
+        Largest cut-off as a fraction of the sampling rate.
+    rest_smooth_hz : float
+        Low-pass cut-off [Hz] of the signal whose spread finds quiet stretches.
+    rest_window_s : float
+        Window [s] of the rolling spread.
+    rest_floor_m_s2 : float
+        Least spread threshold [m/s²]; the noise adds to it.
+    min_rest_s : float
+        Shortest quiet stretch [s] taken as a possible rest.
+    rest_velocity_ratio, rest_velocity_abs_m_s : float
+        A quiet stretch is a rest if the velocity integrated up to it is at most
+        ``rest_velocity_abs_m_s + rest_velocity_ratio * max |v|`` of the motion before.
+    min_peak_velocity_m_s, min_displacement_m, min_duration_s : float
+        Smallest concentric phase counted as a rep.
+    onset_fraction : float
+        Rep boundaries are found where v crosses this fraction of the rep's peak.
+    """
+
+    max_rate_hz: float = 500.0
+    cutoff_hz: float = 12.0
+    cutoff_fraction: float = 0.3
+    rest_smooth_hz: float = 4.0
+    rest_window_s: float = 0.2
+    rest_floor_m_s2: float = 0.05
+    min_rest_s: float = 0.15
+    rest_velocity_ratio: float = 0.2
+    rest_velocity_abs_m_s: float = 0.04
+    min_peak_velocity_m_s: float = 0.08
+    min_displacement_m: float = 0.04
+    min_duration_s: float = 0.15
+    onset_fraction: float = 0.1
+
+
+DEFAULT_OPTIONS = SignalOptions()
+
+
+@dataclass(frozen=True)
+class Rep:
+    """One concentric phase.
+
+    Attributes
+    ----------
+    start_s, end_s : float
+        Start and end [s] in the recording's time.
+    peak_velocity_m_s : float
+        Largest stack velocity [m/s].
+    time_to_peak_s : float
+        Time [s] from the rep's start to the peak velocity.
+    mean_velocity_m_s : float
+        Mean concentric velocity [m/s] (displacement / duration).
+    mean_propulsive_velocity_m_s : float
+        Mean velocity [m/s] while the acceleration exceeds -g.
+    duration_s : float
+        Duration [s] of the concentric phase.
+    displacement_m : float
+        Upward travel [m] of the stack.
+    t_s : numpy.ndarray
+        Time [s] from the rep's start.
+    v_m_s : numpy.ndarray
+        Stack velocity [m/s] at ``t_s``.
+    """
+
+    start_s: float
+    end_s: float
+    peak_velocity_m_s: float
+    time_to_peak_s: float
+    mean_velocity_m_s: float
+    mean_propulsive_velocity_m_s: float
+    duration_s: float
+    displacement_m: float
+    t_s: np.ndarray = field(repr=False)
+    v_m_s: np.ndarray = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Reps found in a recording.
+
+    Attributes
+    ----------
+    format : str
+        The recording's format.
+    sample_rate_hz : float
+        The recording's median sampling rate [Hz].
+    reps : tuple of Rep
+        Concentric phases in time order.
+    message : str or None
+        Why no rep was found, or what to check; None when all went well.
+    t_s, v_m_s : numpy.ndarray
+        The whole velocity trace [s], [m/s] on the analysis grid.
+    rests : tuple of (float, float)
+        The rests [s] used as zero-velocity anchors.
+    vertical : numpy.ndarray
+        Unit vector of the vertical in the phone's axes.
+    """
+
+    format: str
+    sample_rate_hz: float
+    reps: tuple[Rep, ...]
+    message: str | None
+    t_s: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    v_m_s: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    rests: tuple[tuple[float, float], ...] = ()
+    vertical: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+
+
+#: Shortest recording analysed [s].
+MIN_DURATION_S = 1.0
+
+
+def analyze_bytes(
+    data: bytes,
+    *,
+    filename: str | None = None,
+    format: str | None = None,
+    units: str | None = None,
+    **options: float,
+) -> Analysis:
+    """Read an export (see :func:`engine.recordings.read_recording`) and :func:`analyze` it."""
+    return analyze(read_recording(data, filename=filename, format=format, units=units), **options)
+
+
+def analyze(recording: Recording, **options: float) -> Analysis:
+    """Find the concentric phases of a recording and measure each.
+
+    Parameters
+    ----------
+    recording : Recording
+        From :func:`engine.recordings.read_recording`.
+    **options
+        Overrides of :class:`SignalOptions` fields.
+
+    Returns
+    -------
+    Analysis
+        With zero reps and a ``message`` when the recording holds only rest.
+
+    Raises
+    ------
+    RecordingError
+        When the recording is too short to analyse, or an option is unknown.
+    """
+    opts = _options(options)
+    if recording.duration_s < MIN_DURATION_S:
+        raise RecordingError(
+            f"the recording lasts {recording.duration_s:.2f} s, too short to hold a rep: "
+            "start recording before the first rep and stop after the last"
+        )
+    fs = min(recording.sample_rate_hz, opts.max_rate_hz)
+    t, acc = resample(recording.t_s, recording.acc_m_s2, fs)
+    quiet = quiet_mask(acc, fs, opts)
+    runs = _runs(quiet, round(opts.min_rest_s * fs))
+    empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
+    if not runs:
+        return replace(
+            empty,
+            message="no moment of rest found: keep the stack still for a "
+            "second before the first rep and between reps",
+        )
+    quiet_samples = np.concatenate([np.arange(a, b) for a, b in runs])
+    if len(quiet_samples) > 0.97 * t.size:
+        return replace(
+            empty,
+            message=f"no movement found: the recording holds only rest "
+            f"({t[-1]:.1f} s); record while the set is performed",
+        )
+    vertical, a_up = vertical_acceleration(acc, quiet_samples, ~quiet)
+    a_up = lowpass(a_up, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
+    v_raw = integrate.cumulative_trapezoid(a_up, dx=1.0 / fs, initial=0.0)
+    rests = confirm_rests(v_raw, runs, opts)
+    v = zero_velocity_update(v_raw, rests)
+    if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
+        sign = _upward_sign(v, rests)
+        v, a_up, vertical = sign * v, sign * a_up, sign * vertical
+    reps = segment_reps(t, v, a_up, rests, opts)
+    message = None
+    if not reps:
+        message = (
+            "movement found but no lift: no upward push reached "
+            f"{opts.min_peak_velocity_m_s} m/s over {opts.min_displacement_m * 100:.0f} cm"
+        )
+    return Analysis(
+        format=recording.format,
+        sample_rate_hz=recording.sample_rate_hz,
+        reps=tuple(reps),
+        message=message,
+        t_s=t,
+        v_m_s=v,
+        rests=tuple((float(t[a]), float(t[b - 1])) for a, b in rests),
+        vertical=vertical,
+    )
+
+
+def _options(options: dict[str, float]) -> SignalOptions:
+    unknown = set(options) - set(SignalOptions.__dataclass_fields__)
+    if unknown:
+        raise RecordingError(f"unknown analysis option(s): {', '.join(sorted(unknown))}")
+    return replace(DEFAULT_OPTIONS, **options)
+
+
+# --- steps -----------------------------------------------------------------------------
+
+
+def resample(t_s: np.ndarray, acc: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """Linear interpolation onto a uniform grid at ``fs`` [Hz] (fills dropped samples)."""
+    grid = np.arange(0.0, t_s[-1] + 0.5 / fs, 1.0 / fs)
+    grid = grid[grid <= t_s[-1]]
+    out = np.column_stack([np.interp(grid, t_s, acc[:, k]) for k in range(acc.shape[1])])
+    return grid, out
+
+
+def lowpass(x: np.ndarray, fs: float, cutoff_hz: float, order: int = 4) -> np.ndarray:
+    """Zero-phase Butterworth low-pass along axis 0."""
+    sos = sps.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
+    padlen = min(x.shape[0] - 1, 3 * (2 * len(sos) + 1) * 4)
+    return sps.sosfiltfilt(sos, x, axis=0, padlen=padlen)
+
+
+def noise_level(acc: np.ndarray, fs: float, cutoff_hz: float) -> float:
+    """Robust white-noise standard deviation [m/s²] per axis, from the band above ``cutoff_hz``."""
+    high = acc - lowpass(acc, fs, cutoff_hz)
+    mad = np.median(np.abs(high - np.median(high, axis=0)), axis=0) * 1.4826
+    kept = max(1.0 - 2.0 * cutoff_hz / fs, 0.05)
+    return float(np.sqrt(np.mean(mad**2) / kept))
+
+
+def quiet_mask(acc: np.ndarray, fs: float, opts: SignalOptions = DEFAULT_OPTIONS) -> np.ndarray:
+    """Samples where the low-passed acceleration hardly varies (rolling spread below threshold)."""
+    smooth_hz = min(opts.rest_smooth_hz, 0.2 * fs)
+    smooth = lowpass(acc, fs, smooth_hz, order=2)
+    width = max(3, round(opts.rest_window_s * fs))
+    mean = ndimage.uniform_filter1d(smooth, width, axis=0, mode="nearest")
+    mean_sq = ndimage.uniform_filter1d(smooth**2, width, axis=0, mode="nearest")
+    spread = np.sqrt(np.clip(mean_sq - mean**2, 0.0, None).sum(axis=1))
+    cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
+    sigma = noise_level(acc, fs, cutoff) * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
+    return spread < opts.rest_floor_m_s2 + 3.0 * sigma
+
+
+def _runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:
+    """Half-open index ranges of True runs at least ``min_length`` long."""
+    padded = np.concatenate(([False], mask, [False]))
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    starts, stops = edges[::2], edges[1::2]
+    return [(int(a), int(b)) for a, b in zip(starts, stops, strict=True) if b - a >= min_length]
+
+
+def vertical_acceleration(
+    acc: np.ndarray, quiet: np.ndarray, moving: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vertical and the acceleration along it [m/s²], gravity and offset removed.
+
+    At rest an accelerometer reads the specific force, +g upwards, plus its
+    offset; its mean over the quiet samples gives the vertical of a phone at
+    any tilt, and subtracting its magnitude removes gravity and the offset
+    along the vertical. Without gravity the mean is the offset alone, and the
+    vertical is the principal axis of the motion (sign fixed later).
+    """
+    rest = acc[quiet].mean(axis=0)
+    magnitude = float(np.linalg.norm(rest))
+    if magnitude > 4.9:
+        vertical = rest / magnitude
+        return vertical, acc @ vertical - magnitude
+    centred = acc - rest
+    if acc.shape[1] == 1:
+        return np.ones(1), centred[:, 0]
+    motion = centred[moving] if moving.sum() >= 3 else centred
+    _, _, vt = np.linalg.svd(motion, full_matrices=False)
+    vertical = vt[0]
+    return vertical, centred @ vertical
+
+
+def confirm_rests(
+    v_raw: np.ndarray, runs: list[tuple[int, int]], opts: SignalOptions = DEFAULT_OPTIONS
+) -> list[tuple[int, int]]:
+    """Keep the quiet runs where the stack is at rest, not moving at constant speed.
+
+    Walking forward from the first quiet run, a run is a rest when the velocity
+    integrated from the last rest to it is small compared with the motion in
+    between (``SignalOptions.rest_velocity_*``).
+    """
+    rests = [runs[0]]
+    for start, stop in runs[1:]:
+        anchor = rests[-1][1] - 1
+        between = v_raw[anchor:start] - v_raw[anchor]
+        reached = float(np.max(np.abs(between))) if between.size else 0.0
+        arrived = float(np.mean(v_raw[start:stop]) - v_raw[anchor])
+        if abs(arrived) <= opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached:
+            rests.append((start, stop))
+    return rests
+
+
+def zero_velocity_update(v_raw: np.ndarray, rests: list[tuple[int, int]]) -> np.ndarray:
+    """Velocity zero in rests; between two rests the drift is removed as a linear ramp."""
+    v = np.zeros_like(v_raw)
+    first_start = rests[0][0]
+    v[:first_start] = v_raw[:first_start] - v_raw[first_start]
+    for (_, stop), (start, _) in itertools.pairwise(rests):
+        a, b = stop - 1, start
+        ramp = np.linspace(0.0, 1.0, b - a + 1)
+        v[a : b + 1] = v_raw[a : b + 1] - v_raw[a] - ramp * (v_raw[b] - v_raw[a])
+    last = rests[-1][1] - 1
+    v[last:] = v_raw[last:] - v_raw[last]
+    for start, stop in rests:
+        v[start:stop] = 0.0
+    return v
+
+
+def _upward_sign(v: np.ndarray, rests: list[tuple[int, int]]) -> float:
+    """A set starts from rest with the stack down, so the first big excursion is upward."""
+    big = np.flatnonzero(np.abs(v) > 0.5 * np.max(np.abs(v))) if np.any(v) else []
+    if len(big) == 0:
+        return 1.0
+    return 1.0 if v[big[0]] > 0 else -1.0
+
+
+# --- reps ------------------------------------------------------------------------------
+
+
+def segment_reps(
+    t: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    rests: list[tuple[int, int]],
+    opts: SignalOptions = DEFAULT_OPTIONS,
+) -> list[Rep]:
+    """Concentric phases of the velocity trace, one :class:`Rep` each."""
+    height = opts.min_peak_velocity_m_s
+    peaks, _ = sps.find_peaks(v, height=height, prominence=height)
+    taken = np.zeros(v.size, dtype=bool)
+    intervals: dict[tuple[int, int], int] = {}
+    for peak in peaks[np.argsort(-v[peaks])]:  # highest first: it sets the rep's boundaries
+        if taken[peak]:
+            continue
+        threshold = opts.onset_fraction * v[peak]
+        lo = peak
+        while lo > 0 and v[lo - 1] >= threshold and not taken[lo - 1]:
+            lo -= 1
+        hi = peak
+        while hi < v.size - 1 and v[hi + 1] >= threshold and not taken[hi + 1]:
+            hi += 1
+        taken[lo : hi + 1] = True
+        intervals[(lo, hi)] = peak
+    reps = []
+    for (lo, hi), peak in sorted(intervals.items()):
+        rep = _measure(t, v, a, lo, hi, peak, opts)
+        if (
+            rep is not None
+            and rep.displacement_m >= opts.min_displacement_m
+            and rep.duration_s >= opts.min_duration_s
+        ):
+            reps.append(rep)
+    return reps
+
+
+def _measure(
+    t: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    lo: int,
+    hi: int,
+    peak: int,
+    opts: SignalOptions,
+) -> Rep | None:
+    dt = t[1] - t[0]
+    threshold = opts.onset_fraction * v[peak]
+    start = _crossing_time(t, v, a, lo, threshold, rising=True)
+    end = _crossing_time(t, v, a, hi, threshold, rising=False)
+    if lo == 0 or hi == v.size - 1:
+        return None  # the recording starts or stops mid-rep
+    inside = (t > start) & (t < end)
+    t_rel = np.concatenate(([0.0], t[inside] - start, [end - start]))
+    v_rep = np.concatenate(([0.0], v[inside], [0.0]))
+    t_peak = _refined_peak_time(t, v, peak, dt)
+    displacement = float(np.trapezoid(v_rep, t_rel))
+    duration = float(end - start)
+    a_rep = np.interp(t_rel + start, t, a)
+    after_peak = (t_rel > t_peak - start) & (a_rep < -G_M_S2)
+    prop_end = t_rel[np.argmax(after_peak)] if after_peak.any() else duration
+    prop = t_rel <= prop_end
+    mpv = float(np.trapezoid(v_rep[prop], t_rel[prop]) / prop_end) if prop_end > 0 else 0.0
+    return Rep(
+        start_s=float(start),
+        end_s=float(end),
+        peak_velocity_m_s=float(np.max(v_rep)),
+        time_to_peak_s=float(t_peak - start),
+        mean_velocity_m_s=displacement / duration,
+        mean_propulsive_velocity_m_s=mpv,
+        duration_s=duration,
+        displacement_m=displacement,
+        t_s=t_rel,
+        v_m_s=v_rep,
+    )
+
+
+def _crossing_time(
+    t: np.ndarray, v: np.ndarray, a: np.ndarray, i: int, threshold: float, *, rising: bool
+) -> float:
+    """Where v crosses ``threshold`` next to index ``i``, extrapolated to v = 0 along the slope."""
+    j = i - 1 if rising else i + 1
+    if j < 0 or j >= v.size:
+        return float(t[i])
+    v0, v1 = v[j], v[i]
+    frac = (threshold - v0) / (v1 - v0) if v1 != v0 else 0.0
+    t_cross = t[j] + np.clip(frac, 0.0, 1.0) * (t[i] - t[j])
+    slope = float(np.interp(t_cross, t, a))
+    max_shift = 0.3
+    if rising and slope > 0:
+        return float(t_cross - min(threshold / slope, max_shift))
+    if not rising and slope < 0:
+        return float(t_cross + min(threshold / -slope, max_shift))
+    return float(t_cross)
+
+
+def _refined_peak_time(t: np.ndarray, v: np.ndarray, i: int, dt: float) -> float:
+    """Peak time refined by a parabola through the three samples around the maximum."""
+    if i <= 0 or i >= v.size - 1:
+        return float(t[i])
+    y0, y1, y2 = v[i - 1], v[i], v[i + 1]
+    denom = y0 - 2 * y1 + y2
+    shift = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0
+    return float(t[i] + np.clip(shift, -0.5, 0.5) * dt)

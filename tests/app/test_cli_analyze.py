@@ -1,0 +1,104 @@
+"""`legpress analyze` through the real console script, in subprocesses."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+LEGPRESS = pathlib.Path(sys.executable).parent / "legpress"
+REP_KEYS = {
+    "start_s",
+    "end_s",
+    "peak_velocity_m_s",
+    "time_to_peak_s",
+    "mean_velocity_m_s",
+    "duration_s",
+    "displacement_m",
+}
+
+
+def run(*args: str | pathlib.Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [str(LEGPRESS), "analyze", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+
+
+@pytest.mark.parametrize(
+    "name,fmt",
+    [
+        ("phyphox-resaved-excel-walking.csv", "phyphox-csv"),
+        ("sensorlogger-android-TotalAcceleration-driving.csv", "sensorlogger-total"),
+        ("physicstoolbox-android-gestures.csv", "physicstoolbox-gforce"),
+    ],
+)
+def test_json_contract_on_real_exports(real_fixtures, name, fmt):
+    result = run(real_fixtures / name, "--json")
+    assert result.returncode == 0, result.stderr
+    payload = json.loads(result.stdout)
+    assert payload["format"] == fmt
+    assert payload["sample_rate_hz"] > 40
+    assert isinstance(payload["reps"], list)
+    for rep in payload["reps"]:
+        assert set(rep) >= REP_KEYS
+        assert rep["end_s"] > rep["start_s"]
+
+
+def test_rest_only_recording_exits_0_with_message(real_fixtures):
+    result = run(real_fixtures / "phyphox-android-with-g-still.zip", "--json")
+    assert result.returncode == 0, result.stderr
+    payload = json.loads(result.stdout)
+    assert payload["format"] == "phyphox-zip"
+    assert payload["reps"] == []
+    assert "rest" in payload["message"]
+
+
+def test_table_output(real_fixtures):
+    result = run(real_fixtures / "phyphox-ios-without-g-jumping.csv")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("phyphox-ios-without-g-jumping.csv: phyphox-csv")
+    assert "peak v [m/s]" in lines[1]
+    assert len(lines) > 3
+
+
+@pytest.mark.parametrize(
+    "content,needle",
+    [
+        (b"", "empty"),
+        (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\x00\x00", "binary"),
+        (b'"Time (s)","Acceleration x (m/s^2)","Acceleration y (m/s^2)"\n', "no data"),
+        (b"hello world\nthis is text\n", "columns"),
+    ],
+)
+def test_bad_files_exit_2_with_one_line(tmp_path, content, needle):
+    path = tmp_path / "upload.csv"
+    path.write_bytes(content)
+    result = run(path, "--json")
+    assert result.returncode == 2
+    assert result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("legpress: error:")
+    assert needle in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_metadata_file_and_forced_format(real_fixtures):
+    result = run(real_fixtures / "sensorlogger-android-Metadata-driving.csv")
+    assert result.returncode == 2 and "Metadata" in result.stderr
+    result = run(real_fixtures / "phyphox-resaved-excel-walking.csv", "--format", "bogus")
+    assert result.returncode == 2 and "unknown format" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_missing_file(tmp_path):
+    result = run(tmp_path / "nope.csv")
+    assert result.returncode == 2
+    assert "cannot read" in result.stderr and "Traceback" not in result.stderr
