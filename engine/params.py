@@ -358,3 +358,45 @@ def _thesis_run(mu_torso: float, mu_load: float, mu_star: float, **kw: float) ->
 #: γ = π/6 (the MIT machine). μ_w is a placeholder; vary it with
 #: ``dataclasses.replace``.
 THESIS_SINGLE_FIBRE = _thesis_run(5.0, 7.5, 15.0, G=0.17, tau1=0.24, tau2=0.04)
+
+
+def thesis_parameters(
+    fast_fraction: float,
+    *,
+    mu_load: float,
+    mu_star: float,
+    mu_torso: float,
+    moment_arm_ratio: float = 0.075,
+    limb_length_m: float = 0.48,
+    gamma_rad: float = math.pi / 6,
+    phi0_rad: float = math.pi / 2,
+    fibres: FibreProperties | None = None,
+    striation: Striation = "horizontal",
+) -> ModelParameters:
+    """Non-dimensional parameters of the thesis' two-fibre-type runs (section 3.3).
+
+    The thesis states figures 10, 11, 14 and 15 by mass ratios (μ_w, μ*, μ_T)
+    and r/L only; G and τ̄ follow from R through the fibre matrix with table
+    2's values and L = 0.48 m (table 1). Like the thesis' runs they start
+    from the fully bent knee, φ₀ = π/2; γ = π/6 (MIT machine) is our choice
+    where the thesis is silent.
+    """
+    from engine.fibres import kinetic_parameters  # fibres imports this module
+
+    G, tau1, tau2 = kinetic_parameters(
+        fast_fraction,
+        limb_length_m=limb_length_m,
+        moment_arm_ratio=moment_arm_ratio,
+        fibres=fibres or FibreProperties(),
+        striation=striation,
+    )
+    return ModelParameters(
+        mu_torso=mu_torso,
+        mu_load=mu_load,
+        mu_star=mu_star,
+        gamma_rad=gamma_rad,
+        G=float(G),
+        tau1=float(tau1),
+        tau2=float(tau2),
+        phi0_rad=phi0_rad,
+    )

@@ -395,8 +395,11 @@ class BatchTrajectory:
         Stack velocity [m/s] and displacement [m] of each lift at t_s; NaN
         after the lift's end (and for failed lifts). These are the integrator's
         own nodes (no interpolation), accurate to the scheme's error (see
-        :func:`simulate_batch`), so linear interpolation between nodes adds an
-        error of at most dt²/8 · max|dv/dt|, i.e. ≈ 1e-5 m/s at dt = 2 ms.
+        :func:`simulate_batch`): at the default dt_s = 2 ms within about 0.1 %
+        of the peak velocity, except on the steep flank just before lock-out,
+        where the error is a time shift of < 0.1 ms (velocity falls to 0 within
+        a few ms there). Linear interpolation between nodes adds at most
+        dt²/8 · max|d²v/dt²|, below 1e-3 m/s away from that flank.
     peak_velocity_m_s, time_to_peak_s, duration_s, mean_velocity_m_s, displacement_m : ndarray (N,)
         Lift metrics (NaN for failed lifts); the peak is refined between
         nodes by a parabola through the three nodes around the largest
