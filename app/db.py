@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import pathlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
@@ -23,6 +23,8 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.config import Settings
 
 IMMEDIATE = "legpress_immediate"
+#: ``Session.info`` key: ids of fit jobs to enqueue once the transaction commits.
+PENDING_FIT_JOBS = "legpress_fit_jobs_to_enqueue"
 
 
 def make_engine(url: str, *, busy_timeout_ms: int = 30_000, echo: bool = False) -> Engine:
@@ -62,17 +64,41 @@ def _install_sqlite_pragmas(engine: Engine, busy_timeout_ms: int) -> None:
 class Database:
     """The engine and the two kinds of unit of work (read, write) of one process."""
 
-    def __init__(self, url: str, *, busy_timeout_ms: int = 30_000) -> None:
+    def __init__(
+        self,
+        url: str,
+        *,
+        busy_timeout_ms: int = 30_000,
+        on_fit_jobs: Callable[[list[int]], None] | None = None,
+    ) -> None:
         self.url = url
+        #: Called with the fit job ids a transaction requested, after it commits.
+        self.on_fit_jobs = on_fit_jobs
         self.engine = make_engine(url, busy_timeout_ms=busy_timeout_ms)
         self.is_sqlite = self.engine.dialect.name == "sqlite"
         write_bind = self.engine.execution_options(**{IMMEDIATE: True})
         self._read = sessionmaker(bind=self.engine, expire_on_commit=False)
         self._write = sessionmaker(bind=write_bind, expire_on_commit=False)
+        event.listen(self._write, "after_commit", self._after_commit)
+        event.listen(self._write, "after_rollback", self._after_rollback)
+
+    def _after_commit(self, session: Session) -> None:
+        ids = session.info.pop(PENDING_FIT_JOBS, None)
+        if ids and self.on_fit_jobs is not None:
+            self.on_fit_jobs(sorted(set(ids)))
+
+    def _after_rollback(self, session: Session) -> None:
+        session.info.pop(PENDING_FIT_JOBS, None)
 
     @classmethod
-    def from_settings(cls, settings: Settings) -> Database:
-        return cls(settings.effective_database_url, busy_timeout_ms=settings.sqlite_busy_timeout_ms)
+    def from_settings(
+        cls, settings: Settings, on_fit_jobs: Callable[[list[int]], None] | None = None
+    ) -> Database:
+        return cls(
+            settings.effective_database_url,
+            busy_timeout_ms=settings.sqlite_busy_timeout_ms,
+            on_fit_jobs=on_fit_jobs,
+        )
 
     def session(self, *, write: bool) -> Session:
         """A new session; the caller commits or rolls back."""

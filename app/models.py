@@ -284,8 +284,8 @@ class TestSession(Base):
     body_mass_kg: Mapped[float | None] = mapped_column(Float)
     fitted_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
 
-    athlete: Mapped[Athlete] = relationship(lazy="joined", innerjoin=True)
-    machine: Mapped[Machine] = relationship(lazy="joined", innerjoin=True)
+    athlete: Mapped[Athlete] = relationship()
+    machine: Mapped[Machine] = relationship()
     recordings: Mapped[list[Recording]] = relationship(
         back_populates="session",
         cascade="all, delete-orphan",

@@ -1,0 +1,47 @@
+"""Leg-press machines."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Query
+
+from app import queries
+from app.auth import CurrentActor, DbSession
+from app.schemas import MachineCreate, MachineOut, MachineUpdate, Page
+from app.services import machines
+
+router = APIRouter(prefix="/machines", tags=["machines"])
+
+
+@router.get("", response_model=Page[MachineOut])
+def list_machines(
+    actor: CurrentActor,
+    db: DbSession,
+    limit: int = Query(50, ge=1, le=queries.MAX_PAGE),
+    offset: int = Query(0, ge=0),
+) -> Page[MachineOut]:
+    rows, total = queries.page(db, queries.machines(actor.team_id), limit=limit, offset=offset)
+    return Page[MachineOut](
+        items=[MachineOut.model_validate(r) for r in rows], total=total, limit=limit, offset=offset
+    )
+
+
+@router.post("", response_model=MachineOut, status_code=201)
+def create_machine(body: MachineCreate, actor: CurrentActor, db: DbSession) -> MachineOut:
+    return MachineOut.model_validate(machines.create_machine(db, actor.team_id, body))
+
+
+@router.get("/{machine_id}", response_model=MachineOut)
+def get_machine(machine_id: int, actor: CurrentActor, db: DbSession) -> MachineOut:
+    return MachineOut.model_validate(queries.machine(db, actor.team_id, machine_id))
+
+
+@router.patch("/{machine_id}", response_model=MachineOut)
+def update_machine(
+    machine_id: int, body: MachineUpdate, actor: CurrentActor, db: DbSession
+) -> MachineOut:
+    return MachineOut.model_validate(machines.update_machine(db, actor.team_id, machine_id, body))
+
+
+@router.delete("/{machine_id}", status_code=204)
+def delete_machine(machine_id: int, actor: CurrentActor, db: DbSession) -> None:
+    machines.delete_machine(db, actor.team_id, machine_id)

@@ -1,0 +1,70 @@
+"""Uploading recordings to a session, reading them, excluding reps."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, File, Form, Request, UploadFile
+
+from app import queries
+from app.auth import CurrentActor, DbSession
+from app.schemas import RecordingOut, RepOut, RepUpdate, UploadOut, load_in_kg
+from app.services import ingest
+
+router = APIRouter(tags=["recordings"])
+
+
+@router.post("/sessions/{session_id}/recordings", response_model=UploadOut, status_code=201)
+def upload_recording(
+    session_id: int,
+    request: Request,
+    actor: CurrentActor,
+    db: DbSession,
+    file: Annotated[UploadFile, File(description="the phone's CSV or zip export")],
+    load_kg: Annotated[float | None, Form(description="load lifted, kg")] = None,
+    load_lb: Annotated[float | None, Form(description="load lifted, lb (instead of kg)")] = None,
+    format: Annotated[str | None, Form(description="force a format (default: detect)")] = None,
+) -> UploadOut:
+    """Store the recording verbatim, return the reps found, and enqueue the session's fit."""
+    settings = request.app.state.settings
+    load = load_in_kg(load_kg, load_lb)
+    data = file.file.read(settings.max_upload_bytes + 1)
+    if len(data) > settings.max_upload_bytes:
+        raise ingest.too_large(settings)
+    done = ingest.ingest_recording(
+        db,
+        settings,
+        actor.team_id,
+        session_id,
+        data=data,
+        filename=file.filename,
+        load_kg=load,
+        format=format,
+    )
+    return UploadOut(recording=RecordingOut.model_validate(done.recording), fit_job_id=done.job.id)
+
+
+@router.get("/sessions/{session_id}/recordings", response_model=list[RecordingOut])
+def list_recordings(session_id: int, actor: CurrentActor, db: DbSession) -> list[RecordingOut]:
+    row = queries.session(db, actor.team_id, session_id)
+    return [RecordingOut.model_validate(r) for r in queries.recordings_of_session(db, row.id)]
+
+
+@router.get("/recordings/{recording_id}", response_model=RecordingOut)
+def get_recording(recording_id: int, actor: CurrentActor, db: DbSession) -> RecordingOut:
+    return RecordingOut.model_validate(queries.recording(db, actor.team_id, recording_id))
+
+
+@router.delete("/recordings/{recording_id}", status_code=204)
+def delete_recording(recording_id: int, actor: CurrentActor, db: DbSession) -> None:
+    """Delete a recording and its reps; the session is re-fitted on what remains."""
+    ingest.delete_recording(db, actor.team_id, recording_id)
+
+
+@router.patch("/reps/{rep_id}", response_model=RepOut)
+def update_rep(rep_id: int, body: RepUpdate, actor: CurrentActor, db: DbSession) -> RepOut:
+    """Exclude a rep from the fit (it stays stored) or include it again."""
+    rep = ingest.set_rep_excluded(
+        db, actor.team_id, rep_id, excluded=body.excluded, refit=body.refit
+    )
+    return RepOut.model_validate(rep)

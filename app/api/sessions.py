@@ -1,0 +1,98 @@
+"""Test sessions and their fits."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Query
+
+from app import queries
+from app.auth import CurrentActor, DbSession
+from app.schemas import (
+    FitJobOut,
+    FitOut,
+    FitResultOut,
+    Interval,
+    Page,
+    SessionCreate,
+    SessionOut,
+    SessionUpdate,
+)
+from app.services import fitting, sessions
+
+router = APIRouter(prefix="/sessions", tags=["sessions"])
+
+
+@router.get("", response_model=Page[SessionOut])
+def list_sessions(
+    actor: CurrentActor,
+    db: DbSession,
+    athlete_id: int | None = Query(None, description="only this athlete's sessions"),
+    limit: int = Query(50, ge=1, le=queries.MAX_PAGE),
+    offset: int = Query(0, ge=0),
+) -> Page[SessionOut]:
+    if athlete_id is not None:
+        queries.athlete(db, actor.team_id, athlete_id)
+    query = queries.sessions(actor.team_id, athlete_id)
+    rows, total = queries.page(db, query, limit=limit, offset=offset)
+    return Page[SessionOut](
+        items=[SessionOut.model_validate(r) for r in rows], total=total, limit=limit, offset=offset
+    )
+
+
+@router.post("", response_model=SessionOut, status_code=201)
+def create_session(body: SessionCreate, actor: CurrentActor, db: DbSession) -> SessionOut:
+    return SessionOut.model_validate(sessions.create_session(db, actor.team_id, body))
+
+
+@router.get("/{session_id}", response_model=SessionOut)
+def get_session(session_id: int, actor: CurrentActor, db: DbSession) -> SessionOut:
+    return SessionOut.model_validate(queries.session(db, actor.team_id, session_id))
+
+
+@router.patch("/{session_id}", response_model=SessionOut)
+def update_session(
+    session_id: int, body: SessionUpdate, actor: CurrentActor, db: DbSession
+) -> SessionOut:
+    """Change a session; a change of date, machine or knee angle re-fits it."""
+    return SessionOut.model_validate(sessions.update_session(db, actor.team_id, session_id, body))
+
+
+@router.delete("/{session_id}", status_code=204)
+def delete_session(session_id: int, actor: CurrentActor, db: DbSession) -> None:
+    sessions.delete_session(db, actor.team_id, session_id)
+
+
+def fit_out(state: fitting.FitState) -> FitOut:
+    result = state.result
+    return FitOut(
+        session_id=state.session.id,
+        status=state.job.status if state.job else None,  # type: ignore[arg-type]
+        job=FitJobOut.model_validate(state.job) if state.job else None,
+        result=(
+            FitResultOut(
+                job_id=result.job_id,
+                model_version=result.model_version,
+                r=Interval(value=result.r, low=result.r_low, high=result.r_high),
+                m_star_kg=Interval(
+                    value=result.m_star_kg, low=result.m_star_low_kg, high=result.m_star_high_kg
+                ),
+                e1rm_kg=result.e1rm_kg,
+                created_at=result.created_at,
+                inputs=result.inputs,
+                result=result.result,
+            )
+            if result
+            else None
+        ),
+    )
+
+
+@router.get("/{session_id}/fit", response_model=FitOut)
+def get_fit(session_id: int, actor: CurrentActor, db: DbSession) -> FitOut:
+    """The session's fit: its status, and the latest result once one is done."""
+    return fit_out(fitting.fit_state(db, actor.team_id, session_id))
+
+
+@router.post("/{session_id}/fit", response_model=FitJobOut, status_code=202)
+def refit(session_id: int, actor: CurrentActor, db: DbSession) -> FitJobOut:
+    """Fit the session again (e.g. after correcting the athlete's body mass)."""
+    return FitJobOut.model_validate(fitting.refit(db, actor.team_id, session_id))

@@ -1,0 +1,38 @@
+"""API tokens of the caller's team."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request
+
+from app import auth
+from app.auth import CurrentActor, DbSession
+from app.schemas import TokenCreated, TokenIn, TokenOut
+
+router = APIRouter(prefix="/tokens", tags=["tokens"])
+
+
+@router.get("", response_model=list[TokenOut])
+def list_tokens(actor: CurrentActor, db: DbSession) -> list[TokenOut]:
+    return [TokenOut.model_validate(t) for t in auth.list_api_tokens(db, actor.team_id)]
+
+
+@router.post("", response_model=TokenCreated, status_code=201)
+def create_token(
+    body: TokenIn, actor: CurrentActor, request: Request, db: DbSession
+) -> TokenCreated:
+    """Create a token; the response holds the token itself, this once."""
+    row, raw = auth.create_api_token(
+        db,
+        request.app.state.settings,
+        team_id=actor.team_id,
+        name=body.name,
+        coach_id=actor.coach_id,
+    )
+    return TokenCreated.model_validate(row, from_attributes=True).model_copy(update={"token": raw})
+
+
+@router.delete("/{token_id}", response_model=TokenOut)
+def revoke_token(token_id: int, actor: CurrentActor, db: DbSession) -> TokenOut:
+    return TokenOut.model_validate(
+        auth.revoke_api_token(db, team_id=actor.team_id, token_id=token_id)
+    )

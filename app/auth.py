@@ -1,0 +1,374 @@
+"""Coaches, passwords, browser sessions, CSRF, login rate limits and API tokens.
+
+- Passwords: argon2id through pwdlib.
+- Browser sessions: the cookie holds a random opaque id (256 bits); the
+  database holds only its keyed hash, so a copy of the database opens no
+  session. A new id at every login; logout deletes the row.
+- CSRF: every cookie-authenticated write must carry the session's CSRF token
+  (header ``X-CSRF-Token`` or form field ``csrf_token``), an HMAC of the session
+  id: a page of another site cannot know it.
+- API tokens: ``lp_`` + 256 random bits, shown once, stored as a keyed hash,
+  named, revocable, scoped to one team.
+
+The helpers here are shared by the API (``app.api``) and the pages (``app.web``).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import hmac
+import secrets
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Annotated
+
+from fastapi import Depends, Request, Response
+from limits import parse
+from limits.storage import Storage, storage_from_string
+from limits.strategies import MovingWindowRateLimiter
+from pwdlib import PasswordHash
+from pwdlib.hashers.argon2 import Argon2Hasher
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.models import ApiToken, Coach, LoginSession, Team, utcnow
+from app.services.errors import (
+    ConflictError,
+    ForbiddenError,
+    InvalidError,
+    NotAuthenticatedError,
+    NotFoundError,
+    TooManyRequestsError,
+)
+
+CSRF_HEADER = "X-CSRF-Token"
+CSRF_FORM_FIELD = "csrf_token"
+TOKEN_PREFIX = "lp_"
+SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+
+password_hasher = PasswordHash((Argon2Hasher(),))
+# Verified against when the e-mail is unknown, so a wrong e-mail costs as long as a wrong password.
+_DUMMY_HASH = password_hasher.hash(secrets.token_urlsafe(16))
+
+
+# --- passwords and secrets -------------------------------------------------------------------
+
+
+def hash_password(password: str) -> str:
+    return password_hasher.hash(password)
+
+
+def verify_password(password: str, password_hash: str) -> bool:
+    return password_hasher.verify(password, password_hash)
+
+
+def keyed_hash(settings: Settings, secret: str) -> str:
+    """HMAC-SHA256 of a high-entropy secret (session id, API token) under the secret key."""
+    return hmac.new(settings.secret_key.encode(), secret.encode(), hashlib.sha256).hexdigest()
+
+
+def check_new_password(password: str) -> None:
+    if len(password) < 10:
+        raise InvalidError("the password needs at least 10 characters", field="password")
+
+
+# --- teams and coaches -----------------------------------------------------------------------
+
+
+def get_or_create_team(db: Session, name: str) -> Team:
+    name = name.strip()
+    if not name:
+        raise InvalidError("the team name is empty", field="team")
+    team = db.scalar(select(Team).where(Team.name == name))
+    if team is None:
+        team = Team(name=name)
+        db.add(team)
+        db.flush()
+    return team
+
+
+def create_coach(
+    db: Session, *, team: Team, email: str, password: str, name: str = "", role: str | None = None
+) -> Coach:
+    """Create a coach account; the team's first coach is its owner."""
+    email = normalize_email(email)
+    check_new_password(password)
+    if db.scalar(select(Coach).where(Coach.email == email)) is not None:
+        raise ConflictError(f"a coach with the e-mail {email} exists already", field="email")
+    if role is None:
+        has_owner = db.scalar(select(Coach.id).where(Coach.team_id == team.id).limit(1))
+        role = "coach" if has_owner else "owner"
+    coach = Coach(
+        team_id=team.id, email=email, name=name, password_hash=hash_password(password), role=role
+    )
+    db.add(coach)
+    db.flush()
+    return coach
+
+
+def normalize_email(email: str) -> str:
+    email = email.strip().lower()
+    if "@" not in email or email.startswith("@") or email.endswith("@") or " " in email:
+        raise InvalidError(f"{email!r} is not an e-mail address", field="email")
+    return email
+
+
+# --- login rate limiting ---------------------------------------------------------------------
+
+
+class LoginRateLimiter:
+    """Moving-window limit on login attempts per (client address, e-mail) and per e-mail."""
+
+    def __init__(self, settings: Settings) -> None:
+        uri = settings.redis_url or "memory://"
+        self.storage: Storage = storage_from_string(uri)
+        self.limiter = MovingWindowRateLimiter(self.storage)
+        self.per_client = parse(settings.login_rate_limit)
+        # Across addresses an account takes five times the per-client limit.
+        self.per_account = parse(
+            f"{self.per_client.amount * 5}/{self.per_client.multiples} "
+            f"{self.per_client.GRANULARITY.name}"
+        )
+
+    def check(self, client: str, email: str) -> None:
+        """Count one attempt; raise :class:`TooManyRequestsError` when over a limit."""
+        for item, keys in ((self.per_client, (client, email)), (self.per_account, (email,))):
+            if not self.limiter.hit(item, "login", *keys):
+                reset = self.limiter.get_window_stats(item, "login", *keys).reset_time
+                wait = max(1, int(reset - dt.datetime.now().timestamp()) + 1)
+                raise TooManyRequestsError(
+                    f"too many login attempts; wait {wait} seconds and try again",
+                    retry_after_s=wait,
+                )
+
+
+# --- browser sessions ------------------------------------------------------------------------
+
+
+def login(
+    db: Session,
+    settings: Settings,
+    limiter: LoginRateLimiter,
+    *,
+    email: str,
+    password: str,
+    client: str,
+    previous_token: str | None = None,
+) -> tuple[Coach, str]:
+    """Check the password and open a new browser session; return the coach and the cookie value.
+
+    A session id the browser already had is ended, so every login gets a fresh id.
+    """
+    email = email.strip().lower()
+    limiter.check(client, email)
+    coach = db.scalar(select(Coach).where(Coach.email == email))
+    if coach is None:
+        verify_password(password, _DUMMY_HASH)
+        raise NotAuthenticatedError("wrong e-mail or password", field="email")
+    if not verify_password(password, coach.password_hash):
+        raise NotAuthenticatedError("wrong e-mail or password", field="email")
+    if not coach.is_active:
+        raise NotAuthenticatedError(
+            "this account is disabled; ask your team's owner", field="email"
+        )
+    if previous_token:
+        logout(db, settings, previous_token)
+    token = secrets.token_urlsafe(32)
+    db.add(
+        LoginSession(
+            token_hash=keyed_hash(settings, token),
+            coach_id=coach.id,
+            expires_at=utcnow() + dt.timedelta(seconds=settings.session_max_age_s),
+        )
+    )
+    db.flush()
+    return coach, token
+
+
+def _login_session(db: Session, settings: Settings, token: str) -> LoginSession | None:
+    return db.scalar(
+        select(LoginSession).where(LoginSession.token_hash == keyed_hash(settings, token))
+    )
+
+
+def logout(db: Session, settings: Settings, token: str) -> None:
+    """End the browser session whose cookie value is ``token`` (nothing if unknown)."""
+    row = _login_session(db, settings, token)
+    if row is not None:
+        db.delete(row)
+        db.flush()
+
+
+def coach_for_session_token(db: Session, settings: Settings, token: str) -> Coach | None:
+    """The active coach of a live browser session, or None."""
+    row = _login_session(db, settings, token)
+    if row is None or row.expires_at <= utcnow() or not row.coach.is_active:
+        return None
+    return row.coach
+
+
+def set_session_cookie(response: Response, settings: Settings, token: str) -> None:
+    response.set_cookie(
+        settings.session_cookie_name,
+        token,
+        max_age=settings.session_max_age_s,
+        httponly=True,
+        secure=settings.cookie_secure,
+        samesite="lax",
+        path="/",
+    )
+
+
+def clear_session_cookie(response: Response, settings: Settings) -> None:
+    response.delete_cookie(
+        settings.session_cookie_name,
+        httponly=True,
+        secure=settings.cookie_secure,
+        samesite="lax",
+        path="/",
+    )
+
+
+# --- CSRF ------------------------------------------------------------------------------------
+
+
+def csrf_token_for(settings: Settings, session_token: str) -> str:
+    """The CSRF token of a browser session (derived from its id; never stored)."""
+    return keyed_hash(settings, "csrf:" + session_token)
+
+
+def csrf_token(request: Request) -> str | None:
+    """The CSRF token for the request's session cookie (for forms and pages), or None."""
+    token = request.cookies.get(request.app.state.settings.session_cookie_name)
+    return csrf_token_for(request.app.state.settings, token) if token else None
+
+
+async def verify_csrf(request: Request) -> None:
+    """Raise :class:`ForbiddenError` unless the request carries its session's CSRF token."""
+    expected = csrf_token(request)
+    given = request.headers.get(CSRF_HEADER)
+    if given is None and request.headers.get("content-type", "").startswith(
+        ("application/x-www-form-urlencoded", "multipart/form-data")
+    ):
+        form = await request.form()
+        value = form.get(CSRF_FORM_FIELD)
+        given = value if isinstance(value, str) else None
+    if not expected or not given or not hmac.compare_digest(expected, given):
+        raise ForbiddenError(
+            "the form is out of date or was not sent by this site (CSRF check failed); "
+            "reload the page and try again"
+        )
+
+
+# --- API tokens ------------------------------------------------------------------------------
+
+
+def create_api_token(
+    db: Session, settings: Settings, *, team_id: int, name: str, coach_id: int | None = None
+) -> tuple[ApiToken, str]:
+    """Create a named token for a team; the raw token is returned here only, once."""
+    name = name.strip()
+    if not name:
+        raise InvalidError("give the token a name (e.g. the tool that uses it)", field="name")
+    raw = TOKEN_PREFIX + secrets.token_urlsafe(32)
+    row = ApiToken(
+        team_id=team_id,
+        name=name,
+        token_hash=keyed_hash(settings, raw),
+        prefix=raw[:10],
+        created_by_coach_id=coach_id,
+    )
+    db.add(row)
+    db.flush()
+    return row, raw
+
+
+def list_api_tokens(db: Session, team_id: int) -> list[ApiToken]:
+    query = select(ApiToken).where(ApiToken.team_id == team_id).order_by(ApiToken.id)
+    return list(db.scalars(query))
+
+
+def revoke_api_token(db: Session, *, team_id: int, token_id: int) -> ApiToken:
+    row = db.get(ApiToken, token_id)
+    if row is None or row.team_id != team_id:
+        raise NotFoundError(f"no API token {token_id} in your team")
+    if row.revoked_at is None:
+        row.revoked_at = utcnow()
+        db.flush()
+    return row
+
+
+def team_for_api_token(db: Session, settings: Settings, raw: str) -> ApiToken | None:
+    row = db.scalar(select(ApiToken).where(ApiToken.token_hash == keyed_hash(settings, raw)))
+    return row if row is not None and row.revoked_at is None else None
+
+
+# --- the caller of a request -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Actor:
+    """Who is calling: always one team; a coach (cookie) or an API token."""
+
+    team_id: int
+    coach_id: int | None = None
+    token_id: int | None = None
+    role: str | None = None
+
+    @property
+    def is_owner(self) -> bool:
+        return self.role == "owner" or self.token_id is not None
+
+
+def get_db(request: Request) -> Iterator[Session]:
+    """One transaction per request: reads for safe methods, an immediate write otherwise."""
+    write = request.method not in SAFE_METHODS
+    session = request.app.state.db.session(write=write)
+    try:
+        yield session
+        if write:
+            session.commit()
+        else:
+            session.rollback()
+    except BaseException:
+        session.rollback()
+        raise
+    finally:
+        session.close()
+
+
+DbSession = Annotated[Session, Depends(get_db, scope="function")]
+
+
+def current_coach(request: Request, db: DbSession) -> Coach | None:
+    """The coach of the request's session cookie, or None (for the pages)."""
+    token = request.cookies.get(request.app.state.settings.session_cookie_name)
+    return coach_for_session_token(db, request.app.state.settings, token) if token else None
+
+
+async def get_actor(request: Request, db: DbSession) -> Actor:
+    """The caller, from a bearer token or a session cookie (with CSRF on writes); else 401."""
+    settings: Settings = request.app.state.settings
+    authorization = request.headers.get("authorization", "")
+    if authorization:
+        scheme, _, credentials = authorization.partition(" ")
+        if scheme.lower() != "bearer" or not credentials.strip():
+            raise NotAuthenticatedError("use 'Authorization: Bearer <API token>'")
+        token = team_for_api_token(db, settings, credentials.strip())
+        if token is None:
+            raise NotAuthenticatedError("this API token is unknown or revoked; create a new one")
+        return Actor(team_id=token.team_id, token_id=token.id)
+    cookie = request.cookies.get(settings.session_cookie_name)
+    coach = coach_for_session_token(db, settings, cookie) if cookie else None
+    if coach is None:
+        raise NotAuthenticatedError(
+            "log in first, or send an API token as 'Authorization: Bearer ...'"
+        )
+    if request.method not in SAFE_METHODS:
+        await verify_csrf(request)
+    return Actor(team_id=coach.team_id, coach_id=coach.id, role=coach.role)
+
+
+CurrentActor = Annotated[Actor, Depends(get_actor)]

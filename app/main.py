@@ -1,0 +1,170 @@
+"""The web application: ``create_app()``.
+
+The REST API under ``/api/v1`` (``app.api``), the HTML pages (``app.web``,
+when present), ``static/`` at ``/static``; one error shape for the API; security
+headers and an upload cap on everything.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import pathlib
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exception_handlers import http_exception_handler, request_validation_exception_handler
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, Response
+from fastapi.staticfiles import StaticFiles
+from sqlalchemy import text
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from app.api import build_router
+from app.auth import LoginRateLimiter
+from app.config import Settings, get_settings
+from app.db import Database
+from app.middleware import BodySizeLimit, SecurityHeaders
+from app.services.errors import ServiceError
+from app.services.ingest import describe_size
+
+log = logging.getLogger(__name__)
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+STATIC_DIR = ROOT / "static"
+# Multipart framing around an upload (boundaries, the other form fields).
+FORM_OVERHEAD_BYTES = 64 * 1024
+
+
+def create_app(settings: Settings | None = None, *, database: Database | None = None) -> FastAPI:
+    """Build the app for ``settings`` (default: from the environment).
+
+    The schema must exist (``legpress migrate``; ``legpress serve`` migrates first).
+    """
+    settings = settings or get_settings()
+    if database is None:
+        database = Database.from_settings(settings)
+    if database.on_fit_jobs is None:
+        database.on_fit_jobs = _enqueuer(settings)
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        yield
+        database.dispose()
+
+    app = FastAPI(
+        title="legpress",
+        version="1",
+        summary="Fast-twitch fraction R and strength M* from leg-press recordings",
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    app.state.db = database
+    app.state.login_limiter = LoginRateLimiter(settings)
+
+    _install_error_handlers(app)
+    app.include_router(build_router())
+
+    @app.get("/healthz", include_in_schema=False)
+    def healthz() -> dict[str, str]:
+        with database.read() as db:
+            db.execute(text("SELECT 1"))
+        return {"status": "ok"}
+
+    if importlib.util.find_spec("app.web.routes") is not None:
+        from app.web.routes import router as web_router
+
+        app.include_router(web_router)
+    if STATIC_DIR.is_dir():
+        app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+
+    app.add_middleware(
+        BodySizeLimit,
+        max_bytes=settings.max_upload_bytes + FORM_OVERHEAD_BYTES,
+        limit_text=describe_size(settings.max_upload_bytes),
+    )
+    app.add_middleware(SecurityHeaders, hsts=settings.env == "production")
+    return app
+
+
+def _enqueuer(settings: Settings) -> Any:
+    def enqueue(job_ids: list[int]) -> None:
+        from app.worker import get_queue
+
+        get_queue(settings).enqueue_fits(job_ids)
+
+    return enqueue
+
+
+def _is_api(request: Request) -> bool:
+    return request.url.path.startswith("/api/")
+
+
+def error_response(
+    status: int,
+    code: str,
+    message: str,
+    *,
+    field: str | None = None,
+    fields: list[dict[str, str]] | None = None,
+    headers: dict[str, str] | None = None,
+) -> JSONResponse:
+    """The one error shape of the API."""
+    body: dict[str, Any] = {"code": code, "message": message, "field": field}
+    if fields is not None:
+        body["fields"] = fields
+    return JSONResponse({"error": body}, status_code=status, headers=headers)
+
+
+def _field_name(loc: tuple[Any, ...]) -> str:
+    parts = [str(p) for p in loc if p not in ("body", "query", "path", "header", "cookie")]
+    return ".".join(parts) or str(loc[-1] if loc else "input")
+
+
+def _install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(ServiceError)
+    async def service_error(request: Request, exc: ServiceError) -> Response:
+        headers = None
+        retry = getattr(exc, "retry_after_s", None)
+        if retry is not None:
+            headers = {"Retry-After": str(retry)}
+        if exc.status_code == 401:
+            headers = (headers or {}) | {"WWW-Authenticate": "Bearer"}
+        return error_response(
+            exc.status_code, exc.code, exc.message, field=exc.field, headers=headers
+        )
+
+    @app.exception_handler(RequestValidationError)
+    async def validation_error(request: Request, exc: RequestValidationError) -> Response:
+        if not _is_api(request):
+            return await request_validation_exception_handler(request, exc)
+        fields = [
+            {"field": _field_name(tuple(e.get("loc", ()))), "message": str(e.get("msg", ""))}
+            for e in exc.errors()
+        ]
+        message = "; ".join(f"{f['field']}: {f['message']}" for f in fields) or "invalid input"
+        first = fields[0]["field"] if fields else None
+        return error_response(422, "validation_error", message, field=first, fields=fields)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(request: Request, exc: StarletteHTTPException) -> Response:
+        if not _is_api(request):
+            return await http_exception_handler(request, exc)
+        messages = {404: "no such API route; see /docs", 405: "method not allowed on this route"}
+        detail = exc.detail if isinstance(exc.detail, str) else None
+        message = messages.get(exc.status_code) or detail or "request failed"
+        return error_response(
+            exc.status_code, f"http_{exc.status_code}", message, headers=exc.headers
+        )
+
+    @app.exception_handler(Exception)
+    async def unexpected(request: Request, exc: Exception) -> Response:
+        log.exception("unhandled error on %s %s", request.method, request.url.path)
+        return error_response(
+            500,
+            "internal_error",
+            "something went wrong on the server; nothing was saved. Try again, and if it "
+            "persists, tell your administrator (the server log has the details)",
+        )

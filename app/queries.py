@@ -1,0 +1,262 @@
+"""Every query of the service, in one place, each scoped to one team.
+
+A row of another team is answered exactly like a row that does not exist
+(:class:`NotFoundError`), so ids leak nothing across teams.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections.abc import Sequence
+from typing import Any, TypeVar
+
+from sqlalchemy import Select, func, select
+from sqlalchemy.orm import Session, undefer
+
+from app.models import (
+    Athlete,
+    Base,
+    FitJob,
+    FitResult,
+    Machine,
+    Recording,
+    Rep,
+    Team,
+    TestSession,
+    TrainingPlan,
+)
+from app.services.errors import NotFoundError
+
+M = TypeVar("M", bound=Base)
+
+MAX_PAGE = 500
+
+
+def _scoped_get(db: Session, model: type[M], team_id: int, row_id: int, label: str) -> M:
+    row = db.get(model, row_id)
+    if row is None or row.team_id != team_id:  # type: ignore[attr-defined]
+        raise NotFoundError(f"no {label} {row_id} in your team")
+    return row
+
+
+def team(db: Session, team_id: int) -> Team:
+    row = db.get(Team, team_id)
+    if row is None:
+        raise NotFoundError(f"no team {team_id}")
+    return row
+
+
+def athlete(db: Session, team_id: int, athlete_id: int) -> Athlete:
+    return _scoped_get(db, Athlete, team_id, athlete_id, "athlete")
+
+
+def machine(db: Session, team_id: int, machine_id: int) -> Machine:
+    return _scoped_get(db, Machine, team_id, machine_id, "machine")
+
+
+def plan(db: Session, team_id: int, plan_id: int) -> TrainingPlan:
+    return _scoped_get(db, TrainingPlan, team_id, plan_id, "training plan")
+
+
+def session(db: Session, team_id: int, session_id: int) -> TestSession:
+    return _scoped_get(db, TestSession, team_id, session_id, "test session")
+
+
+def recording(db: Session, team_id: int, recording_id: int) -> Recording:
+    row = db.scalar(
+        select(Recording)
+        .join(TestSession, TestSession.id == Recording.session_id)
+        .where(Recording.id == recording_id, TestSession.team_id == team_id)
+    )
+    if row is None:
+        raise NotFoundError(f"no recording {recording_id} in your team")
+    return row
+
+
+def rep(db: Session, team_id: int, rep_id: int) -> Rep:
+    row = db.scalar(
+        select(Rep)
+        .join(Recording, Recording.id == Rep.recording_id)
+        .join(TestSession, TestSession.id == Recording.session_id)
+        .where(Rep.id == rep_id, TestSession.team_id == team_id)
+    )
+    if row is None:
+        raise NotFoundError(f"no rep {rep_id} in your team")
+    return row
+
+
+def page(db: Session, query: Select[Any], *, limit: int, offset: int) -> tuple[list[Any], int]:
+    """One page of ``query`` and the total number of rows."""
+    total = db.scalar(select(func.count()).select_from(query.order_by(None).subquery())) or 0
+    rows = list(db.scalars(query.limit(min(limit, MAX_PAGE)).offset(offset)))
+    return rows, total
+
+
+def athletes(team_id: int) -> Select[tuple[Athlete]]:
+    return select(Athlete).where(Athlete.team_id == team_id).order_by(Athlete.name, Athlete.id)
+
+
+def machines(team_id: int) -> Select[tuple[Machine]]:
+    return select(Machine).where(Machine.team_id == team_id).order_by(Machine.name, Machine.id)
+
+
+def plans(team_id: int) -> Select[tuple[TrainingPlan]]:
+    return (
+        select(TrainingPlan)
+        .where(TrainingPlan.team_id == team_id)
+        .order_by(TrainingPlan.start_date.desc(), TrainingPlan.id)
+    )
+
+
+def sessions(team_id: int, athlete_id: int | None = None) -> Select[tuple[TestSession]]:
+    query = select(TestSession).where(TestSession.team_id == team_id)
+    if athlete_id is not None:
+        query = query.where(TestSession.athlete_id == athlete_id)
+    return query.order_by(TestSession.test_date.desc(), TestSession.id.desc())
+
+
+def recordings_of_session(db: Session, session_id: int) -> list[Recording]:
+    query = select(Recording).where(Recording.session_id == session_id).order_by(Recording.id)
+    return list(db.scalars(query))
+
+
+def recording_by_sha(db: Session, session_id: int, sha256: str) -> Recording | None:
+    return db.scalar(
+        select(Recording).where(Recording.session_id == session_id, Recording.sha256 == sha256)
+    )
+
+
+def reps_for_fit(db: Session, session_id: int) -> list[tuple[Rep, Recording]]:
+    """The reps a fit uses (not excluded) with their recordings, traces loaded."""
+    query = (
+        select(Rep, Recording)
+        .join(Recording, Recording.id == Rep.recording_id)
+        .where(Recording.session_id == session_id, Rep.excluded.is_(False))
+        .options(undefer(Rep.t_s), undefer(Rep.v_m_s))
+        .order_by(Recording.id, Rep.index)
+    )
+    return [(r, rec) for r, rec in db.execute(query)]
+
+
+def latest_job(db: Session, session_id: int) -> FitJob | None:
+    return db.scalar(
+        select(FitJob).where(FitJob.session_id == session_id).order_by(FitJob.id.desc()).limit(1)
+    )
+
+
+def result_of_job(db: Session, job_id: int) -> FitResult | None:
+    return db.scalar(select(FitResult).where(FitResult.job_id == job_id))
+
+
+def latest_result(db: Session, session_id: int) -> FitResult | None:
+    return db.scalar(
+        select(FitResult)
+        .where(FitResult.session_id == session_id)
+        .order_by(FitResult.job_id.desc())
+        .limit(1)
+    )
+
+
+def anthropometrics_on(athlete_row: Athlete, day: dt.date) -> Any:
+    """The athlete's latest measures on or before ``day`` (else the earliest ones)."""
+    rows = athlete_row.anthropometrics
+    if not rows:
+        return None
+    before = [a for a in rows if a.measured_on <= day]
+    return before[-1] if before else rows[0]
+
+
+def progress_sessions(db: Session, team_id: int, athlete_id: int) -> list[TestSession]:
+    """An athlete's sessions, oldest first (summary columns only: no joins)."""
+    query = (
+        select(TestSession)
+        .where(TestSession.team_id == team_id, TestSession.athlete_id == athlete_id)
+        .order_by(TestSession.test_date, TestSession.id)
+    )
+    return list(db.scalars(query))
+
+
+def velocity_by_load(
+    db: Session, session_ids: Sequence[int]
+) -> list[tuple[int, float, float, int]]:
+    """(session id, load, mean of the reps' mean concentric velocity, reps) over included reps."""
+    if not session_ids:
+        return []
+    query = (
+        select(
+            Recording.session_id,
+            Recording.load_kg,
+            func.avg(Rep.mean_velocity_m_s),
+            func.count(Rep.id),
+        )
+        .join(Rep, Rep.recording_id == Recording.id)
+        .where(Recording.session_id.in_(session_ids), Rep.excluded.is_(False))
+        .group_by(Recording.session_id, Recording.load_kg)
+        .order_by(Recording.session_id, Recording.load_kg)
+    )
+    return [(s, float(load), float(v), int(n)) for s, load, v, n in db.execute(query)]
+
+
+def overview_rows(db: Session, team_id: int) -> list[tuple[Athlete, list[TestSession], int]]:
+    """Each athlete with their two latest fitted sessions (latest first) and their test count."""
+    ranked = (
+        select(
+            TestSession.id,
+            func.row_number()
+            .over(
+                partition_by=TestSession.athlete_id,
+                order_by=(TestSession.test_date.desc(), TestSession.id.desc()),
+            )
+            .label("rank"),
+        )
+        .where(TestSession.team_id == team_id, TestSession.fit_status == "done")
+        .subquery()
+    )
+    latest = list(
+        db.scalars(
+            select(TestSession)
+            .join(ranked, ranked.c.id == TestSession.id)
+            .where(ranked.c.rank <= 2)
+            .order_by(TestSession.athlete_id, ranked.c.rank)
+        )
+    )
+    counts = dict(
+        db.execute(
+            select(TestSession.athlete_id, func.count(TestSession.id))
+            .where(TestSession.team_id == team_id)
+            .group_by(TestSession.athlete_id)
+        ).all()
+    )
+    by_athlete: dict[int, list[TestSession]] = {}
+    for row in latest:
+        by_athlete.setdefault(row.athlete_id, []).append(row)
+    people = db.scalars(
+        select(Athlete).where(Athlete.team_id == team_id).order_by(Athlete.name, Athlete.id)
+    )
+    return [(a, by_athlete.get(a.id, []), counts.get(a.id, 0)) for a in people]
+
+
+def export_reps(db: Session, team_id: int, athlete_id: int | None = None) -> Any:
+    query = (
+        select(Athlete.name, TestSession, Recording, Rep)
+        .join(TestSession, TestSession.athlete_id == Athlete.id)
+        .join(Recording, Recording.session_id == TestSession.id)
+        .join(Rep, Rep.recording_id == Recording.id)
+        .where(TestSession.team_id == team_id)
+        .order_by(Athlete.name, TestSession.test_date, Recording.id, Rep.index)
+    )
+    if athlete_id is not None:
+        query = query.where(TestSession.athlete_id == athlete_id)
+    return db.execute(query)
+
+
+def export_fits(db: Session, team_id: int, athlete_id: int | None = None) -> Any:
+    query = (
+        select(Athlete.name, TestSession)
+        .join(TestSession, TestSession.athlete_id == Athlete.id)
+        .where(TestSession.team_id == team_id, TestSession.fit_status == "done")
+        .order_by(Athlete.name, TestSession.test_date)
+    )
+    if athlete_id is not None:
+        query = query.where(TestSession.athlete_id == athlete_id)
+    return db.execute(query)

@@ -1,0 +1,384 @@
+"""Request and response bodies of the REST API (``/api/v1``).
+
+Units are in the field names (``_kg``, ``_m``, ``_deg``, ``_m_s``); the API
+stores and answers kg, and accepts a load in lb where a load is entered.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any, Generic, Literal, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Sex = Literal["female", "male", "other"]
+JobStatus = Literal["queued", "running", "done", "failed"]
+LB_TO_KG = 0.45359237
+T = TypeVar("T")
+
+
+class Out(BaseModel):
+    model_config = ConfigDict(from_attributes=True)
+
+
+class ErrorBody(BaseModel):
+    code: str = Field(description="machine-readable kind of error, e.g. not_found, invalid")
+    message: str = Field(description="what went wrong and what to do, for a person")
+    field: str | None = Field(default=None, description="the input at fault, if one")
+    fields: list[dict[str, str]] | None = Field(
+        default=None, description="every invalid input with its message (validation errors)"
+    )
+
+
+class ErrorResponse(BaseModel):
+    """The one error shape of the API."""
+
+    error: ErrorBody
+
+
+class Page(BaseModel, Generic[T]):
+    items: list[T]
+    total: int
+    limit: int
+    offset: int
+
+
+# --- auth ------------------------------------------------------------------------------------
+
+
+class LoginIn(BaseModel):
+    email: str = Field(min_length=3, max_length=254)
+    password: str = Field(min_length=1, max_length=1024)
+
+
+class CoachOut(Out):
+    id: int
+    email: str
+    name: str
+    role: str
+    team_id: int
+
+
+class LoginOut(BaseModel):
+    coach: CoachOut
+    csrf_token: str = Field(description="send as X-CSRF-Token on every cookie-authenticated write")
+
+
+class MeOut(BaseModel):
+    team_id: int
+    team_name: str
+    coach: CoachOut | None
+    via: Literal["session", "token"]
+
+
+class TokenIn(BaseModel):
+    name: str = Field(min_length=1, max_length=120)
+
+
+class TokenOut(Out):
+    id: int
+    name: str
+    prefix: str
+    created_at: dt.datetime
+    revoked_at: dt.datetime | None
+
+
+class TokenCreated(TokenOut):
+    token: str = Field(description="the token itself: shown this once, store it now")
+
+
+# --- athletes --------------------------------------------------------------------------------
+
+
+class AnthropometricsIn(BaseModel):
+    measured_on: dt.date = Field(default_factory=dt.date.today)
+    body_mass_kg: float = Field(gt=20, lt=400)
+    limb_length_m: float = Field(default=0.48, gt=0.2, lt=0.8)
+    moment_arm_ratio: float = Field(default=0.075, gt=0.01, lt=0.3)
+
+
+class AnthropometricsOut(Out):
+    id: int
+    measured_on: dt.date
+    body_mass_kg: float
+    limb_length_m: float
+    moment_arm_ratio: float
+
+
+class AthleteCreate(BaseModel):
+    name: str = Field(min_length=1, max_length=200)
+    sex: Sex | None = None
+    birth_year: int | None = Field(default=None, ge=1900, le=2100)
+    notes: str = Field(default="", max_length=10_000)
+    plan_id: int | None = None
+    anthropometrics: AnthropometricsIn
+
+
+class AthleteUpdate(BaseModel):
+    name: str | None = Field(default=None, min_length=1, max_length=200)
+    sex: Sex | None = None
+    birth_year: int | None = Field(default=None, ge=1900, le=2100)
+    notes: str | None = Field(default=None, max_length=10_000)
+    plan_id: int | None = None
+
+
+class AthleteOut(Out):
+    id: int
+    name: str
+    sex: Sex | None
+    birth_year: int | None
+    notes: str
+    plan_id: int | None
+    created_at: dt.datetime
+    anthropometrics: list[AnthropometricsOut]
+
+
+# --- machines --------------------------------------------------------------------------------
+
+
+class MachineCreate(BaseModel):
+    name: str = Field(min_length=1, max_length=200)
+    ramp_angle_deg: float = Field(default=30.0, ge=0, le=90)
+    chair_mass_kg: float = Field(default=0.0, ge=0, le=1000)
+    notes: str = Field(default="", max_length=10_000)
+
+
+class MachineUpdate(BaseModel):
+    name: str | None = Field(default=None, min_length=1, max_length=200)
+    ramp_angle_deg: float | None = Field(default=None, ge=0, le=90)
+    chair_mass_kg: float | None = Field(default=None, ge=0, le=1000)
+    notes: str | None = Field(default=None, max_length=10_000)
+
+
+class MachineOut(Out):
+    id: int
+    name: str
+    ramp_angle_deg: float
+    chair_mass_kg: float
+    notes: str
+
+
+# --- plans -----------------------------------------------------------------------------------
+
+
+class _DateRange(BaseModel):
+    start_date: dt.date
+    end_date: dt.date
+
+    @model_validator(mode="after")
+    def _ordered(self) -> _DateRange:
+        if self.end_date < self.start_date:
+            raise ValueError("end_date is before start_date")
+        return self
+
+
+class PhaseIn(_DateRange):
+    name: str = Field(min_length=1, max_length=200)
+    goal: str = Field(default="", max_length=10_000)
+
+
+class PhaseOut(Out):
+    id: int
+    name: str
+    start_date: dt.date
+    end_date: dt.date
+    goal: str
+
+
+class PlanCreate(_DateRange):
+    name: str = Field(min_length=1, max_length=200)
+    goal: str = Field(default="", max_length=10_000)
+    notes: str = Field(default="", max_length=10_000)
+    phases: list[PhaseIn] = Field(default_factory=list, max_length=100)
+
+
+class PlanUpdate(BaseModel):
+    name: str | None = Field(default=None, min_length=1, max_length=200)
+    start_date: dt.date | None = None
+    end_date: dt.date | None = None
+    goal: str | None = Field(default=None, max_length=10_000)
+    notes: str | None = Field(default=None, max_length=10_000)
+    phases: list[PhaseIn] | None = Field(
+        default=None, max_length=100, description="replaces every phase when given"
+    )
+
+
+class PlanOut(Out):
+    id: int
+    name: str
+    start_date: dt.date
+    end_date: dt.date
+    goal: str
+    notes: str
+    phases: list[PhaseOut]
+
+
+# --- sessions, recordings, reps --------------------------------------------------------------
+
+
+class SessionCreate(BaseModel):
+    athlete_id: int
+    machine_id: int
+    test_date: dt.date = Field(default_factory=dt.date.today)
+    start_knee_angle_deg: float = Field(default=70.0, ge=20, le=180)
+    notes: str = Field(default="", max_length=10_000)
+
+
+class SessionUpdate(BaseModel):
+    machine_id: int | None = None
+    test_date: dt.date | None = None
+    start_knee_angle_deg: float | None = Field(default=None, ge=20, le=180)
+    notes: str | None = Field(default=None, max_length=10_000)
+
+
+class SessionOut(Out):
+    id: int
+    athlete_id: int
+    machine_id: int
+    test_date: dt.date
+    start_knee_angle_deg: float
+    notes: str
+    rep_count: int
+    fit_status: JobStatus | None
+    fit_r: float | None
+    fit_m_star_kg: float | None
+    e1rm_kg: float | None
+
+
+class RepOut(Out):
+    id: int
+    index: int
+    start_s: float
+    end_s: float
+    peak_velocity_m_s: float
+    time_to_peak_s: float
+    mean_velocity_m_s: float
+    mean_propulsive_velocity_m_s: float
+    duration_s: float
+    displacement_m: float
+    excluded: bool
+
+
+class RepUpdate(BaseModel):
+    excluded: bool
+    refit: bool = Field(default=True, description="re-fit the session after the change")
+
+
+class RecordingOut(Out):
+    id: int
+    session_id: int
+    original_filename: str
+    sha256: str
+    size_bytes: int
+    format: str
+    sample_rate_hz: float | None
+    load_kg: float
+    message: str
+    created_at: dt.datetime
+    reps: list[RepOut]
+
+
+class UploadOut(BaseModel):
+    recording: RecordingOut
+    fit_job_id: int = Field(description="the fit enqueued for the session")
+
+
+# --- fits ------------------------------------------------------------------------------------
+
+
+class FitJobOut(Out):
+    id: int
+    status: JobStatus
+    attempts: int
+    enqueued_at: dt.datetime
+    started_at: dt.datetime | None
+    finished_at: dt.datetime | None
+    error: str | None
+
+
+class Interval(BaseModel):
+    value: float | None
+    low: float | None
+    high: float | None
+
+
+class FitResultOut(BaseModel):
+    job_id: int
+    model_version: str
+    r: Interval
+    m_star_kg: Interval
+    e1rm_kg: float | None
+    created_at: dt.datetime
+    inputs: dict[str, Any]
+    result: dict[str, Any] = Field(description="everything the engine's fit returned")
+
+
+class FitOut(BaseModel):
+    session_id: int
+    status: JobStatus | None = Field(description="None when the session has no fit yet")
+    job: FitJobOut | None
+    result: FitResultOut | None
+
+
+# --- progress and overview -------------------------------------------------------------------
+
+
+class LoadVelocity(BaseModel):
+    load_kg: float
+    mean_velocity_m_s: float
+    reps: int
+
+
+class ProgressPoint(BaseModel):
+    session_id: int
+    test_date: dt.date
+    fit_status: JobStatus | None
+    r: Interval
+    m_star_kg: Interval
+    e1rm_kg: float | None
+    body_mass_kg: float | None
+    mean_velocity_by_load: list[LoadVelocity]
+
+
+class ProgressOut(BaseModel):
+    athlete_id: int
+    name: str
+    plan: PlanOut | None
+    points: list[ProgressPoint]
+
+
+class OverviewAthlete(BaseModel):
+    athlete_id: int
+    name: str
+    tests: int
+    last_test_date: dt.date | None
+    body_mass_kg: float | None
+    r: Interval
+    m_star_kg: Interval
+    m_star_per_kg: float | None
+    e1rm_kg: float | None
+    previous_test_date: dt.date | None
+    r_change: float | None
+    m_star_change_kg: float | None
+    mean_peak_velocity_m_s: float | None
+    mean_time_to_peak_s: float | None
+
+
+class OverviewOut(BaseModel):
+    team_id: int
+    team_name: str
+    athletes: list[OverviewAthlete]
+
+
+def load_in_kg(load_kg: float | None, load_lb: float | None) -> float:
+    """The load in kg from exactly one of ``load_kg`` and ``load_lb``."""
+    from app.services.errors import InvalidError
+
+    if (load_kg is None) == (load_lb is None):
+        raise InvalidError("give the load as exactly one of load_kg or load_lb", field="load_kg")
+    value = load_kg if load_kg is not None else load_lb * LB_TO_KG  # type: ignore[operator]
+    if not 0 < value < 2000:
+        raise InvalidError(
+            f"the load must lie between 0 and 2000 kg, got {value:g} kg", field="load_kg"
+        )
+    return value

@@ -1,0 +1,87 @@
+"""Athletes and their dated anthropometrics."""
+
+from __future__ import annotations
+
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app import queries
+from app.models import Anthropometrics, Athlete
+from app.schemas import AnthropometricsIn, AthleteCreate, AthleteUpdate
+from app.services.errors import ConflictError, NotFoundError
+
+
+def create_athlete(db: Session, team_id: int, data: AthleteCreate) -> Athlete:
+    if data.plan_id is not None:
+        queries.plan(db, team_id, data.plan_id)
+    athlete = Athlete(
+        team_id=team_id,
+        name=data.name.strip(),
+        sex=data.sex,
+        birth_year=data.birth_year,
+        notes=data.notes,
+        plan_id=data.plan_id,
+    )
+    athlete.anthropometrics.append(Anthropometrics(**data.anthropometrics.model_dump()))
+    db.add(athlete)
+    db.flush()
+    return athlete
+
+
+def update_athlete(db: Session, team_id: int, athlete_id: int, data: AthleteUpdate) -> Athlete:
+    athlete = queries.athlete(db, team_id, athlete_id)
+    changes = data.model_dump(exclude_unset=True)
+    if changes.get("plan_id") is not None:
+        queries.plan(db, team_id, changes["plan_id"])
+    if "name" in changes and changes["name"] is None:
+        del changes["name"]
+    if "notes" in changes and changes["notes"] is None:
+        changes["notes"] = ""
+    for name, value in changes.items():
+        setattr(athlete, name, value.strip() if name == "name" else value)
+    db.flush()
+    return athlete
+
+
+def delete_athlete(db: Session, team_id: int, athlete_id: int) -> None:
+    """Delete an athlete and all their data (sessions, recordings, fits, measures)."""
+    athlete = queries.athlete(db, team_id, athlete_id)
+    db.delete(athlete)
+    db.flush()
+
+
+def add_anthropometrics(
+    db: Session, team_id: int, athlete_id: int, data: AnthropometricsIn
+) -> Anthropometrics:
+    """Record body measures on a date (replacing the ones of that date, if any)."""
+    athlete = queries.athlete(db, team_id, athlete_id)
+    for row in athlete.anthropometrics:
+        if row.measured_on == data.measured_on:
+            for name, value in data.model_dump().items():
+                setattr(row, name, value)
+            db.flush()
+            return row
+    row = Anthropometrics(**data.model_dump())
+    athlete.anthropometrics.append(row)
+    try:
+        db.flush()
+    except IntegrityError:
+        raise ConflictError(
+            f"measures for {data.measured_on} were just recorded; reload and try again",
+            field="measured_on",
+        ) from None
+    return row
+
+
+def delete_anthropometrics(db: Session, team_id: int, athlete_id: int, measure_id: int) -> None:
+    athlete = queries.athlete(db, team_id, athlete_id)
+    row = next((a for a in athlete.anthropometrics if a.id == measure_id), None)
+    if row is None:
+        raise NotFoundError(f"no measures {measure_id} for athlete {athlete_id}")
+    if len(athlete.anthropometrics) == 1:
+        raise ConflictError(
+            "an athlete keeps at least one set of measures (body mass is needed to fit); "
+            "add the correct one before deleting this one"
+        )
+    athlete.anthropometrics.remove(row)
+    db.flush()

@@ -1,0 +1,108 @@
+"""CSV exports of reps and fits (a team's, or one athlete's)."""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Iterator
+
+from sqlalchemy.orm import Session
+
+from app import queries
+
+REP_COLUMNS = (
+    "athlete",
+    "test_date",
+    "session_id",
+    "recording_id",
+    "file",
+    "load_kg",
+    "rep",
+    "excluded",
+    "peak_velocity_m_s",
+    "time_to_peak_s",
+    "mean_velocity_m_s",
+    "mean_propulsive_velocity_m_s",
+    "duration_s",
+    "displacement_m",
+)
+FIT_COLUMNS = (
+    "athlete",
+    "test_date",
+    "session_id",
+    "body_mass_kg",
+    "r",
+    "r_low",
+    "r_high",
+    "m_star_kg",
+    "m_star_low_kg",
+    "m_star_high_kg",
+    "e1rm_kg",
+    "reps",
+    "fitted_at",
+)
+
+
+def _csv(rows: Iterator[tuple[object, ...]], header: tuple[str, ...]) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow(["" if v is None else _neutralize(v) for v in row])
+    return out.getvalue()
+
+
+def _neutralize(value: object) -> object:
+    """Keep spreadsheet formulas out of text cells (CSV injection)."""
+    if isinstance(value, str) and value[:1] in ("=", "+", "-", "@", "\t", "\r"):
+        return "'" + value
+    return value
+
+
+def reps_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
+    if athlete_id is not None:
+        queries.athlete(db, team_id, athlete_id)
+    rows = (
+        (
+            name,
+            s.test_date.isoformat(),
+            s.id,
+            rec.id,
+            rec.original_filename,
+            rec.load_kg,
+            rep.index + 1,
+            int(rep.excluded),
+            rep.peak_velocity_m_s,
+            rep.time_to_peak_s,
+            rep.mean_velocity_m_s,
+            rep.mean_propulsive_velocity_m_s,
+            rep.duration_s,
+            rep.displacement_m,
+        )
+        for name, s, rec, rep in queries.export_reps(db, team_id, athlete_id)
+    )
+    return _csv(rows, REP_COLUMNS)
+
+
+def fits_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
+    if athlete_id is not None:
+        queries.athlete(db, team_id, athlete_id)
+    rows = (
+        (
+            name,
+            s.test_date.isoformat(),
+            s.id,
+            s.body_mass_kg,
+            s.fit_r,
+            s.fit_r_low,
+            s.fit_r_high,
+            s.fit_m_star_kg,
+            s.fit_m_star_low_kg,
+            s.fit_m_star_high_kg,
+            s.e1rm_kg,
+            s.rep_count,
+            s.fitted_at.isoformat() if s.fitted_at else None,
+        )
+        for name, s in queries.export_fits(db, team_id, athlete_id)
+    )
+    return _csv(rows, FIT_COLUMNS)

@@ -1,0 +1,260 @@
+"""Ingesting a recording: check the upload, keep it verbatim, store the reps, ask for a fit.
+
+The bytes are checked before anything reads them: size, zip archives' entry
+count, uncompressed size and member names (before any extraction), and the
+content itself (text or zip, whatever the file name says). The client's
+file name is kept only as a label, never used as a path.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import unicodedata
+import zipfile
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app import queries
+from app.config import Settings
+from app.models import FitJob, Recording, Rep, TestSession
+from app.services import fitting
+from app.services.errors import ConflictError, InvalidError, PayloadTooLargeError
+from engine.errors import RecordingError
+
+ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+MAX_ZIP_RATIO = 200  # an honest CSV compresses ~5-20x; a zip bomb far more
+
+
+def describe_size(n_bytes: float) -> str:
+    """A size in words: '10 MB', '512 kB', '300 bytes'."""
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n_bytes >= scale:
+            return f"{n_bytes / scale:.3g} {unit}"
+    return f"{int(n_bytes)} bytes"
+
+
+def too_large(settings: Settings, size: int | None = None) -> PayloadTooLargeError:
+    limit = describe_size(settings.max_upload_bytes)
+    what = f"the file is {describe_size(size)}; " if size else "the file is too large; "
+    return PayloadTooLargeError(
+        what + f"the limit is {limit}. Trim the recording to the set, or export it as a zip",
+        field="file",
+    )
+
+
+def safe_filename(name: str | None) -> str:
+    """A display label from the client's file name: its last part, printable, at most 255 chars."""
+    if not name:
+        return "recording"
+    base = name.replace("\\", "/").rsplit("/", 1)[-1]
+    cleaned = "".join(ch for ch in base if unicodedata.category(ch)[0] != "C").strip()
+    return (cleaned or "recording")[:255]
+
+
+def check_content(settings: Settings, data: bytes) -> None:
+    """Reject what cannot be a phone export before the engine reads it."""
+    if not data:
+        raise InvalidError("the file is empty: export the recording again", field="file")
+    if len(data) > settings.max_upload_bytes:
+        raise too_large(settings, len(data))
+    if data.startswith(ZIP_MAGIC):
+        check_zip(settings, data)
+        return
+    head = data[:65536]
+    if b"\x00" in head and not head.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise InvalidError(
+            "the file is not a CSV text file or a zip archive (it holds binary data): "
+            "upload the CSV or zip the sensor app exported",
+            field="file",
+        )
+
+
+def check_zip(settings: Settings, data: bytes) -> None:
+    """Check a zip's directory (entries, sizes, names) without extracting anything."""
+    try:
+        infos = zipfile.ZipFile(io.BytesIO(data)).infolist()
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+        raise InvalidError("the zip archive is damaged: export it again", field="file") from None
+    if len(infos) > settings.max_zip_entries:
+        raise InvalidError(
+            f"the zip archive holds {len(infos)} files; at most {settings.max_zip_entries} are "
+            "accepted: upload the sensor app's own export",
+            field="file",
+        )
+    total = sum(info.file_size for info in infos)
+    if total > settings.max_zip_uncompressed_bytes:
+        raise PayloadTooLargeError(
+            f"the zip archive unpacks to {describe_size(total)}; the limit is "
+            f"{describe_size(settings.max_zip_uncompressed_bytes)}",
+            field="file",
+        )
+    for info in infos:
+        name = info.filename.replace("\\", "/")
+        if name.startswith("/") or ".." in name.split("/") or ":" in name.split("/")[0]:
+            raise InvalidError(
+                f"the zip archive holds an unsafe path ({info.filename!r}): it was not made by a "
+                "sensor app; export the recording again",
+                field="file",
+            )
+        if info.compress_size and info.file_size / info.compress_size > MAX_ZIP_RATIO:
+            raise InvalidError(
+                f"the zip member {info.filename!r} unpacks {info.file_size // info.compress_size}"
+                " times larger than it is: refused as a possible zip bomb",
+                field="file",
+            )
+
+
+@dataclass(frozen=True)
+class Ingested:
+    recording: Recording
+    job: FitJob
+
+
+def ingest_recording(
+    db: Session,
+    settings: Settings,
+    team_id: int,
+    session_id: int,
+    *,
+    data: bytes,
+    filename: str | None,
+    load_kg: float,
+    format: str | None = None,
+) -> Ingested:
+    """Analyse an upload, store it with its reps, and request the session's fit.
+
+    Raises
+    ------
+    NotFoundError
+        The session is not in the caller's team.
+    PayloadTooLargeError, InvalidError
+        The file is too large, not a recording, or holds no usable lift (the
+        engine's message says why).
+    ConflictError
+        The same file is in this session already.
+    """
+    from engine.signal import analyze_bytes
+
+    session_row = queries.session(db, team_id, session_id)
+    check_content(settings, data)
+    label = safe_filename(filename)
+    sha = hashlib.sha256(data).hexdigest()
+    existing = queries.recording_by_sha(db, session_row.id, sha)
+    if existing is not None:
+        raise ConflictError(
+            f"this file is already in the session (recording {existing.id}, "
+            f"{existing.original_filename!r})",
+            field="file",
+        )
+    try:
+        analysis = analyze_bytes(data, filename=label, format=format or None)
+    except RecordingError as exc:
+        raise InvalidError(str(exc), field="file") from None
+    recording = Recording(
+        session_id=session_row.id,
+        original_filename=label,
+        sha256=sha,
+        content=data,
+        size_bytes=len(data),
+        format=analysis.format,
+        sample_rate_hz=float(analysis.sample_rate_hz),
+        load_kg=float(load_kg),
+        message=analysis.message or "",
+    )
+    recording.reps = [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]
+    db.add(recording)
+    db.flush()
+    refresh_summaries(db, session_row)
+    job = fitting.request_fit(db, session_row)
+    return Ingested(recording=recording, job=job)
+
+
+def _rep_row(index: int, rep: Any, *, excluded: bool = False) -> Rep:
+    """A ``reps`` row from an engine ``Rep``."""
+    return Rep(
+        index=index,
+        start_s=float(rep.start_s),
+        end_s=float(rep.end_s),
+        peak_velocity_m_s=float(rep.peak_velocity_m_s),
+        time_to_peak_s=float(rep.time_to_peak_s),
+        mean_velocity_m_s=float(rep.mean_velocity_m_s),
+        mean_propulsive_velocity_m_s=float(rep.mean_propulsive_velocity_m_s),
+        duration_s=float(rep.duration_s),
+        displacement_m=float(rep.displacement_m),
+        t_s=rep.t_s,
+        v_m_s=rep.v_m_s,
+        excluded=excluded,
+    )
+
+
+def refresh_summaries(db: Session, session_row: TestSession) -> None:
+    """Recompute the session's and its recordings' rep summaries (included reps only)."""
+    peaks: list[float] = []
+    times: list[float] = []
+    for rec in queries.recordings_of_session(db, session_row.id):
+        included = [r for r in rec.reps if not r.excluded]
+        rec.mean_velocity_m_s = (
+            sum(r.mean_velocity_m_s for r in included) / len(included) if included else None
+        )
+        peaks += [r.peak_velocity_m_s for r in included]
+        times += [r.time_to_peak_s for r in included]
+    session_row.rep_count = len(peaks)
+    session_row.mean_peak_velocity_m_s = sum(peaks) / len(peaks) if peaks else None
+    session_row.mean_time_to_peak_s = sum(times) / len(times) if times else None
+    db.flush()
+
+
+def set_rep_excluded(
+    db: Session, team_id: int, rep_id: int, *, excluded: bool, refit: bool = True
+) -> Rep:
+    """Exclude a rep from the fit (it stays stored) or include it again; re-fit if asked."""
+    rep = queries.rep(db, team_id, rep_id)
+    if rep.excluded != excluded:
+        rep.excluded = excluded
+        db.flush()
+        session_row = rep.recording.session
+        refresh_summaries(db, session_row)
+        if refit and session_row.rep_count:
+            fitting.request_fit(db, session_row)
+    return rep
+
+
+def delete_recording(db: Session, team_id: int, recording_id: int) -> None:
+    """Delete a recording and its reps; the session is re-fitted on what remains."""
+    rec = queries.recording(db, team_id, recording_id)
+    session_row = rec.session
+    db.delete(rec)
+    db.flush()
+    refresh_summaries(db, session_row)
+    if session_row.rep_count:
+        fitting.request_fit(db, session_row)
+
+
+def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Recording]:
+    """Re-analyse every raw recording of a session from its stored bytes and re-fit.
+
+    Exclusions are kept by rep index where the same reps are found again.
+    """
+    from engine.signal import analyze_bytes
+
+    session_row = queries.session(db, team_id, session_id)
+    recordings = queries.recordings_of_session(db, session_row.id)
+    for rec in recordings:
+        excluded = {r.index for r in rec.reps if r.excluded}
+        try:
+            analysis = analyze_bytes(rec.content, filename=rec.original_filename, format=rec.format)
+        except RecordingError as exc:
+            raise InvalidError(f"recording {rec.id}: {exc}", field="file") from None
+        rec.reps.clear()
+        db.flush()
+        rec.reps.extend(
+            _rep_row(i, rep, excluded=i in excluded) for i, rep in enumerate(analysis.reps)
+        )
+    db.flush()
+    refresh_summaries(db, session_row)
+    if session_row.rep_count:
+        fitting.request_fit(db, session_row)
+    return recordings
