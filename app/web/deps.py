@@ -1,0 +1,64 @@
+"""What every page handler needs: the signed-in coach, the CSRF check, rendering."""
+
+from __future__ import annotations
+
+import urllib.parse
+from typing import Annotated, Any
+
+from fastapi import Depends, HTTPException, Request
+from fastapi.responses import HTMLResponse
+
+from app.auth import DbSession, csrf_token, current_coach, verify_csrf
+from app.models import Coach
+from app.web.templating import render
+
+
+def _login_redirect(request: Request) -> HTTPException:
+    target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
+    location = "/login?" + urllib.parse.urlencode({"next": target})
+    return HTTPException(status_code=303, detail="log in first", headers={"Location": location})
+
+
+def require_coach(request: Request, db: DbSession) -> Coach:
+    """The signed-in coach; anyone else is sent to the login page (and back afterwards)."""
+    coach = current_coach(request, db)
+    if coach is None:
+        raise _login_redirect(request)
+    return coach
+
+
+PageCoach = Annotated[Coach, Depends(require_coach)]
+
+
+async def checked_form(request: Request) -> Any:
+    """The submitted form after the CSRF check of the coach's session."""
+    await verify_csrf(request)
+    return await request.form()
+
+
+def page(
+    request: Request,
+    coach: Coach | None,
+    template: str,
+    context: dict[str, Any] | None = None,
+    *,
+    active: str = "",
+    status_code: int = 200,
+) -> HTMLResponse:
+    """Render a page for ``coach`` with the CSRF token of their session."""
+    return render(
+        request,
+        template,
+        context,
+        status_code=status_code,
+        active=active,
+        coach=coach,
+        csrf_token=csrf_token(request) or "",
+    )
+
+
+def safe_next(url: str | None) -> str:
+    """A local path to go to after login (never another site)."""
+    if not url or not url.startswith("/") or url.startswith("//") or "\\" in url:
+        return "/"
+    return url

@@ -1,0 +1,94 @@
+"""The upload page's use of the services: a test session, its recordings, rep exclusion, re-fits.
+
+Thin glue from form strings to the service functions (``app.services``); the
+services own the transaction's content, the web only shapes input and errors.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any
+
+from pydantic import ValidationError
+from sqlalchemy.orm import Session
+
+from app import queries as service_queries
+from app.config import Settings
+from app.models import FitJob, Recording, TestSession
+from app.schemas import SessionCreate
+from app.services import fitting
+from app.services import ingest as ingest_service
+from app.services import sessions as session_service
+from app.services.errors import InvalidError, NotFoundError
+
+FIELD_LABELS = {
+    "athlete_id": "athlete",
+    "machine_id": "machine",
+    "test_date": "test date",
+    "start_knee_angle_deg": "start knee angle",
+}
+FORM_FIELDS = {"start_knee_angle_deg": "knee_angle_deg"}
+
+
+def _first_error(exc: ValidationError) -> InvalidError:
+    err = exc.errors()[0]
+    name = str(err["loc"][0]) if err.get("loc") else "form"
+    label = FIELD_LABELS.get(name, name)
+    message = f"{label}: {err['msg'].removeprefix('Value error, ')}"
+    if name in ("athlete_id", "machine_id"):
+        message = f"choose the {label}"
+    return InvalidError(message, field=FORM_FIELDS.get(name, name))
+
+
+def session_for_upload(db: Session, team_id: int, form: Any) -> TestSession:
+    """The session the upload adds to: the one already made by an earlier try, else a new one."""
+    if form.session_id:
+        return service_queries.session(db, team_id, int(form.session_id))
+    try:
+        data = SessionCreate(
+            athlete_id=form.athlete_id or None,
+            machine_id=form.machine_id or None,
+            test_date=form.test_date or dt.date.today(),
+            start_knee_angle_deg=form.knee_angle_deg or 70.0,
+            notes=form.notes,
+        )
+    except ValidationError as exc:
+        raise _first_error(exc) from None
+    return session_service.create_session(db, team_id, data)
+
+
+def add_recording(
+    db: Session,
+    settings: Settings,
+    team_id: int,
+    session_id: int,
+    filename: str,
+    content: bytes,
+    load_kg: float,
+) -> Recording:
+    """Store one file and its reps (the service enqueues the session's fit)."""
+    ingested = ingest_service.ingest_recording(
+        db, settings, team_id, session_id, data=content, filename=filename, load_kg=load_kg
+    )
+    return ingested.recording
+
+
+def set_rep_excluded(
+    db: Session, team_id: int, session_id: int, rep_id: int, excluded: bool
+) -> None:
+    """Exclude (or keep) one rep of this session and re-fit the session."""
+    rep = service_queries.rep(db, team_id, rep_id)
+    if rep.recording.session_id != session_id:
+        raise NotFoundError(f"no rep {rep_id} in test session {session_id}")
+    ingest_service.set_rep_excluded(db, team_id, rep_id, excluded=excluded, refit=True)
+
+
+def request_refit(db: Session, team_id: int, session_id: int) -> None:
+    fitting.refit(db, team_id, session_id)
+
+
+def fit_status(session: TestSession, job: FitJob | None) -> str:
+    """ "queued", "running", "done", "failed" or "none" (no recording yet)."""
+    if job is not None:
+        return job.status
+    return session.fit_status or "none"

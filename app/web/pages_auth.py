@@ -1,0 +1,63 @@
+"""Login and logout pages."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Form, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+
+from app import auth
+from app.auth import DbSession
+from app.services.errors import NotAuthenticatedError, TooManyRequestsError
+from app.web.deps import checked_form, page, safe_next
+from app.web.errors import PageRoute
+
+router = APIRouter(route_class=PageRoute)
+
+
+@router.get("/login", response_class=HTMLResponse)
+def login_form(request: Request, db: DbSession, next: str = "/") -> Response:
+    if auth.current_coach(request, db) is not None:
+        return RedirectResponse(safe_next(next), status_code=303)
+    return page(request, None, "login.html", {"next_url": safe_next(next), "email": ""})
+
+
+@router.post("/login", response_class=HTMLResponse)
+def login_submit(
+    request: Request,
+    db: DbSession,
+    email: str = Form(""),
+    password: str = Form(""),
+    next: str = Form("/"),
+) -> Response:
+    settings = request.app.state.settings
+    client = request.client.host if request.client else "unknown"
+    previous = request.cookies.get(settings.session_cookie_name)
+    try:
+        _coach, token = auth.login(
+            db,
+            settings,
+            request.app.state.login_limiter,
+            email=email,
+            password=password,
+            client=client,
+            previous_token=previous,
+        )
+    except (NotAuthenticatedError, TooManyRequestsError) as exc:
+        status = 429 if isinstance(exc, TooManyRequestsError) else 401
+        context = {"next_url": safe_next(next), "email": email, "error": exc.message}
+        return page(request, None, "login.html", context, status_code=status)
+    response = RedirectResponse(safe_next(next), status_code=303)
+    auth.set_session_cookie(response, settings, token)
+    return response
+
+
+@router.post("/logout")
+async def logout(request: Request, db: DbSession) -> Response:
+    await checked_form(request)
+    settings = request.app.state.settings
+    token = request.cookies.get(settings.session_cookie_name)
+    if token:
+        auth.logout(db, settings, token)
+    response = RedirectResponse("/login", status_code=303)
+    auth.clear_session_cookie(response, settings)
+    return response

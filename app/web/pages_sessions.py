@@ -1,0 +1,199 @@
+"""Upload a test day's recordings, see the reps, exclude one, follow the fit, see the result."""
+
+from __future__ import annotations
+
+import datetime as dt
+from dataclasses import dataclass, field
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
+from starlette.datastructures import UploadFile
+
+from app.auth import DbSession
+from app.services.errors import ServiceError
+from app.web import ingest, queries, views
+from app.web.deps import PageCoach, checked_form, page
+from app.web.errors import PageRoute
+
+router = APIRouter(route_class=PageRoute)
+
+LB_TO_KG = 0.45359237
+FILE_SLOTS = 4
+
+
+@dataclass
+class FileSlot:
+    """One file row of the upload form: the load typed, and what became of the file."""
+
+    index: int
+    load: str = ""
+    filename: str = ""
+    error: str = ""
+    saved: str = ""
+
+
+@dataclass
+class UploadForm:
+    athlete_id: str = ""
+    machine_id: str = ""
+    test_date: str = ""
+    knee_angle_deg: str = "70"
+    unit: str = "kg"
+    notes: str = ""
+    session_id: str = ""
+    files: list[FileSlot] = field(default_factory=list)
+    errors: dict[str, str] = field(default_factory=dict)
+
+
+def _form_page(request, db, coach, form: UploadForm, status_code: int = 200) -> HTMLResponse:
+    context = {
+        "form": form,
+        "athletes": queries.athletes(db, coach.team_id),
+        "machines": queries.machines(db, coach.team_id),
+    }
+    return page(request, coach, "upload.html", context, active="upload", status_code=status_code)
+
+
+@router.get("/upload", response_class=HTMLResponse)
+def upload_form(
+    request: Request, db: DbSession, coach: PageCoach, athlete_id: str = ""
+) -> HTMLResponse:
+    form = UploadForm(athlete_id=athlete_id, test_date=dt.date.today().isoformat())
+    form.files = [FileSlot(i) for i in range(FILE_SLOTS)]
+    return _form_page(request, db, coach, form)
+
+
+def _parse_load(text: str, unit: str) -> float:
+    try:
+        value = float(text.replace(",", "."))
+    except ValueError:
+        raise ValueError(f"the load {text!r} is not a number") from None
+    if not 0 < value < 2000:
+        raise ValueError("the load must be between 0 and 2000")
+    return value * LB_TO_KG if unit == "lb" else value
+
+
+@router.post("/upload", response_class=HTMLResponse)
+async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Response:
+    data = await checked_form(request)
+    form = UploadForm(
+        athlete_id=str(data.get("athlete_id", "")),
+        machine_id=str(data.get("machine_id", "")),
+        test_date=str(data.get("test_date", "")),
+        knee_angle_deg=str(data.get("knee_angle_deg", "70")),
+        unit="lb" if data.get("unit") == "lb" else "kg",
+        notes=str(data.get("notes", "")),
+        session_id=str(data.get("session_id", "")),
+    )
+    uploads: list[tuple[FileSlot, UploadFile | None]] = []
+    loads = data.getlist("load")
+    files = data.getlist("file")
+    for i in range(max(len(loads), len(files), 1)):
+        slot = FileSlot(i, load=str(loads[i]) if i < len(loads) else "")
+        upload = files[i] if i < len(files) and isinstance(files[i], UploadFile) else None
+        if upload is not None and not upload.filename:
+            upload = None
+        slot.filename = upload.filename if upload else ""
+        uploads.append((slot, upload))
+    form.files = [slot for slot, _ in uploads]
+
+    session = None
+    created_here = not form.session_id
+    try:
+        session = ingest.session_for_upload(db, coach.team_id, form)
+    except ServiceError as exc:
+        form.errors[exc.field or "form"] = exc.message
+    except ValueError as exc:
+        form.errors["form"] = str(exc)
+
+    chosen = [(slot, up) for slot, up in uploads if up is not None]
+    if not chosen and not form.errors:
+        form.errors["file"] = "choose at least one recording (CSV or zip export)"
+    saved = 0
+    if session is not None and not form.errors:
+        for slot, upload in chosen:
+            try:
+                load_kg = _parse_load(slot.load, form.unit)
+            except ValueError as exc:
+                slot.error = f"{exc}; type the load lifted in this file"
+                continue
+            content = await upload.read()
+            try:
+                recording = ingest.add_recording(
+                    db,
+                    request.app.state.settings,
+                    coach.team_id,
+                    session.id,
+                    upload.filename or "recording",
+                    content,
+                    load_kg,
+                )
+            except ServiceError as exc:
+                slot.error = exc.message
+                continue
+            saved += 1
+            slot.saved = f"{len(recording.reps)} reps found ({recording.format})"
+        form.session_id = str(session.id)
+    if form.errors or any(slot.error for slot in form.files):
+        if saved:
+            db.commit()  # keep what was read; the form offers the failed files again
+        elif created_here:
+            db.rollback()  # nothing was read: no empty test session is left behind
+            form.session_id = ""
+        for i in range(len(form.files), FILE_SLOTS):
+            form.files.append(FileSlot(i))
+        return _form_page(request, db, coach, form, status_code=422)
+    return RedirectResponse(f"/sessions/{session.id}", status_code=303)
+
+
+@router.get("/sessions/{session_id}", response_class=HTMLResponse)
+def session_page(
+    request: Request, session_id: int, db: DbSession, coach: PageCoach
+) -> HTMLResponse:
+    session = queries.session(db, coach.team_id, session_id, with_series=True)
+    result = queries.latest_result(db, session_id)
+    job = queries.latest_job(db, session_id)
+    quality, quality_sentence = views.quality_of(result)
+    fitted = session.fit_r is not None and result is not None
+    context = {
+        "s": session,
+        "job": job,
+        "status": ingest.fit_status(session, job),
+        "result": result,
+        "quality": quality,
+        "quality_sentence": quality_sentence,
+        "r": views.r_estimate(session),
+        "m": views.m_star_estimate(session),
+        "recording_figures": {rec.id: views.recording_figure(rec) for rec in session.recordings},
+        "fit_figure": views.fit_overlay_figure(session, result) if fitted else None,
+        "profile_figure": views.load_velocity_figure(session, result) if fitted else None,
+    }
+    return page(request, coach, "session.html", context, active="upload")
+
+
+@router.get("/sessions/{session_id}/fit.json")
+def session_fit_status(session_id: int, db: DbSession, coach: PageCoach) -> JSONResponse:
+    """What the session page polls while the fit runs."""
+    session = queries.session(db, coach.team_id, session_id)
+    job = queries.latest_job(db, session_id)
+    return JSONResponse(
+        {"status": ingest.fit_status(session, job), "error": job.error if job else None},
+        headers={"Cache-Control": "no-store"},
+    )
+
+
+@router.post("/sessions/{session_id}/reps/{rep_id}")
+async def set_rep_excluded(
+    request: Request, session_id: int, rep_id: int, db: DbSession, coach: PageCoach
+) -> Response:
+    data = await checked_form(request)
+    excluded = data.get("excluded") == "1"
+    ingest.set_rep_excluded(db, coach.team_id, session_id, rep_id, excluded)
+    return RedirectResponse(f"/sessions/{session_id}#rep-{rep_id}", status_code=303)
+
+
+@router.post("/sessions/{session_id}/refit")
+async def refit(request: Request, session_id: int, db: DbSession, coach: PageCoach) -> Response:
+    await checked_form(request)
+    ingest.request_refit(db, coach.team_id, session_id)
+    return RedirectResponse(f"/sessions/{session_id}", status_code=303)

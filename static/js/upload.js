@@ -1,0 +1,45 @@
+// Upload form: drop files on the form (several at once fill the file rows in order),
+// and guess each file's load from a number with "kg"/"lb" in its name.
+(function () {
+  "use strict";
+  var form = document.getElementById("upload-form");
+  if (!form) { return; }
+  var rows = form.querySelectorAll(".file-row");
+
+  function guessLoad(row, name) {
+    var load = row.querySelector('input[name="load"]');
+    var m = /(\d+(?:[.,]\d+)?)\s*(kg|lb)/i.exec(name);
+    if (load && m && !load.value) { load.value = m[1].replace(",", "."); }
+  }
+
+  function place(files, startIndex) {
+    var i = startIndex;
+    Array.prototype.forEach.call(files, function (file) {
+      while (i < rows.length && rows[i].querySelector('input[type="file"]').files.length) { i++; }
+      if (i >= rows.length) { return; }
+      var input = rows[i].querySelector('input[type="file"]');
+      var dt = new DataTransfer();
+      dt.items.add(file);
+      input.files = dt.files;
+      guessLoad(rows[i], file.name);
+      i++;
+    });
+  }
+
+  Array.prototype.forEach.call(rows, function (row, index) {
+    var input = row.querySelector('input[type="file"]');
+    input.addEventListener("change", function () {
+      if (input.files.length) { guessLoad(row, input.files[0].name); }
+    });
+    row.addEventListener("dragover", function (e) { e.preventDefault(); row.classList.add("dragover"); });
+    row.addEventListener("dragleave", function () { row.classList.remove("dragover"); });
+    row.addEventListener("drop", function (e) {
+      e.preventDefault();
+      row.classList.remove("dragover");
+      if (e.dataTransfer && e.dataTransfer.files.length) {
+        input.value = "";
+        place(e.dataTransfer.files, index);
+      }
+    });
+  });
+})();

@@ -1,0 +1,194 @@
+"""The pages over a real migrated SQLite database: what a coach sees, and what they may not."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.config import Settings
+from tests.app.web_fixtures import PASSWORD, login, make_app, seed
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    data_dir = tmp_path_factory.mktemp("web")
+    settings = Settings(
+        env="test", data_dir=data_dir, cookie_secure=False, login_rate_limit="1000/minute"
+    )
+    application = make_app(settings)
+    with application.state.db.write() as db:
+        ours = seed(db, "Falcons", "coach@falcons.test")
+        theirs = seed(db, "Ravens", "coach@ravens.test", r_values=(0.3, 0.32))
+    return application, ours, theirs
+
+
+@pytest.fixture()
+def client(world):
+    application, ours, _ = world
+    with TestClient(application, base_url="http://127.0.0.1") as c:
+        c.csrf = login(c, ours["coach"])
+        yield c
+
+
+def test_pages_need_a_login_and_come_back_after_it(world):
+    application, ours, _ = world
+    with TestClient(application, base_url="http://127.0.0.1") as c:
+        r = c.get(f"/athletes/{ours['athlete']}", follow_redirects=False)
+        assert r.status_code == 303
+        assert r.headers["location"] == f"/login?next=%2Fathletes%2F{ours['athlete']}"
+        bad = c.post("/login", data={"email": ours["coach"], "password": "wrong password"})
+        assert bad.status_code == 401 and "wrong e-mail or password" in bad.text
+        assert f'value="{ours["coach"]}"' in bad.text  # the e-mail typed is kept
+        ok = c.post(
+            "/login",
+            data={"email": ours["coach"], "password": PASSWORD, "next": "//evil.test/x"},
+            follow_redirects=False,
+        )
+        assert ok.headers["location"] == "/"  # never off-site
+
+
+def test_team_home_lists_latest_estimates_and_judges_the_change(client):
+    html = client.get("/").text
+    assert "Falcons Ann" in html and "Ravens Ann" not in html
+    assert "0.55" in html and "0.50–0.60" in html  # latest R with its interval
+    assert "270" in html  # latest M*: 150 + 20 * 6
+    assert "M* rose by 120.0 kg: larger than the measurement noise" in html
+    assert "R moved by 0.10" in html or "R rose by 0.10" in html
+    assert "2026-02-16" in html
+
+
+def test_session_page_shows_reps_result_and_charts(world, client):
+    _, ours, _ = world
+    html = client.get(f"/sessions/{ours['sessions'][1]}").text
+    assert "set-60kg.csv" in html and "phyphox" in html
+    assert "Exclude rep 1" in html and "Include rep 2" in html
+    assert "Good fit: the model follows every rep." in html
+    figures = dict(
+        re.findall(r'<script type="application/json" id="fig-([^"]+)">(.*?)</script>', html)
+    )
+    assert {"fit", "profile"} <= set(figures)
+    assert '"model 60 kg"' in figures["fit"] and '"e1RM 178 kg"' in figures["profile"]
+    assert "<script>" not in html and "onclick" not in html  # no inline scripts (CSP)
+    status = client.get(f"/sessions/{ours['sessions'][1]}/fit.json").json()
+    assert status == {"status": "done", "error": None}
+
+
+def test_progress_and_report_show_bands_phases_and_velocity_changes(world, client):
+    _, ours, _ = world
+    html = client.get(f"/athletes/{ours['athlete']}").text
+    assert "Winter block" in html
+    assert '"Hypertrophy"' in html and '"R 95 % interval"' in html
+    assert "Mean velocity at 60 kg" in html and "typical error" in html
+    report = client.get(f"/athletes/{ours['athlete']}/report").text
+    assert "Athlete report: Falcons Ann" in report and "/static/css/print.css" in report
+
+
+def test_team_map_draws_model_curves_and_leaderboards(client):
+    html = client.get("/team/map").text
+    assert '"model R = 0"' in html and '"model R = 1"' in html
+    assert "M* per kg of body mass" in html
+    assert "3.86" in html  # 270 kg / 70 kg
+
+
+def test_another_teams_ids_answer_404_on_every_page(world, client):
+    _, _, theirs = world
+    for url in (
+        f"/sessions/{theirs['sessions'][0]}",
+        f"/sessions/{theirs['sessions'][0]}/fit.json",
+        f"/athletes/{theirs['athlete']}",
+        f"/athletes/{theirs['athlete']}/report",
+        f"/manage/athletes/{theirs['athlete']}",
+        f"/export/athletes/{theirs['athlete']}/reps.csv",
+        f"/manage/machines?edit={theirs['machine']}",
+        f"/manage/plans?edit={theirs['plan']}",
+    ):
+        assert client.get(url).status_code == 404, url
+    r = client.post(
+        f"/sessions/{theirs['sessions'][0]}/reps/{theirs['rep']}",
+        data={"csrf_token": client.csrf, "excluded": "1"},
+    )
+    assert r.status_code == 404
+
+
+def test_writes_need_the_csrf_token(client):
+    r = client.post("/manage/machines", data={"name": "No token"})
+    assert r.status_code == 403
+    assert "No token" not in client.get("/manage/machines").text
+
+
+def test_management_forms_keep_values_and_name_the_field(client):
+    r = client.post(
+        "/manage/athletes",
+        data={"csrf_token": client.csrf, "name": "Bo", "body_mass_kg": "5", "measured_on": ""},
+    )
+    assert r.status_code == 422
+    assert 'value="Bo"' in r.text and 'aria-invalid="true"' in r.text
+    r = client.post(
+        "/manage/athletes",
+        data={
+            "csrf_token": client.csrf,
+            "name": "Bo",
+            "body_mass_kg": "82.5",
+            "limb_length_m": "0.5",
+            "moment_arm_ratio": "0.075",
+        },
+    )
+    assert r.status_code == 200 and "Edit Bo" in r.text
+    r = client.post(
+        "/manage/plans",
+        data={
+            "csrf_token": client.csrf,
+            "name": "Spring",
+            "start_date": "2026-04-01",
+            "end_date": "2026-03-01",
+        },
+    )
+    assert r.status_code == 422 and "end_date is before start_date" in r.text
+
+
+def test_api_token_is_shown_once_and_can_be_revoked(client):
+    r = client.post("/manage/tokens", data={"csrf_token": client.csrf, "name": "Team sheet"})
+    token = re.search(r'id="new-token">(lp_[^<]+)<', r.text).group(1)
+    assert r.headers["cache-control"] == "no-store"
+    again = client.get("/manage/tokens").text
+    assert "Team sheet" in again and token not in again
+    token_id = re.search(r"/manage/tokens/(\d+)/revoke", again).group(1)
+    client.post(f"/manage/tokens/{token_id}/revoke", data={"csrf_token": client.csrf})
+    assert "revoked" in client.get("/manage/tokens").text
+
+
+def test_exports_are_csv_of_our_team(world, client):
+    _, ours, _ = world
+    r = client.get("/export/team/fits.csv")
+    assert r.headers["content-type"].startswith("text/csv")
+    assert "Falcons Ann" in r.text and "Ravens" not in r.text
+    reps = client.get(f"/export/athletes/{ours['athlete']}/reps.csv").text
+    assert reps.count("\n") >= 8
+
+
+def test_plotly_is_served_locally_from_the_package(client):
+    import plotly
+
+    r = client.get("/vendor/plotly.min.js")
+    assert r.status_code == 200 and len(r.content) > 1_000_000
+    assert r.headers["content-type"].startswith("text/javascript")
+    assert (
+        client.get(
+            "/vendor/plotly.min.js", headers={"If-None-Match": r.headers["etag"]}
+        ).status_code
+        == 304
+    )
+    page = client.get("/team/map").text
+    assert f"/vendor/plotly.min.js?v={plotly.__version__}" in page
+    assert "cdn" not in page.lower()
+    assert client.get("/static/js/charts.js").status_code == 200
+
+
+def test_logout_ends_the_session(world):
+    application, ours, _ = world
+    with TestClient(application, base_url="http://127.0.0.1") as c:
+        csrf = login(c, ours["coach"])
+        c.post("/logout", data={"csrf_token": csrf})
+        assert c.get("/", follow_redirects=False).status_code == 303
