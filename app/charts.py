@@ -112,10 +112,10 @@ def _layout(**overrides) -> dict:
     base = {
         "template": "none",
         "font": {"family": "system-ui, sans-serif", "size": 13, "color": "#1a1a1a"},
-        "margin": {"l": 56, "r": 16, "t": 40, "b": 48},
+        "margin": {"l": 56, "r": 16, "t": 56, "b": 48},
         "paper_bgcolor": "#ffffff",
         "plot_bgcolor": "#ffffff",
-        "legend": {"orientation": "h", "y": -0.2, "x": 0},
+        "legend": {"orientation": "h", "y": 1.02, "yanchor": "bottom", "x": 0},
         "hovermode": "closest",
         "autosize": True,
     }
@@ -204,36 +204,49 @@ def velocity_trace(
 def fit_overlay(curves: Sequence[Curve], title: str = "") -> Figure:
     """Measured rep velocities (markers) with the fitted model's curves (lines) over them.
 
-    One colour per load; the model's curve of a load is drawn once even when
-    several reps at that load share it.
+    One colour per load; each rep has its own model curve (its own start angle
+    and time offset), and the legend names each load once for the measured
+    reps and once for the model.
     """
     fig = go.Figure()
     loads = sorted({c.load_kg for c in curves})
     colour_of = {load: _colour(i) for i, load in enumerate(loads)}
-    model_drawn: set[float] = set()
+    named: set[tuple[float, str]] = set()
+
+    def first(load: float, kind: str) -> bool:
+        key = (load, kind)
+        seen = key in named
+        named.add(key)
+        return not seen
+
     for curve in curves:
         colour = colour_of[curve.load_kg]
+        group = f"{curve.load_kg:g}"
         fig.add_trace(
             go.Scatter(
                 x=list(curve.t_s),
                 y=list(curve.v_m_s),
                 mode="markers",
-                marker={"size": 4, "color": colour, "opacity": 0.6},
-                name=f"{curve.label} measured",
-                legendgroup=f"{curve.load_kg:g}",
+                marker={"size": 4, "color": colour, "opacity": 0.55},
+                name=f"{curve.load_kg:g} kg measured",
+                legendgroup=group,
+                showlegend=first(curve.load_kg, "measured"),
                 hovertemplate="%{x:.3f} s<br>%{y:.3f} m/s<extra>" + curve.label + "</extra>",
             )
         )
-        if len(curve.model_t_s) and curve.load_kg not in model_drawn:
-            model_drawn.add(curve.load_kg)
+        if len(curve.model_t_s):
             fig.add_trace(
                 go.Scatter(
                     x=list(curve.model_t_s),
                     y=list(curve.model_v_m_s),
                     mode="lines",
-                    line={"color": colour, "width": 2.5},
-                    name=f"model {curve.load_kg:g} kg",
-                    legendgroup=f"{curve.load_kg:g}",
+                    line={"color": colour, "width": 2},
+                    name=f"{curve.load_kg:g} kg model",
+                    legendgroup=group,
+                    showlegend=first(curve.load_kg, "model"),
+                    hovertemplate="%{x:.3f} s<br>%{y:.3f} m/s<extra>model, "
+                    + curve.label
+                    + "</extra>",
                 )
             )
     fig.update_layout(

@@ -212,11 +212,32 @@ def _series(value: Any) -> list[float]:
 
 
 def fit_curves(session: TestSession, result: FitResult | None) -> list[charts.Curve]:
-    """Measured kept reps (time from rep start) and the fit's model curve for each load."""
-    models = model_curves_of(result)
+    """Each fitted rep's measured velocity and the model's curve for it, from the stored fit.
+
+    The engine's result holds, per rep used, the measured series (time from the
+    rep's start) and the model's curve at the estimate with that rep's start
+    angle and time offset; without them the kept reps are drawn alone.
+    """
+    reps = (result.result or {}).get("reps") if result is not None else None
+    if reps:
+        counts: dict[float, int] = defaultdict(int)
+        curves = []
+        for rep in reps:
+            load = float(rep.get("load_kg") or 0.0)
+            counts[load] += 1
+            curves.append(
+                charts.Curve(
+                    label=f"{load:g} kg rep {counts[load]}",
+                    load_kg=load,
+                    t_s=_series(rep.get("t_s")),
+                    v_m_s=_series(rep.get("v_m_s")),
+                    model_t_s=_series(rep.get("model_t_s")),
+                    model_v_m_s=_series(rep.get("model_curve_v_m_s") or rep.get("model_v_m_s")),
+                )
+            )
+        return curves
     curves = []
     for rec in session.recordings:
-        model = models.get(round(rec.load_kg, 1), ((), ()))
         for rep in rec.reps:
             if rep.excluded or not len(rep.t_s):
                 continue
@@ -227,28 +248,9 @@ def fit_curves(session: TestSession, result: FitResult | None) -> list[charts.Cu
                     load_kg=rec.load_kg,
                     t_s=[float(x) - t0 for x in rep.t_s],
                     v_m_s=_series(rep.v_m_s),
-                    model_t_s=model[0],
-                    model_v_m_s=model[1],
                 )
             )
     return curves
-
-
-def model_curves_of(result: FitResult | None) -> dict[float, tuple[list[float], list[float]]]:
-    """The fit's model curves by load [kg] from the stored engine result (its curve list)."""
-    if result is None:
-        return {}
-    data = result.result or {}
-    raw = data.get("model_curves") or data.get("curves") or []
-    out = {}
-    for item in raw:
-        load = item.get("load_kg")
-        t = item.get("t_s")
-        v = item.get("v_m_s")
-        if load is None or t is None or v is None:
-            continue
-        out[round(float(load), 1)] = (_series(t), _series(v))
-    return out
 
 
 def quality_of(result: FitResult | None) -> tuple[str, str]:

@@ -26,20 +26,21 @@ def test_velocity_trace_shades_each_rep_and_marks_excluded():
     assert labels == ["rep 1", "rep 2 (excluded)"]
 
 
-def test_fit_overlay_draws_one_model_line_per_load_and_every_measured_rep():
+def test_fit_overlay_draws_every_rep_and_its_model_naming_each_load_once():
     curves = [
         Curve("60 kg rep 1", 60, [0, 0.1], [0, 0.5], [0, 0.1], [0, 0.49]),
-        Curve("60 kg rep 2", 60, [0, 0.1], [0, 0.52], [0, 0.1], [0, 0.49]),
+        Curve("60 kg rep 2", 60, [0, 0.1], [0, 0.52], [0, 0.1], [0, 0.48]),
         Curve("100 kg rep 1", 100, [0, 0.2], [0, 0.3], [0, 0.2], [0, 0.31]),
     ]
     fig = charts.fit_overlay(curves)
-    assert len(_traces(fig, "measured")) == 3
+    measured = _traces(fig, "measured")
     models = _traces(fig, "model")
-    assert [m["name"] for m in models] == ["model 60 kg", "model 100 kg"]
-    assert models[1]["y"] == [0, 0.31]
-    # a load keeps its colour between its measured markers and its model line
-    assert models[1]["line"]["color"] == _traces(fig, "100 kg rep 1")[0]["marker"]["color"]
-    assert models[0]["line"]["color"] != models[1]["line"]["color"]
+    assert [m["y"] for m in measured] == [[0, 0.5], [0, 0.52], [0, 0.3]]
+    assert [m["y"] for m in models] == [[0, 0.49], [0, 0.48], [0, 0.31]]
+    assert [m["showlegend"] for m in models] == [True, False, True]
+    # a load keeps its colour between its measured markers and its model lines
+    assert models[2]["line"]["color"] == measured[2]["marker"]["color"]
+    assert models[0]["line"]["color"] != models[2]["line"]["color"]
 
 
 def test_load_velocity_profile_line_ends_at_e1rm_on_the_threshold():

@@ -69,7 +69,8 @@ def test_session_page_shows_reps_result_and_charts(world, client):
         re.findall(r'<script type="application/json" id="fig-([^"]+)">(.*?)</script>', html)
     )
     assert {"fit", "profile"} <= set(figures)
-    assert '"model 60 kg"' in figures["fit"] and '"e1RM 178 kg"' in figures["profile"]
+    assert '"60 kg model"' in figures["fit"] and "100 kg rep 1" in figures["fit"]
+    assert '"e1RM 178 kg"' in figures["profile"]
     assert "<script>" not in html and "onclick" not in html  # no inline scripts (CSP)
     status = client.get(f"/sessions/{ours['sessions'][1]}/fit.json").json()
     assert status == {"status": "done", "error": None}

@@ -139,11 +139,17 @@ def seed(db, name: str, email: str, *, r_values=(0.45, 0.55)) -> dict:
                 session_id=s.id,
                 model_version="test",
                 result={
-                    "quality": "good",
+                    "quality": "good_fit",
                     "message": "Good fit: the model follows every rep.",
-                    "model_curves": [
-                        {"load_kg": 60.0, "t_s": model_t, "v_m_s": [0.9] * 21},
-                        {"load_kg": 100.0, "t_s": model_t, "v_m_s": [0.7] * 21},
+                    "reps": [
+                        {
+                            "load_kg": load,
+                            "t_s": model_t,
+                            "v_m_s": [v] * 21,
+                            "model_t_s": model_t,
+                            "model_curve_v_m_s": [v + 0.01] * 21,
+                        }
+                        for load, v in ((60.0, 0.9), (60.0, 0.92), (100.0, 0.7))
                     ],
                     "load_velocity_profile": {
                         "slope_m_s_per_kg": -0.005,

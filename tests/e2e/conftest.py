@@ -1,0 +1,217 @@
+"""Browser tests: the real app (``legpress serve``) driven by Debian's Chromium through Playwright.
+
+The server runs as a subprocess on a free port against a temporary data
+directory (SQLite database and queue) seeded with ``legpress demo``. Every
+request the browser makes is recorded; a test fails if one leaves 127.0.0.1.
+Skipped, saying so, where ``/usr/bin/chromium`` is missing (``.ci/run`` installs it).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pathlib
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.parse
+import urllib.request
+
+import pytest
+
+CHROMIUM = pathlib.Path("/usr/bin/chromium")
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+LEGPRESS = pathlib.Path(sys.executable).with_name("legpress")
+SCREENSHOTS = ROOT / "docs" / "screenshots"
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+DESKTOP = {"width": 1280, "height": 900}
+PHONE = {"width": 375, "height": 740}
+DEMO_TIMEOUT_S = 600
+START_TIMEOUT_S = 60
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if CHROMIUM.exists():
+        return
+    skip = pytest.mark.skip(
+        reason=f"browser tests need Chromium at {CHROMIUM} (apt-get install chromium; "
+        ".ci/run installs it)"
+    )
+    for item in items:
+        if "tests/e2e/" in str(item.fspath).replace(os.sep, "/"):
+            item.add_marker(skip)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_healthy(url: str, process: subprocess.Popen, log: pathlib.Path) -> None:
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(f"legpress serve exited early:\n{log.read_text()[-3000:]}")
+        with (
+            contextlib.suppress(OSError),
+            urllib.request.urlopen(url + "/healthz", timeout=2) as r,
+        ):
+            if r.status == 200:
+                return
+        time.sleep(0.3)
+    raise RuntimeError(f"legpress serve did not answer in {START_TIMEOUT_S} s:\n{log.read_text()}")
+
+
+class Server:
+    def __init__(self, url: str, email: str, password: str, data_dir: pathlib.Path) -> None:
+        self.url = url
+        self.email = email
+        self.password = password
+        self.data_dir = data_dir
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory) -> Server:
+    data_dir = tmp_path_factory.mktemp("e2e-data")
+    env = os.environ | {
+        "LEGPRESS_DATA_DIR": str(data_dir),
+        "LEGPRESS_ENV": "development",
+        "LEGPRESS_COOKIE_SECURE": "false",
+        "LEGPRESS_LOGIN_RATE_LIMIT": "1000/minute",
+        "LEGPRESS_WORKER_PROCESSES": "1",
+    }
+    env.pop("LEGPRESS_DATABASE_URL", None)
+    env.pop("LEGPRESS_REDIS_URL", None)
+    demo = subprocess.run(
+        [str(LEGPRESS), "demo"],
+        env=env,
+        cwd=data_dir,
+        capture_output=True,
+        text=True,
+        timeout=DEMO_TIMEOUT_S,
+    )
+    assert demo.returncode == 0, demo.stderr
+    found = re.search(r"log in as (\S+) with password (\S+)", demo.stdout + demo.stderr)
+    assert found, f"legpress demo did not say how to log in:\n{demo.stdout}"
+    port = _free_port()
+    log = data_dir / "serve.log"
+    with log.open("wb") as out:
+        process = subprocess.Popen(
+            [str(LEGPRESS), "serve", "--host", "127.0.0.1", "--port", str(port)],
+            env=env,
+            cwd=data_dir,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_healthy(url, process, log)
+        yield Server(url, found.group(1), found.group(2), data_dir)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+
+
+@pytest.fixture(scope="session")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+class Requests:
+    """Every URL the browser asked for."""
+
+    def __init__(self) -> None:
+        self.urls: list[str] = []
+
+    def off_host(self) -> list[str]:
+        return [
+            u
+            for u in self.urls
+            if urllib.parse.urlsplit(u).scheme not in ("data", "blob", "about")
+            and urllib.parse.urlsplit(u).hostname != "127.0.0.1"
+        ]
+
+
+def _context(browser, server: Server, viewport: dict, requests: Requests):
+    context = browser.new_context(viewport=viewport, base_url=server.url)
+    context.on("request", lambda r: requests.urls.append(r.url))
+    return context
+
+
+@pytest.fixture()
+def requests_seen() -> Requests:
+    return Requests()
+
+
+@pytest.fixture()
+def page(browser, server, requests_seen):
+    context = _context(browser, server, DESKTOP, requests_seen)
+    pg = context.new_page()
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    yield pg
+    context.close()
+    assert not requests_seen.off_host(), f"requests left 127.0.0.1: {requests_seen.off_host()}"
+    assert not errors, f"errors in the browser console: {errors}"
+
+
+@pytest.fixture()
+def phone(browser, server, requests_seen):
+    context = _context(browser, server, PHONE, requests_seen)
+    pg = context.new_page()
+    yield pg
+    context.close()
+    assert not requests_seen.off_host(), f"requests left 127.0.0.1: {requests_seen.off_host()}"
+
+
+def log_in(pg, server: Server) -> None:
+    pg.goto("/login")
+    pg.get_by_label("E-mail").fill(server.email)
+    pg.get_by_label("Password").fill(server.password)
+    pg.get_by_role("button", name="Log in").click()
+    pg.wait_for_url(re.compile(r"/$"))
+
+
+def shoot(pg, name: str, *, full_page: bool = True) -> pathlib.Path:
+    """Save a screenshot of the page as ``docs/screenshots/<name>.png``."""
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    path = SCREENSHOTS / f"{name}.png"
+    pg.screenshot(path=str(path), full_page=full_page)
+    return path
+
+
+def charts_drawn(pg, timeout_ms: float = 20_000) -> list[int]:
+    """Wait until every chart of the page is drawn; return the number of traces of each."""
+    pg.wait_for_function(
+        "() => [...document.querySelectorAll('.plot[data-figure]')]"
+        ".every(el => el.dataset.drawn !== undefined)",
+        timeout=timeout_ms,
+    )
+    return pg.eval_on_selector_all(
+        ".plot[data-figure]", "els => els.map(el => (el.data || []).length)"
+    )
