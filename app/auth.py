@@ -108,6 +108,10 @@ def create_coach(
     return coach
 
 
+def coach_exists(db: Session, email: str) -> bool:
+    return db.scalar(select(Coach.id).where(Coach.email == normalize_email(email))) is not None
+
+
 def normalize_email(email: str) -> str:
     email = email.strip().lower()
     if "@" not in email or email.startswith("@") or email.endswith("@") or " " in email:

@@ -284,7 +284,7 @@ def _compute(inputs: FitInputs) -> FitOutcome:
     as_dict = _jsonable(result.to_dict())
     return FitOutcome(
         result=as_dict,
-        model_version=str(getattr(result, "model_version", as_dict.get("model_version", ""))),
+        model_version=result.model_version,
         summary=summarize_result(result),
         e1rm_kg=profile["one_rm_kg"] if profile else None,
         profile=profile,
@@ -305,14 +305,15 @@ def _profile(inputs: FitInputs) -> dict[str, Any] | None:
 
 
 def summarize_result(result: Any) -> dict[str, float | None]:
-    """R and M* with their interval from the engine's FitResult."""
+    """R and M* with their 95 % intervals from the engine's ``FitResult``."""
+    r, m_star = result.fast_fraction, result.one_rm_kg
     return {
-        "r": float(result.r),
-        "r_low": _finite(result.r_interval[0]),
-        "r_high": _finite(result.r_interval[1]),
-        "m_star_kg": float(result.m_star_kg),
-        "m_star_low_kg": _finite(result.m_star_interval_kg[0]),
-        "m_star_high_kg": _finite(result.m_star_interval_kg[1]),
+        "r": float(r.estimate),
+        "r_low": _finite(r.ci95_low),
+        "r_high": _finite(r.ci95_high),
+        "m_star_kg": float(m_star.estimate),
+        "m_star_low_kg": _finite(m_star.ci95_low),
+        "m_star_high_kg": _finite(m_star.ci95_high),
     }
 
 

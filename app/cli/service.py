@@ -1,0 +1,230 @@
+"""Service commands: serve, worker, migrate, create-coach, create-token, demo, backup, restore."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+
+import click
+
+from engine.errors import LegpressError
+
+
+class ServiceError(LegpressError):
+    """A service command that cannot do what was asked (the message says why)."""
+
+
+def _settings():
+    from pydantic import ValidationError
+
+    from app.config import Settings
+
+    try:
+        return Settings()
+    except ValidationError as exc:
+        raise ServiceError(
+            "; ".join(str(e["msg"]).removeprefix("Value error, ") for e in exc.errors())
+        ) from None
+
+
+def _migrate(settings) -> None:
+    from sqlalchemy.exc import OperationalError
+
+    from app.migrate import upgrade
+
+    try:
+        upgrade(settings.effective_database_url)
+    except OperationalError as exc:
+        raise ServiceError(
+            f"cannot reach the database ({exc.orig}); check LEGPRESS_DATABASE_URL"
+        ) from None
+
+
+@click.command()
+@click.option("--host", default="127.0.0.1", show_default=True, help="address to listen on")
+@click.option("--port", default=8000, show_default=True, type=int, help="port to listen on")
+@click.option(
+    "--workers",
+    default=None,
+    type=int,
+    help="fit worker processes (default: LEGPRESS_WORKER_PROCESSES)",
+)
+@click.option("--no-worker", is_flag=True, help="run the web app only (workers run elsewhere)")
+def serve(host: str, port: int, workers: int | None, no_worker: bool) -> None:
+    """Migrate the database, then run the web app and a fit worker together."""
+    import uvicorn
+
+    settings = _settings()
+    _migrate(settings)
+    worker = None if no_worker else _spawn_worker(workers)
+    click.echo(f"legpress: serving on http://{host}:{port}  (API docs: http://{host}:{port}/docs)")
+    click.echo(f"legpress: database {_redacted(settings.effective_database_url)}", err=True)
+    try:
+        uvicorn.run(
+            "app.main:create_app",
+            factory=True,
+            host=host,
+            port=port,
+            log_level="warning",
+            proxy_headers=True,
+        )
+    finally:
+        if worker is not None:
+            _stop(worker)
+
+
+def _spawn_worker(workers: int | None) -> subprocess.Popen[bytes]:
+    args = ["worker"] + ([f"--workers={workers}"] if workers else [])
+    code = f"from app.cli import main; main({args!r})"
+    return subprocess.Popen([sys.executable, "-c", code], env=os.environ.copy())
+
+
+def _stop(process: subprocess.Popen[bytes]) -> None:
+    if process.poll() is None:
+        process.send_signal(signal.SIGTERM)
+        try:
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def _redacted(url: str) -> str:
+    from sqlalchemy.engine import make_url
+
+    return make_url(url).render_as_string(hide_password=True)
+
+
+@click.command()
+@click.option("--workers", default=None, type=int, help="worker processes (default: setting)")
+def worker(workers: int | None) -> None:
+    """Run fit workers (a Huey consumer) until SIGTERM or Ctrl-C."""
+    import logging
+
+    from app.worker import run_consumer
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    settings = _settings()
+    queue = f"Redis {settings.redis_url}" if settings.redis_url else str(settings.huey_sqlite_path)
+    click.echo(f"legpress: fit worker on {queue}", err=True)
+    run_consumer(settings, workers=workers)
+
+
+@click.command()
+def migrate() -> None:
+    """Bring the database schema up to date (Alembic)."""
+    settings = _settings()
+    _migrate(settings)
+    click.echo(f"legpress: database {_redacted(settings.effective_database_url)} is up to date")
+
+
+@click.command("create-coach")
+@click.option("--team", "team_name", required=True, help="team name (created if new)")
+@click.option("--email", required=True, help="the coach's e-mail (their login)")
+@click.option("--name", default="", help="the coach's name")
+@click.option(
+    "--role",
+    type=click.Choice(["owner", "coach"]),
+    default=None,
+    help="default: owner of a new team",
+)
+@click.option("--password-stdin", is_flag=True, help="read the password from standard input")
+def create_coach(
+    team_name: str, email: str, name: str, role: str | None, password_stdin: bool
+) -> None:
+    """Create a coach account in a team."""
+    from app import auth
+    from app.db import Database
+    from app.services.errors import ServiceError as UseCaseError
+
+    settings = _settings()
+    if password_stdin:
+        password = sys.stdin.readline().rstrip("\r\n")
+    else:
+        password = click.prompt("Password", hide_input=True, confirmation_prompt=True)
+    database = Database.from_settings(settings)
+    try:
+        with database.write() as db:
+            team = auth.get_or_create_team(db, team_name)
+            coach = auth.create_coach(
+                db, team=team, email=email, password=password, name=name, role=role
+            )
+            summary = f"coach {coach.email} ({coach.role}) in team {team.name!r}"
+    except UseCaseError as exc:
+        raise ServiceError(exc.message) from None
+    finally:
+        database.dispose()
+    click.echo(f"legpress: created {summary}")
+
+
+@click.command("create-token")
+@click.option("--team", "team_name", required=True, help="the team the token reads and writes")
+@click.option("--name", required=True, help="a name for the token (e.g. the tool using it)")
+def create_token(team_name: str, name: str) -> None:
+    """Create an API token for a team; it is printed once."""
+    from sqlalchemy import select
+
+    from app import auth
+    from app.db import Database
+    from app.models import Team
+    from app.services.errors import ServiceError as UseCaseError
+
+    settings = _settings()
+    database = Database.from_settings(settings)
+    try:
+        with database.write() as db:
+            team = db.scalar(select(Team).where(Team.name == team_name))
+            if team is None:
+                raise ServiceError(f"no team named {team_name!r}; create a coach in it first")
+            _row, raw = auth.create_api_token(db, settings, team_id=team.id, name=name)
+    except UseCaseError as exc:
+        raise ServiceError(exc.message) from None
+    finally:
+        database.dispose()
+    click.echo(raw)
+    click.echo(
+        "legpress: store this token now; it is not shown again "
+        "(send it as 'Authorization: Bearer <token>')",
+        err=True,
+    )
+
+
+@click.command()
+@click.option("--fit/--no-fit", default=True, show_default=True, help="fit the sessions now")
+def demo(fit: bool) -> None:
+    """Seed the demo team (idempotent): athletes, a 12-week plan, recordings, fits."""
+    from app.demo import DEMO_EMAIL, DEMO_PASSWORD, seed_demo
+
+    settings = _settings()
+    _migrate(settings)
+    report = seed_demo(settings, fit=fit, progress=lambda m: click.echo(f"legpress: {m}", err=True))
+    click.echo(f"legpress: {report}")
+    click.echo(f"legpress: log in as {DEMO_EMAIL} with password {DEMO_PASSWORD}")
+
+
+@click.command()
+@click.argument("path", type=click.Path(dir_okay=False, path_type=pathlib.Path))
+def backup(path: pathlib.Path) -> None:
+    """Copy the SQLite database to PATH while the app runs (SQLite online backup)."""
+    from app.backup import backup_sqlite
+
+    settings = _settings()
+    backup_sqlite(settings, path)
+    click.echo(f"legpress: backed up to {path}")
+
+
+@click.command()
+@click.argument("path", type=click.Path(exists=True, dir_okay=False, path_type=pathlib.Path))
+@click.option("--yes", is_flag=True, help="replace the current database without asking")
+def restore(path: pathlib.Path, yes: bool) -> None:
+    """Replace the SQLite database with the backup at PATH (stop the app first)."""
+    from app.backup import restore_sqlite
+
+    settings = _settings()
+    if not yes:
+        click.confirm("Replace the current database with this backup?", abort=True)
+    restore_sqlite(settings, path)
+    click.echo(f"legpress: restored from {path}")
