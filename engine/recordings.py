@@ -308,6 +308,8 @@ def _finish(name: str, raw: readers.RawSeries, metadata: dict[str, str]) -> Reco
     if raw.sample_and_hold and t.size > 1:
         fresh = np.concatenate(([True], np.any(np.diff(acc, axis=0) != 0, axis=1)))
         t, acc = t[fresh], acc[fresh]
+    if t.size == 0:
+        raise RecordingError("the acceleration columns hold only zeros: record again")
     _check_time(t)
     distinct = np.concatenate(([True], np.diff(t) > 0))
     t, acc = t[distinct], acc[distinct]

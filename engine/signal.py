@@ -21,7 +21,7 @@ acceleration along the vertical. The steps:
 6. concentric phases are the upward excursions whose peak, displacement and
    duration pass thresholds (this ignores the eccentric lowering, the pauses
    and the touchdown ringing); each starts and ends where the velocity
-   crosses a threshold, extrapolated to zero with the local acceleration.
+   crosses a threshold, extrapolated to zero along the velocity's slope.
 
 Per rep it reports the quantities of the thesis (section 4, figures 5-6 and
 10-15: peak velocity and time to peak; MODEL.md "Outputs"), plus mean
@@ -35,7 +35,7 @@ import itertools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy import integrate, ndimage
+from scipy import ndimage
 from scipy import signal as sps
 
 from engine.errors import RecordingError
@@ -64,6 +64,12 @@ class SignalOptions:
         Window [s] of the rolling spread.
     rest_floor_m_s2 : float
         Least spread threshold [m/s²]; the noise adds to it.
+    rest_level_factor : float
+        A quiet sample's rolling mean lies within this many spread thresholds
+        of the still phone's level.
+    still_velocity_m_s, still_window_s : float
+        Inside a rest the integrated velocity stays within ``still_velocity_m_s``
+        plus the noise's 3-sigma drift over ``still_window_s`` [s] (see :func:`trim_rests`).
     min_rest_s : float
         Shortest quiet stretch [s] taken as a possible rest.
     rest_velocity_ratio, rest_velocity_abs_m_s : float
@@ -81,6 +87,9 @@ class SignalOptions:
     rest_smooth_hz: float = 4.0
     rest_window_s: float = 0.2
     rest_floor_m_s2: float = 0.05
+    rest_level_factor: float = 1.5
+    still_velocity_m_s: float = 0.01
+    still_window_s: float = 0.5
     min_rest_s: float = 0.15
     rest_velocity_ratio: float = 0.2
     rest_velocity_abs_m_s: float = 0.04
@@ -205,8 +214,10 @@ def analyze(recording: Recording, **options: float) -> Analysis:
             f"the recording lasts {recording.duration_s:.2f} s, too short to hold a rep: "
             "start recording before the first rep and stop after the last"
         )
-    fs = min(recording.sample_rate_hz, opts.max_rate_hz)
-    t, acc = resample(recording.t_s, recording.acc_m_s2, fs)
+    t_regular, period = regular_times(recording.t_s)
+    # on a regular clock the grid is the samples themselves: no interpolation of the sharp end
+    fs = min(1.0 / period, opts.max_rate_hz)
+    t, acc = resample(t_regular, recording.acc_m_s2, fs)
     quiet = quiet_mask(acc, fs, opts)
     runs = _runs(quiet, round(opts.min_rest_s * fs))
     empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
@@ -224,14 +235,21 @@ def analyze(recording: Recording, **options: float) -> Analysis:
             f"({t[-1]:.1f} s); record while the set is performed",
         )
     vertical, a_up = vertical_acceleration(acc, quiet_samples, ~quiet)
+    sigma = noise_level(acc, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
+    tolerance = _still_tolerance(sigma, fs, opts)
+    v_raw, t_v = integrate_samples(a_up, t, fs)
+    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts)
+    # again with gravity and offset from the confirmed rests only
+    rest_samples = np.concatenate([np.arange(a, b) for a, b in rests])
+    vertical, a_up = vertical_acceleration(acc, rest_samples, ~quiet, robust=False)
+    v_raw, t_v = integrate_samples(a_up, t, fs)
+    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts)
     a_up = lowpass(a_up, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
-    v_raw = integrate.cumulative_trapezoid(a_up, dx=1.0 / fs, initial=0.0)
-    rests = confirm_rests(v_raw, runs, opts)
     v = zero_velocity_update(v_raw, rests)
     if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
-    reps = segment_reps(t, v, a_up, rests, opts)
+    reps = segment_reps(t_v, v, np.interp(t_v, t, a_up), rests, opts)
     message = None
     if not reps:
         message = (
@@ -243,9 +261,9 @@ def analyze(recording: Recording, **options: float) -> Analysis:
         sample_rate_hz=recording.sample_rate_hz,
         reps=tuple(reps),
         message=message,
-        t_s=t,
+        t_s=t_v,
         v_m_s=v,
-        rests=tuple((float(t[a]), float(t[b - 1])) for a, b in rests),
+        rests=tuple((float(t_v[a]), float(t_v[b - 1])) for a, b in rests),
         vertical=vertical,
     )
 
@@ -258,6 +276,43 @@ def _options(options: dict[str, float]) -> SignalOptions:
 
 
 # --- steps -----------------------------------------------------------------------------
+
+
+def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float]:
+    """Timestamps of a regular sensor clock, fitted through jittered ones (gaps kept).
+
+    Phones sample on a regular hardware clock but stamp the samples when they
+    are delivered; integrating against jittered stamps mis-weights the
+    samples. Each sample gets an index on the clock (dropped samples leave
+    gaps) and the times a straight-line fit through them. When the stamps do
+    not sit on one regular clock (residuals over 0.3 periods), they are kept.
+
+    Returns
+    -------
+    t_s : numpy.ndarray
+        The times [s], from 0.
+    period_s : float
+        The clock's period [s] (the median interval when the stamps are kept).
+    """
+    median = float(np.median(np.diff(t_s)))
+    if t_s.size < 3:
+        return t_s, median
+    period = median
+    start = float(t_s[0])
+    n = min(32, t_s.size)
+    while True:  # widen the fit step by step, so that the period's error never slips an index
+        k = np.round((t_s[:n] - start) / period)
+        if np.any(np.diff(k) <= 0):
+            return t_s, median
+        period, start = np.polyfit(k, t_s[:n], 1)
+        if n == t_s.size:
+            break
+        n = min(2 * n, t_s.size)
+    fitted = start + period * k
+    residual = t_s - fitted
+    if np.std(residual) > 0.3 * period or np.max(np.abs(residual)) > 0.6 * period:
+        return t_s, median
+    return fitted - fitted[0], float(period)
 
 
 def resample(t_s: np.ndarray, acc: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
@@ -284,7 +339,8 @@ def noise_level(acc: np.ndarray, fs: float, cutoff_hz: float) -> float:
 
 
 def quiet_mask(acc: np.ndarray, fs: float, opts: SignalOptions = DEFAULT_OPTIONS) -> np.ndarray:
-    """Samples where the low-passed acceleration hardly varies (rolling spread below threshold)."""
+    """Samples where the stack is still: the low-passed acceleration hardly varies around the
+    level of the still phone (a stack moving with changing speed varies or sits off that level)."""
     smooth_hz = min(opts.rest_smooth_hz, 0.2 * fs)
     smooth = lowpass(acc, fs, smooth_hz, order=2)
     width = max(3, round(opts.rest_window_s * fs))
@@ -293,7 +349,12 @@ def quiet_mask(acc: np.ndarray, fs: float, opts: SignalOptions = DEFAULT_OPTIONS
     spread = np.sqrt(np.clip(mean_sq - mean**2, 0.0, None).sum(axis=1))
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
     sigma = noise_level(acc, fs, cutoff) * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
-    return spread < opts.rest_floor_m_s2 + 3.0 * sigma
+    threshold = opts.rest_floor_m_s2 + 3.0 * sigma
+    steady = spread < threshold
+    if not steady.any():
+        return steady
+    level = np.median(mean[steady], axis=0)
+    return steady & (np.linalg.norm(mean - level, axis=1) < opts.rest_level_factor * threshold)
 
 
 def _runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:
@@ -305,7 +366,7 @@ def _runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:
 
 
 def vertical_acceleration(
-    acc: np.ndarray, quiet: np.ndarray, moving: np.ndarray
+    acc: np.ndarray, quiet: np.ndarray, moving: np.ndarray, *, robust: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vertical and the acceleration along it [m/s²], gravity and offset removed.
 
@@ -313,9 +374,11 @@ def vertical_acceleration(
     offset; its mean over the quiet samples gives the vertical of a phone at
     any tilt, and subtracting its magnitude removes gravity and the offset
     along the vertical. Without gravity the mean is the offset alone, and the
-    vertical is the principal axis of the motion (sign fixed later).
+    vertical is the principal axis of the motion (sign fixed later). With
+    ``robust`` the median stands in for the mean (some quiet samples may be
+    a stack moving at near-constant speed).
     """
-    rest = acc[quiet].mean(axis=0)
+    rest = np.median(acc[quiet], axis=0) if robust else acc[quiet].mean(axis=0)
     magnitude = float(np.linalg.norm(rest))
     if magnitude > 4.9:
         vertical = rest / magnitude
@@ -327,6 +390,62 @@ def vertical_acceleration(
     _, _, vt = np.linalg.svd(motion, full_matrices=False)
     vertical = vt[0]
     return vertical, centred @ vertical
+
+
+def integrate_samples(a: np.ndarray, t: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity [m/s] from acceleration samples, and its times [s].
+
+    A phone's accelerometer reports the mean acceleration over each sample
+    interval (its own low-pass), so the running sum times the period is the
+    exact velocity change up to the end of each interval, half a period after
+    the sample time. No low-pass is applied: noise above a few Hz hardly moves
+    the velocity, and a filter would blunt the sharp end of the push.
+    """
+    dt = 1.0 / fs
+    return np.cumsum(a) * dt, t + 0.5 * dt
+
+
+def _still_tolerance(sigma: float, fs: float, opts: SignalOptions) -> float:
+    """Velocity drift [m/s] that noise alone reaches over ``still_window_s`` (3 sigma)."""
+    return opts.still_velocity_m_s + 3.0 * sigma * np.sqrt(opts.still_window_s / fs)
+
+
+def trim_rests(
+    v_raw: np.ndarray, runs: list[tuple[int, int]], tolerance: float
+) -> list[tuple[int, int]]:
+    """Cut from each quiet run the edges where the stack already moves.
+
+    A heavy rep starts with so little acceleration that the first tenths of a
+    second look quiet; integrating from the run's middle shows the velocity
+    leaving zero. Each run keeps the stretch around its middle where the
+    integrated velocity stays within ``tolerance`` [m/s] of the middle's.
+    """
+    trimmed = []
+    for start, stop in runs:
+        length = stop - start
+        core_lo, core_hi = (
+            start + length // 3,
+            max(start + 2 * length // 3, start + length // 3 + 1),
+        )
+        level = float(np.mean(v_raw[core_lo:core_hi]))
+        off = np.abs(v_raw[start:stop] - level) > tolerance
+        after = np.flatnonzero(off[core_hi - start :])
+        before = np.flatnonzero(off[: core_lo - start])
+        deviation = v_raw - level
+        new_stop, new_start = stop, start
+        if after.size:  # back to where the velocity last crossed the rest's level
+            exceed = core_hi + int(after[0])
+            sign = np.sign(deviation[exceed])
+            same = np.flatnonzero(np.sign(deviation[core_hi:exceed]) != sign)
+            new_stop = core_hi + int(same[-1]) + 1 if same.size else core_hi
+        if before.size:
+            exceed = start + int(before[-1])
+            sign = np.sign(deviation[exceed])
+            same = np.flatnonzero(np.sign(deviation[exceed:core_lo]) != sign)
+            new_start = exceed + int(same[0]) if same.size else core_lo
+        if new_stop - new_start >= 2:
+            trimmed.append((new_start, new_stop))
+    return trimmed
 
 
 def confirm_rests(
@@ -422,9 +541,8 @@ def _measure(
     opts: SignalOptions,
 ) -> Rep | None:
     dt = t[1] - t[0]
-    threshold = opts.onset_fraction * v[peak]
-    start = _crossing_time(t, v, a, lo, threshold, rising=True)
-    end = _crossing_time(t, v, a, hi, threshold, rising=False)
+    start = _crossing_time(t, v, lo, rising=True)
+    end = _crossing_time(t, v, hi, rising=False)
     if lo == 0 or hi == v.size - 1:
         return None  # the recording starts or stops mid-rep
     inside = (t > start) & (t < end)
@@ -452,23 +570,21 @@ def _measure(
     )
 
 
-def _crossing_time(
-    t: np.ndarray, v: np.ndarray, a: np.ndarray, i: int, threshold: float, *, rising: bool
-) -> float:
-    """Where v crosses ``threshold`` next to index ``i``, extrapolated to v = 0 along the slope."""
+def _crossing_time(t: np.ndarray, v: np.ndarray, i: int, *, rising: bool) -> float:
+    """Where a rep starts or ends: the secant through sample ``i`` (the first or last above
+    the onset threshold) and its neighbour below it, extrapolated to v = 0, but not beyond
+    the nearest sample at or below zero (a rest, or the turn to lowering)."""
     j = i - 1 if rising else i + 1
     if j < 0 or j >= v.size:
         return float(t[i])
-    v0, v1 = v[j], v[i]
-    frac = (threshold - v0) / (v1 - v0) if v1 != v0 else 0.0
-    t_cross = t[j] + np.clip(frac, 0.0, 1.0) * (t[i] - t[j])
-    slope = float(np.interp(t_cross, t, a))
-    max_shift = 0.3
-    if rising and slope > 0:
-        return float(t_cross - min(threshold / slope, max_shift))
-    if not rising and slope < 0:
-        return float(t_cross + min(threshold / -slope, max_shift))
-    return float(t_cross)
+    slope = (v[i] - v[j]) / (t[i] - t[j])
+    if rising:
+        below = np.flatnonzero(v[: i + 1] <= 0.0)
+        bound = t[below[-1]] if below.size else t[0]
+        return float(max(t[i] - v[i] / slope, bound)) if slope > 0 else float(t[i])
+    below = np.flatnonzero(v[i:] <= 0.0)
+    bound = t[i + below[0]] if below.size else t[-1]
+    return float(min(t[i] - v[i] / slope, bound)) if slope < 0 else float(t[i])
 
 
 def _refined_peak_time(t: np.ndarray, v: np.ndarray, i: int, dt: float) -> float:

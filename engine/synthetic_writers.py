@@ -1,0 +1,285 @@
+"""Write a :class:`~engine.synthetic.SyntheticSet` as the bytes of a phone app's export.
+
+Each writer copies the quirks of the real exports (see
+``shared/fixtures/real/README.md`` and the tests of :mod:`engine.recordings`):
+phyphox's quoted header, ``E`` notation and five separator/decimal choices;
+Sensor Logger's ``time,seconds_elapsed,z,y,x`` in ns epoch with a first row
+of zeros; Physics Toolbox's values in g, blank first line, trailing
+separator and sample-and-hold rows; SensorLog's iOS sign convention (at rest
+lying flat, z reads -1 g).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import io
+import zipfile
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from engine.errors import RecordingError
+from engine.formats.readers import STANDARD_GRAVITY
+
+if TYPE_CHECKING:
+    from engine.synthetic import SyntheticSet
+
+#: The five separator/decimal choices phyphox offers.
+PHYPHOX_DIALECTS: tuple[tuple[str, str], ...] = (
+    (",", "."),
+    ("\t", "."),
+    (";", "."),
+    ("\t", ","),
+    (";", ","),
+)
+#: Sensor Logger's epoch of the synthetic recordings [ns].
+EPOCH_NS = 1_707_663_721_334_068_000
+
+
+def write_recording(synthetic: SyntheticSet, format: str, **options: Any) -> bytes:
+    """The bytes of ``synthetic`` exported in ``format`` (one of :data:`engine.recordings.FORMATS`).
+
+    Options by format (all optional):
+
+    - ``phyphox-csv``: ``separator`` and ``decimal`` (one of :data:`PHYPHOX_DIALECTS`),
+      ``gravity`` (True: "Acceleration with g"), ``resaved`` (unquoted header, CRLF,
+      plain decimals, as a spreadsheet writes it back).
+    - ``phyphox-zip``: ``gravity``.
+    - ``sensorlogger-*``: ``header`` (False: no header line).
+    - ``physicstoolbox-gforce``, ``physicstoolbox-linear``: ``ios`` (absolute
+      timestamps), ``european`` (``;`` with decimal ``,``).
+    - ``sensorlog-ios``: ``gravity`` (False: only ``motionUserAcceleration``).
+    - ``generic-csv``: ``units`` (``"m/s^2"`` or ``"g"``), ``axes`` (1 or 3).
+
+    Raises
+    ------
+    RecordingError
+        For a format without a writer.
+    """
+    writer = _WRITERS.get(format)
+    if writer is None:
+        raise RecordingError(
+            f"no writer for format '{format}': choose one of {', '.join(_WRITERS)}"
+        )
+    return writer(synthetic, **options)
+
+
+# --- phyphox ---------------------------------------------------------------------------
+
+
+def _phyphox_number(x: float) -> str:
+    if not np.isfinite(x):
+        return "NaN"
+    mantissa, exponent = f"{x:.9E}".split("E")
+    return f"{mantissa}E{int(exponent)}"
+
+
+def _phyphox_text(
+    s: SyntheticSet,
+    *,
+    separator: str = ",",
+    decimal: str = ".",
+    gravity: bool = True,
+    resaved: bool = False,
+) -> str:
+    if (separator, decimal) not in PHYPHOX_DIALECTS:
+        raise RecordingError(f"phyphox has no separator/decimal choice {separator!r}/{decimal!r}")
+    acc = s.acc_m_s2 if gravity else s.linear_acc_m_s2
+    prefix = "Acceleration" if gravity else "Linear Acceleration"
+    names = ["Time (s)", *(f"{prefix} {a} (m/s^2)" for a in "xyz"), "Absolute acceleration (m/s^2)"]
+    values = np.column_stack([s.t_s, acc, np.linalg.norm(acc, axis=1)])
+    values[5::700, 1:] = np.nan  # phyphox pads a sensor's gaps with NaN
+    number = (lambda x: "NaN" if not np.isfinite(x) else f"{x:.9g}") if resaved else _phyphox_number
+    header = separator.join(names if resaved else (f'"{n}"' for n in names))
+    lines = [header]
+    for row in values:
+        cells = [number(float(x)) for x in row]
+        if decimal == ",":
+            cells = [c.replace(".", ",") for c in cells]
+        lines.append(separator.join(cells))
+    newline = "\r\n" if resaved else "\n"
+    return newline.join(lines) + newline
+
+
+def _write_phyphox_csv(s: SyntheticSet, **options: Any) -> bytes:
+    return _phyphox_text(s, **options).encode()
+
+
+def _write_phyphox_zip(s: SyntheticSet, *, gravity: bool = True) -> bytes:
+    device = '"property","value"\n"version","1.1.12"\n"deviceModel","synthetic"\n'
+    duration = float(s.t_s[-1])
+    time_csv = (
+        '"event","experiment time","system time","system time text"\n'
+        f'"START",0.000000000E0,1695674132.382,"2023-09-25 17:35:32.382 UTC-03:00"\n'
+        f'"PAUSE",{_phyphox_number(duration)},{1695674132.382 + duration:.3f},"-"\n'
+    )
+    return _zip(
+        {
+            "Raw Data.csv": _phyphox_text(s, gravity=gravity),
+            "meta/device.csv": device,
+            "meta/time.csv": time_csv,
+        }
+    )
+
+
+# --- Sensor Logger ---------------------------------------------------------------------
+
+
+def _sensorlogger_text(s: SyntheticSet, *, gravity: bool, header: bool = True) -> str:
+    acc = s.acc_m_s2 if gravity else s.linear_acc_m_s2
+    time_ns = EPOCH_NS + np.round(s.t_s * 1e9).astype(np.int64)
+    elapsed = s.t_s + 0.046
+    lines = ["time,seconds_elapsed,z,y,x"] if header else []
+    if not gravity:  # Accelerometer.csv starts with a row of zeros
+        lines.append(f"{EPOCH_NS - 10_000_000},{0.036:.15g},0,0,0")
+    for ns, e, (x, y, z) in zip(time_ns, elapsed, acc, strict=True):
+        lines.append(f"{ns},{float(e)!r},{float(z)!r},{float(y)!r},{float(x)!r}")
+    return "\n".join(lines) + "\n"
+
+
+def _write_sensorlogger_total(s: SyntheticSet, *, header: bool = True) -> bytes:
+    return _sensorlogger_text(s, gravity=True, header=header).encode()
+
+
+def _write_sensorlogger_accelerometer(s: SyntheticSet, *, header: bool = True) -> bytes:
+    return _sensorlogger_text(s, gravity=False, header=header).encode()
+
+
+def _write_sensorlogger_zip(s: SyntheticSet, *, header: bool = True) -> bytes:
+    metadata = (
+        "version,device name,recording epoch time,recording time,recording timezone,platform,"
+        "appVersion,device id,sensors,sampleRateMs\n"
+        f"3,synthetic,{EPOCH_NS // 1_000_000},2024-02-11_15-02-01,UTC,android,1.28,0,"
+        "Accelerometer|TotalAcceleration,10|10"
+    )
+    return _zip(
+        {
+            "TotalAcceleration.csv": _sensorlogger_text(s, gravity=True, header=header),
+            "Accelerometer.csv": _sensorlogger_text(s, gravity=False, header=header),
+            "Metadata.csv": metadata,
+        }
+    )
+
+
+# --- Physics Toolbox -------------------------------------------------------------------
+
+
+def _toolbox_time(t_s: np.ndarray, ios: bool) -> list[str]:
+    if not ios:
+        return [f"{t:.6f}" for t in t_s]
+    start = dt.datetime(2018, 10, 3, 17, 23, 55)
+    return [
+        (start + dt.timedelta(seconds=float(t))).strftime("%Y-%m-%d %H:%M:%S.%f")[:-2] for t in t_s
+    ]
+
+
+def _toolbox_rows(rows: Iterable[list[str]], sep: str, decimal: str, blank_first: bool) -> bytes:
+    out = io.StringIO()
+    if blank_first:
+        out.write("\n")
+    for cells in rows:
+        line = sep.join(
+            c.replace(".", decimal) if decimal == "," and ":" not in c else c for c in cells
+        )
+        out.write(line + sep + "\n")
+    return out.getvalue().encode()
+
+
+def _write_toolbox_gforce(s: SyntheticSet, *, ios: bool = False, european: bool = False) -> bytes:
+    sep, decimal = (";", ",") if european else (",", ".")
+    gf = s.acc_m_s2 / STANDARD_GRAVITY
+    times = _toolbox_time(s.t_s, ios)
+    rows = [["time", "gFx", "gFy", "gFz", "TgF"]]
+    rows += [
+        [tt, *(f"{x:.4f}" for x in g), f"{np.linalg.norm(g):.4f}"]
+        for tt, g in zip(times, gf, strict=True)
+    ]
+    return _toolbox_rows(rows, sep, decimal, blank_first=False)
+
+
+def _write_toolbox_linear(s: SyntheticSet, *, ios: bool = False, european: bool = False) -> bytes:
+    """Multi-record export: a row whenever g-force or linear acceleration updates, others held."""
+    sep, decimal = (";", ",") if european else (",", ".")
+    gf = s.acc_m_s2 / STANDARD_GRAVITY
+    lin = s.linear_acc_m_s2
+    rows = [["time", "gFx", "gFy", "gFz", "ax", "ay", "az", "wx", "wy", "wz"]]
+    gyro = ["0.0000", "0.0000", "0.0000"]
+    held_lin = ["0.0000"] * 3
+    t_rows = np.column_stack([s.t_s, s.t_s + 1e-4]).ravel()
+    times = _toolbox_time(t_rows, ios)
+    for k in range(s.t_s.size):
+        g = [f"{x:.4f}" for x in gf[k]]
+        rows.append([times[2 * k], *g, *held_lin, *gyro])
+        held_lin = [f"{x:.4f}" for x in lin[k]]
+        rows.append([times[2 * k + 1], *g, *held_lin, *gyro])
+    return _toolbox_rows(rows, sep, decimal, blank_first=True)
+
+
+# --- SensorLog -------------------------------------------------------------------------
+
+
+def _write_sensorlog(s: SyntheticSet, *, gravity: bool = True) -> bytes:
+    # iOS reports acceleration in g with the opposite sign of the specific force
+    raw = -s.acc_m_s2 / STANDARD_GRAVITY
+    user = -s.linear_acc_m_s2 / STANDARD_GRAVITY
+    boot = 50_000.0
+    start = dt.datetime(2019, 1, 26, 16, 15, 39, tzinfo=dt.UTC)
+    names = ["loggingTime(txt)", "loggingSample(N)", "identifierForVendor(txt)"]
+    if gravity:
+        names += ["accelerometerTimestamp_sinceReboot(s)"] + [
+            f"accelerometerAcceleration{a}(G)" for a in "XYZ"
+        ]
+    names += ["motionTimestamp_sinceReboot(s)"] + [f"motionUserAcceleration{a}(G)" for a in "XYZ"]
+    lines = [",".join(names)]
+    for k, t in enumerate(s.t_s):
+        stamp = (start + dt.timedelta(seconds=float(t))).strftime("%Y-%m-%d %H:%M:%S.%f")[:-3]
+        cells = [f"{stamp} +0100", str(k), "5A3B9C1D-0000-4000-8000-000000000000"]
+        if gravity:
+            cells += [f"{boot + t:.6f}", *(f"{x:.6f}" for x in raw[k])]
+        cells += [f"{boot + t:.6f}", *(f"{x:.6f}" for x in user[k])]
+        lines.append(",".join(cells))
+    return ("\n".join(lines) + "\n").encode()
+
+
+# --- generic ---------------------------------------------------------------------------
+
+
+def _write_generic(s: SyntheticSet, *, units: str = "m/s^2", axes: int = 3) -> bytes:
+    factor = {"m/s^2": 1.0, "g": 1.0 / STANDARD_GRAVITY}.get(units)
+    if factor is None or axes not in (1, 3):
+        raise RecordingError("generic-csv writes units 'm/s^2' or 'g' and 1 or 3 axes")
+    if axes == 3:
+        acc = s.acc_m_s2 * factor
+        names = [f"a{a} ({units})" for a in "xyz"]
+    else:  # a single axis along the phone's largest gravity component
+        axis = int(np.argmax(np.abs(s.gravity_m_s2)))
+        acc = s.acc_m_s2[:, [axis]] * factor
+        names = [f"a ({units})"]
+    lines = [",".join(["t (s)", *names])]
+    lines += [
+        ",".join([f"{t:.6f}", *(f"{x:.6f}" for x in row)])
+        for t, row in zip(s.t_s, acc, strict=True)
+    ]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def _zip(members: dict[str, str]) -> bytes:
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, text in members.items():
+            archive.writestr(name, text)
+    return buffer.getvalue()
+
+
+_WRITERS: dict[str, Callable[..., bytes]] = {
+    "phyphox-csv": _write_phyphox_csv,
+    "phyphox-zip": _write_phyphox_zip,
+    "sensorlogger-accelerometer": _write_sensorlogger_accelerometer,
+    "sensorlogger-total": _write_sensorlogger_total,
+    "sensorlogger-zip": _write_sensorlogger_zip,
+    "physicstoolbox-gforce": _write_toolbox_gforce,
+    "physicstoolbox-linear": _write_toolbox_linear,
+    "sensorlog-ios": _write_sensorlog,
+    "generic-csv": _write_generic,
+}
