@@ -19,7 +19,9 @@ install: $(STAMP)
 
 ## run: set up, then run the app (embedded default: SQLite + worker, demo team seeded)
 run: install
-	$(BIN)/legpress simulate --body-mass-kg 80 --load-kg 120 --one-rm-kg 200 --fast-fraction 0.5
+	$(BIN)/legpress migrate
+	$(BIN)/legpress demo
+	$(BIN)/legpress serve --host $(HOST) --port $(PORT)
 
 ## test: set up, then run the linters and the whole test suite
 test: install lint
