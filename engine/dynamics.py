@@ -38,6 +38,7 @@ The relaxation rates are the eigenvalues of the 2×2 kinetic matrix, of order
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -270,3 +271,146 @@ def rhs_dimensional(
     dn = (1 - m - n) / tau1 - vt * n / tau2
     dm = vt * n / tau2 - m / tau2
     return np.array([dphi, ddphi, dn, dm])
+
+
+# ----------------------------------------------------------------------------- batched stepping
+#
+# The batched integrator (engine.simulate.simulate_batch) spends its time in
+# element-wise numpy kernels, where a sin or cos costs about fifty
+# multiplications. The kernels below therefore avoid transcendental functions
+# inside the step: sin φ and cos φ are carried along and rotated by the small
+# angle increments of each stage, and the kinetic matrix exponential is summed
+# as an (entire) power series. Both series are truncated adaptively to below
+# 1e-16 relative error, with a closed-form fallback for large arguments.
+
+_SERIES_TERMS = 14
+
+
+def _cos_sin_small(delta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """cos δ and sin δ by their Taylor series, to ~1e-16 for |δ| ≤ 0.5 (else np.cos/np.sin)."""
+    big = float(np.max(np.abs(delta), initial=0.0))
+    if big > 0.5:
+        return np.cos(delta), np.sin(delta)
+    u = delta * delta
+    # number of nested levels so that the first omitted term is below 1e-17
+    levels, term, k = 0, 1.0, 0
+    while True:
+        term *= big * big / ((2 * k + 1) * (2 * k + 2))
+        k += 1
+        if term < 1e-17 or k >= _SERIES_TERMS:
+            break
+        levels += 1
+    if levels == 0:
+        return np.ones_like(delta), np.array(delta, dtype=float)
+    cos = 1.0 - u * (1.0 / ((2 * levels - 1) * (2 * levels)))
+    sin = 1.0 - u * (1.0 / ((2 * levels) * (2 * levels + 1)))
+    for j in range(levels - 1, 0, -1):
+        cos = 1.0 - u * (cos / ((2 * j - 1) * (2 * j)))
+        sin = 1.0 - u * (sin / ((2 * j) * (2 * j + 1)))
+    return cos, delta * sin
+
+
+def rotate(s, c, delta):
+    """(sin(φ + δ), cos(φ + δ)) from (sin φ, cos φ) and a small increment δ."""
+    cd, sd = _cos_sin_small(delta)
+    return s * cd + c * sd, c * cd - s * sd
+
+
+@dataclass
+class BatchConstants:
+    """Per-lift constants of the batched step (non-dimensional), one array each.
+
+    Attributes
+    ----------
+    B : (1 + 2μ_T) sinγ + 2μ_w;  cg : cos γ;  S2 : 2S;  mu4 : 4(μ_T + μ_w)
+    k_g : k G (coupling factor times G);  a : 1/τ̄₁;  b : 1/τ̄₂;  rho1 : 1 + τ̄₁/τ̄₂
+    h : step in t̄ (0 freezes a lift)
+    """
+
+    B: NDArray[np.float64]
+    cg: NDArray[np.float64]
+    S2: NDArray[np.float64]
+    mu4: NDArray[np.float64]
+    k_g: NDArray[np.float64]
+    a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    rho1: NDArray[np.float64]
+    h: NDArray[np.float64]
+
+    def take(self, idx: NDArray[np.intp]) -> BatchConstants:
+        """The constants of a subset of lifts."""
+        return BatchConstants(**{k: v[idx] for k, v in vars(self).items()})
+
+
+def knee_acceleration_sc(s, c, w, force, k: BatchConstants):
+    """φ̈ of the knee equation from sin φ, cos φ (batched; see :func:`knee_acceleration`)."""
+    return (k.B * s - k.cg * c - k.S2 * force - k.mu4 * (s * c) * (w * w)) / (1.0 + k.mu4 * (s * s))
+
+
+def kinetics_step_series(n, m, vt, k: BatchConstants, h):
+    """:func:`kinetics_step` without transcendental functions but one exp (batched).
+
+    With d = (a₁₁ − a₂₂)/2 and q = d² − (1/τ̄₁)(ṽ/τ̄₂) (so that δ² = q), the
+    Cayley-Hamilton coefficients C = cosh(h√q), S = sinh(h√q)/√q are entire
+    functions of u = h²q, C = Σ uʲ/(2j)!, S = h Σ uʲ/(2j+1)!, valid for either
+    sign of q (real or complex eigenvalues); the sums are truncated below
+    1e-16.
+    """
+    a, b = k.a, k.b
+    cc = vt * b
+    d = 0.5 * (b - a - cc)
+    s = -0.5 * (a + b + cc)
+    u = (h * h) * (d * d - a * cc)
+    umax = float(np.max(np.abs(u), initial=0.0))
+    if umax > 16.0:
+        return kinetics_step(n, m, vt, 1.0 / a, 1.0 / b, h)
+    levels, term, j = 0, 1.0, 0
+    while True:
+        term *= umax / ((2 * j + 1) * (2 * j + 2))
+        j += 1
+        if term < 1e-17 or j >= 3 * _SERIES_TERMS:
+            break
+        levels += 1
+    C = 1.0
+    S = 1.0
+    for i in range(levels, 0, -1):
+        C = 1.0 + u * (C / ((2 * i - 1) * (2 * i)))
+        S = 1.0 + u * (S / ((2 * i) * (2 * i + 1)))
+    e = np.exp(h * s)
+    eC = e * C
+    eS = (e * h) * S
+    n_star = 1.0 / (1.0 + k.rho1 * vt)
+    dn = n - n_star
+    dm = m - vt * n_star
+    return (
+        n_star + eC * dn + eS * (d * dn - a * dm),
+        vt * n_star + eC * dm + eS * (cc * dn - d * dm),
+    )
+
+
+def strang_step(phi, s, c, w, n, m, k: BatchConstants):
+    """One batched step of the split scheme (state φ, sin φ, cos φ, φ̇, n̄, m̄).
+
+    Kinetics over h/2 exactly at frozen φ̇ · mechanics (φ, φ̇) over h at frozen
+    F̄ by classical RK4 · kinetics over h/2 again (Strang splitting, second
+    order, no stiffness limit since the stiff part is solved exactly).
+    """
+    h = k.h
+    half = 0.5 * h
+    n, m = kinetics_step_series(n, m, -k.k_g * w, k, half)
+    F = n - m
+    a1 = knee_acceleration_sc(s, c, w, F, k)
+    w2 = w + half * a1
+    s2, c2 = rotate(s, c, half * w)
+    a2 = knee_acceleration_sc(s2, c2, w2, F, k)
+    w3 = w + half * a2
+    s3, c3 = rotate(s, c, half * w2)
+    a3 = knee_acceleration_sc(s3, c3, w3, F, k)
+    w4 = w + h * a3
+    s4, c4 = rotate(s, c, h * w3)
+    a4 = knee_acceleration_sc(s4, c4, w4, F, k)
+    dphi = (h / 6.0) * (w + 2.0 * (w2 + w3) + w4)
+    w = w + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
+    s, c = rotate(s, c, dphi)
+    n, m = kinetics_step_series(n, m, -k.k_g * w, k, half)
+    return phi + dphi, s, c, w, n, m

@@ -26,11 +26,13 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from engine.dynamics import (
+    BatchConstants,
     coupling_factor,
     jacobian,
-    kinetics_step,
     knee_acceleration,
+    knee_acceleration_sc,
     rhs,
+    strang_step,
 )
 from engine.errors import LiftFailedError, ModelError, SolverError
 from engine.fibres import kinetic_parameters
@@ -442,57 +444,6 @@ class BatchTrajectory:
         )
 
 
-@dataclass
-class _BatchConstants:
-    """Per-lift constants of the integrator (non-dimensional), one array each."""
-
-    B: NDArray[np.float64]  # (1 + 2μ_T) sinγ + 2μ_w
-    cg: NDArray[np.float64]  # cos γ
-    S2: NDArray[np.float64]  # 2S
-    mu4: NDArray[np.float64]  # 4(μ_T + μ_w)
-    k_g: NDArray[np.float64]  # k G
-    tau1: NDArray[np.float64]
-    tau2: NDArray[np.float64]
-    h: NDArray[np.float64]  # step in t̄
-    phi0: NDArray[np.float64]
-    V: NDArray[np.float64]  # velocity scale [m/s]
-    L: NDArray[np.float64]
-
-    def take(self, idx: NDArray[np.intp]) -> _BatchConstants:
-        return _BatchConstants(**{k: v[idx] for k, v in vars(self).items()})
-
-
-def _acc(phi, w, F, c: _BatchConstants):
-    s = np.sin(phi)
-    co = np.cos(phi)
-    sc = s * co
-    return (c.B * s - c.cg * co - c.S2 * F - c.mu4 * sc * w * w) / (1.0 + c.mu4 * s * s)
-
-
-def _mechanics_rk4(phi, w, F, c: _BatchConstants):
-    """RK4 step of (φ, φ̇) over h at frozen F̄ (the non-stiff half of the split)."""
-    h = c.h
-    a1 = _acc(phi, w, F, c)
-    p2, w2 = phi + 0.5 * h * w, w + 0.5 * h * a1
-    a2 = _acc(p2, w2, F, c)
-    p3, w3 = phi + 0.5 * h * w2, w + 0.5 * h * a2
-    a3 = _acc(p3, w3, F, c)
-    p4, w4 = phi + h * w3, w + h * a3
-    a4 = _acc(p4, w4, F, c)
-    phi_new = phi + h / 6.0 * (w + 2.0 * w2 + 2.0 * w3 + w4)
-    w_new = w + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    return phi_new, w_new
-
-
-def _strang_step(phi, w, n, m, c: _BatchConstants):
-    """One Strang step: kinetics h/2 (exact) · mechanics h (RK4) · kinetics h/2 (exact)."""
-    half = 0.5 * c.h
-    n, m = kinetics_step(n, m, -c.k_g * w, c.tau1, c.tau2, half)
-    phi, w = _mechanics_rk4(phi, w, n - m, c)
-    n, m = kinetics_step(n, m, -c.k_g * w, c.tau1, c.tau2, half)
-    return phi, w, n, m
-
-
 def simulate_batch(
     *,
     fast_fraction: ArrayLike,
@@ -556,7 +507,6 @@ def simulate_batch(
     )
     R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a = (np.ravel(a).copy() for a in arrays)
     _validate_batch(R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, dt_s, max_duration_s)
-    N = R.size
 
     m_a = f_a * bm
     mu_t = ((1.0 - f_a) * bm + m_c) / m_a
@@ -570,23 +520,21 @@ def simulate_batch(
     strength = mu_star + (mu_t + 0.5) * sg
     T = np.sqrt(L / GRAVITY_M_S2)
     V = np.sqrt(GRAVITY_M_S2 * L)
-    consts = _BatchConstants(
+    consts = BatchConstants(
         B=(1.0 + 2.0 * mu_t) * sg + 2.0 * mu_w,
         cg=np.cos(gam),
         S2=2.0 * strength,
         mu4=4.0 * (mu_t + mu_w),
         k_g=k * G,
-        tau1=tau1,
-        tau2=tau2,
+        a=1.0 / tau1,
+        b=1.0 / tau2,
+        rho1=1.0 + tau1 / tau2,
         h=dt_s / T,
-        phi0=phi0,
-        V=V,
-        L=L,
     )
     one_rm_start = start_angle_one_rm_ratio(mu_star, mu_t, gam, phi0) * m_a
-    acc0 = _acc(phi0, np.zeros(N), np.ones(N), consts)
+    acc0 = knee_acceleration_sc(np.sin(phi0), np.cos(phi0), 0.0, 1.0, consts)
     failed = acc0 >= 0.0
-    return _integrate_batch(consts, failed, one_rm_start, dt_s, max_duration_s)
+    return _integrate_batch(consts, phi0, V, L, failed, one_rm_start, dt_s, max_duration_s)
 
 
 def _validate_batch(R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, dt_s, max_duration_s):
@@ -610,108 +558,92 @@ def _validate_batch(R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, dt_s, max
 
 
 def _integrate_batch(
-    consts: _BatchConstants,
+    consts: BatchConstants,
+    phi0: NDArray[np.float64],
+    scale_v: NDArray[np.float64],
+    scale_l: NDArray[np.float64],
     failed: NDArray[np.bool_],
     one_rm_start: NDArray[np.float64],
     dt_s: float,
     max_duration_s: float,
 ) -> BatchTrajectory:
+    """Fixed-step integration of the non-failed lifts; ended lifts are frozen, then dropped."""
     N = failed.size
     n_max = math.ceil(max_duration_s / dt_s) + 1
-    nan = np.full(N, np.nan)
-    peak_v, t_peak, duration, displacement = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+    duration, phi_end = np.full(N, np.nan), np.full(N, np.nan)
     finished = np.zeros(N, dtype=bool)
 
     idx = np.flatnonzero(~failed)
-    c = consts.take(idx)
-    phi = c.phi0.copy()
+    k = consts.take(idx)
+    phi = phi0[idx].copy()
+    s, c = np.sin(phi), np.cos(phi)
     w = np.zeros(idx.size)
     n = np.ones(idx.size)
     m = np.zeros(idx.size)
-    cos_phi0 = np.cos(c.phi0)
-    # running peak: best sample and its two neighbours (for the parabola)
-    best_v = np.zeros(idx.size)
-    best_k = np.zeros(idx.size, dtype=np.intp)
-    v_before_best = np.zeros(idx.size)
-    v_after_best = np.full(idx.size, np.nan)
-    v_prev = np.zeros(idx.size)
+    cos_phi0 = c.copy()
+    V, L = scale_v[idx], scale_l[idx]
+    alive = np.ones(idx.size, dtype=bool)
+    frozen = 0
 
-    capacity = min(n_max, 512)
+    capacity = min(n_max, 256)
     v_buf = np.full((capacity, N), np.nan)
     z_buf = np.full((capacity, N), np.nan)
     v_buf[0, idx] = 0.0
     z_buf[0, idx] = 0.0
-    k_step = 0
-    while idx.size and k_step < n_max - 1:
-        k_step += 1
+    step = 0
+    while idx.size and step < n_max - 1:
+        step += 1
         phi_old, w_old = phi, w
-        phi, w, n, m = _strang_step(phi, w, n, m, c)
-        s = np.sin(phi)
-        v = -2.0 * s * w
+        phi, s, c, w, n, m = strang_step(phi, s, c, w, n, m, k)
+        if step % _RESYNC_STEPS == 0:  # rounding drift of the carried sin/cos
+            s, c = np.sin(phi), np.cos(phi)
         locked = phi <= 0.0
-        stalled = (w >= 0.0) & ~locked
-        ended = locked | stalled
-
-        # peak bookkeeping (on the velocity before any end)
-        just_after = best_k == k_step - 1
-        v_after_best = np.where(just_after, v, v_after_best)
-        better = (v > best_v) & ~ended
-        v_before_best = np.where(better, v_prev, v_before_best)
-        best_v = np.where(better, v, best_v)
-        best_k = np.where(better, k_step, best_k)
-        v_after_best = np.where(better, np.nan, v_after_best)
-
-        if k_step >= capacity:
-            v_buf = _grow(v_buf)
-            z_buf = _grow(z_buf)
+        ended = (locked | (w >= 0.0)) & alive
+        if step >= capacity:
+            v_buf, z_buf = _grow(v_buf), _grow(z_buf)
             capacity = v_buf.shape[0]
-        live = ~ended
-        v_buf[k_step, idx[live]] = v[live] * c.V[live]
-        z_buf[k_step, idx[live]] = 2.0 * (np.cos(phi[live]) - cos_phi0[live]) * c.L[live]
+        live = alive & ~ended
+        v_buf[step, idx] = np.where(live, (-2.0 * s * w) * V, np.nan)
+        z_buf[step, idx] = np.where(live, (2.0 * (c - cos_phi0)) * L, np.nan)
 
         if ended.any():
             e = np.flatnonzero(ended)
-            # fraction of the step at which the end condition was met
+            # fraction of the step at which φ = 0 (lock-out) or φ̇ = 0 (stall)
+            lock = locked[e]
             frac = np.where(
-                locked[e],
+                lock,
                 phi_old[e] / (phi_old[e] - phi[e]),
                 w_old[e] / (w_old[e] - w[e]),
             )
             frac = np.clip(frac, 0.0, 1.0)
-            t_end = (k_step - 1 + frac) * dt_s
-            phi_end = np.where(locked[e], 0.0, phi_old[e] + frac * (phi[e] - phi_old[e]))
             gi = idx[e]
-            duration[gi] = t_end
-            displacement[gi] = 2.0 * (np.cos(phi_end) - cos_phi0[e]) * c.L[e]
+            duration[gi] = (step - 1 + frac) * dt_s
+            phi_end[gi] = np.where(lock, 0.0, phi_old[e] + frac * (phi[e] - phi_old[e]))
             finished[gi] = True
-            after = np.where(np.isnan(v_after_best[e]), 0.0, v_after_best[e])
-            pv, tp = _parabola_peak(v_before_best[e], best_v[e], after, best_k[e], dt_s)
-            peak_v[gi] = pv * c.V[e]
-            t_peak[gi] = tp
-            keep = np.flatnonzero(~ended)
-            idx = idx[keep]
-            c = c.take(keep)
-            phi, w, n, m = phi[keep], w[keep], n[keep], m[keep]
-            v = v[keep]
-            cos_phi0 = cos_phi0[keep]
-            best_v, best_k = best_v[keep], best_k[keep]
-            v_before_best, v_after_best = v_before_best[keep], v_after_best[keep]
-        v_prev = v
+            alive[e] = False
+            k.h[e] = 0.0  # frozen until the next compaction
+            frozen += e.size
+        if frozen > max(64, idx.size // 8):
+            keep = np.flatnonzero(alive)
+            idx, k = idx[keep], k.take(keep)
+            phi, s, c, w, n, m = phi[keep], s[keep], c[keep], w[keep], n[keep], m[keep]
+            cos_phi0, V, L, alive = cos_phi0[keep], V[keep], L[keep], alive[keep]
+            frozen = 0
+        if not alive.any():
+            break
 
-    if idx.size:  # not finished within max_duration_s: report the peak so far
-        after = np.where(np.isnan(v_after_best), best_v, v_after_best)
-        pv, tp = _parabola_peak(v_before_best, best_v, after, best_k, dt_s)
-        peak_v[idx] = pv * c.V
-        t_peak[idx] = tp
-
-    n_t = k_step + 1
+    n_t = step + 1
     t_s = np.arange(n_t) * dt_s
+    v = np.ascontiguousarray(v_buf[:n_t].T)
+    z = np.ascontiguousarray(z_buf[:n_t].T)
+    peak_v, t_peak = _peaks(v, t_s, duration, failed)
+    displacement = 2.0 * (np.cos(phi_end) - np.cos(phi0)) * scale_l
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_v = displacement / duration
     return BatchTrajectory(
         t_s=t_s,
-        v_m_s=np.ascontiguousarray(v_buf[:n_t].T),
-        z_m=np.ascontiguousarray(z_buf[:n_t].T),
+        v_m_s=v,
+        z_m=z,
         peak_velocity_m_s=peak_v,
         time_to_peak_s=t_peak,
         duration_s=duration,
@@ -724,20 +656,52 @@ def _integrate_batch(
     )
 
 
+#: Steps between exact re-evaluations of the carried sin φ, cos φ.
+_RESYNC_STEPS = 32
+
+
 def _grow(buf: NDArray[np.float64]) -> NDArray[np.float64]:
     out = np.full((2 * buf.shape[0], buf.shape[1]), np.nan)
     out[: buf.shape[0]] = buf
     return out
 
 
-def _parabola_peak(v_minus, v0, v_plus, k, dt_s):
-    """Vertex of the parabola through (k−1, v₋), (k, v₀), (k+1, v₊) on a grid of step dt_s."""
-    denom = v_minus - 2.0 * v0 + v_plus
+def _peaks(v, t_s, duration, failed):
+    """Peak velocity and its time: the parabola through the largest node and its neighbours.
+
+    The right neighbour of a peak on the last node before the end is the end
+    itself (velocity 0 at lock-out or stall).
+    """
+    N, n_t = v.shape
+    peak, t_peak = np.full(N, np.nan), np.full(N, np.nan)
+    ok = np.flatnonzero(~failed)
+    if ok.size == 0:
+        return peak, t_peak
+    rows = v[ok]
+    kk = np.argmax(np.where(np.isnan(rows), -np.inf, rows), axis=1)
+    r = np.arange(ok.size)
+    k0 = np.maximum(kk - 1, 0)
+    k2 = np.minimum(kk + 1, n_t - 1)
+    x0, x1 = t_s[k0], t_s[kk]
+    y0, y1 = rows[r, k0], rows[r, kk]
+    y2 = rows[r, k2]
+    x2 = t_s[k2]
+    after_end = np.isnan(y2) | (k2 == kk)
+    end = duration[ok]
+    x2 = np.where(after_end & np.isfinite(end), end, x2)
+    y2 = np.where(after_end, 0.0, y2)
+    # vertex of the parabola through the three points (non-uniform spacing)
+    d0, d2 = x0 - x1, x2 - x1
+    g0, g2 = (y0 - y1) / np.where(d0 == 0, 1.0, d0), (y2 - y1) / np.where(d2 == 0, 1.0, d2)
+    curv = (g2 - g0) / np.where(d2 - d0 == 0, 1.0, d2 - d0)  # second divided difference
+    slope = g0 - curv * d0  # derivative at x1 of the interpolating parabola
+    valid = (curv < 0) & (kk > 0) & (d2 > 0) & (d0 < 0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        offset = np.where(denom < 0.0, 0.5 * (v_minus - v_plus) / denom, 0.0)
-    offset = np.clip(offset, -1.0, 1.0)
-    peak = v0 - 0.25 * (v_minus - v_plus) * offset
-    return peak, (k + offset) * dt_s
+        off = np.where(valid, -slope / (2.0 * curv), 0.0)
+    off = np.clip(off, np.where(valid, d0, 0.0), np.where(valid, d2, 0.0))
+    peak[ok] = y1 + slope * off + curv * off * off
+    t_peak[ok] = x1 + off
+    return peak, t_peak
 
 
 __all__ = [
