@@ -5,8 +5,8 @@ each candidate and each rep the model's lift may start at any time δ on the
 rep's own clock (the segmentation's rep start is not the muscle's). This
 module evaluates the sum of squared velocity residuals with δ minimised for
 every (candidate, rep) pair at once: δ starts from aligning the first
-half-peak crossing of the rise and is refined by a few Gauss–Newton steps on
-the piecewise-linear model curve. No simulation is repeated for δ.
+half-peak crossing of the rise and is refined by a few Gauss–Newton steps (with
+backtracking) on the piecewise-linear model curve. No simulation is repeated for δ.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 #: Gauss–Newton iterations on each rep's start-time offset.
-OFFSET_ITERATIONS = 5
+OFFSET_ITERATIONS = 6
 #: Largest change of an offset in one Gauss–Newton iteration [s].
 OFFSET_STEP_LIMIT_S = 0.04
 #: How much earlier than the rep's own start the model's lift may begin [s].
@@ -226,22 +226,33 @@ def profile_offsets(
     """
     u_rep = u[:, reps.condition, :]
     half_model = half_rise_times(u_rep, dt_s)
-    offsets = reps.half_rise_s[None, :] - half_model
     low = -OFFSET_MARGIN_S
     high = reps.peak_time_s[None, :]
-    offsets = np.clip(offsets, low, high)
+    offsets = np.clip(reps.half_rise_s[None, :] - half_model, low, high)
     w = reps.mask[None, :, :]
-    for _ in range(iterations):
-        v, slope = predict(u_rep, reps.t_s, offsets, dt_s)
+
+    def evaluate(trial):
+        v, slope = predict(u_rep, reps.t_s, trial, dt_s)
         r = np.where(w, reps.v_m_s[None] - v, 0.0)
         s = np.where(w, slope, 0.0)
+        return np.einsum("nrj,nrj->nr", r, r), r, s
+
+    def gauss_newton_step(r, s):
         num = np.einsum("nrj,nrj->nr", r, s)
         den = np.einsum("nrj,nrj->nr", s, s)
         with np.errstate(invalid="ignore", divide="ignore"):
             step = np.where(den > 0, -num / den, 0.0)
-        step = np.clip(step, -OFFSET_STEP_LIMIT_S, OFFSET_STEP_LIMIT_S)
-        offsets = np.clip(offsets + step, low, high)
-    v, _ = predict(u_rep, reps.t_s, offsets, dt_s)
-    r = np.where(w, reps.v_m_s[None] - v, 0.0)
-    sse_rep = np.einsum("nrj,nrj->nr", r, r)
-    return Misfit(sse_rep.sum(axis=1), sse_rep, offsets)
+        return np.clip(step, -OFFSET_STEP_LIMIT_S, OFFSET_STEP_LIMIT_S)
+
+    # Gauss-Newton with backtracking: the misfit is kinked where the model's lock-out
+    # crosses a sample, so a step is kept only if it lowers the misfit, else halved.
+    best_sse, r, s = evaluate(offsets)
+    step = gauss_newton_step(r, s)
+    for _ in range(iterations):
+        trial = np.clip(offsets + step, low, high)
+        sse, r, s = evaluate(trial)
+        better = sse < best_sse
+        offsets = np.where(better, trial, offsets)
+        best_sse = np.where(better, sse, best_sse)
+        step = np.where(better, gauss_newton_step(r, s), 0.5 * step)
+    return Misfit(best_sse.sum(axis=1), best_sse, offsets)

@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
+from scipy.signal import find_peaks
 
 from engine.alignment import (
     OFFSET_MARGIN_S,
@@ -55,7 +56,13 @@ from engine.alignment import (
     profile_offsets,
 )
 from engine.errors import FitError
-from engine.intervals import NoiseModel, crossing_interval, noise_model
+from engine.intervals import (
+    NoiseModel,
+    RobustAdjustment,
+    cluster_robust_thresholds,
+    crossing_interval,
+    noise_model,
+)
 from engine.params import Machine, start_angle_rad
 
 #: Version of the model and fitting method; stored with every fit result.
@@ -72,6 +79,12 @@ R_UNDETERMINED_WIDTH = 0.5
 POOR_FIT_RELATIVE_RMS = 0.12
 #: ... and above this absolute level [m/s] (below it, any shape fits well enough).
 POOR_FIT_MIN_RMS_M_S = 0.05
+#: A second velocity hump this prominent (fraction of the peak) makes a rep two pushes.
+MULTI_PUSH_PROMINENCE = 0.3
+#: A rep whose residual RMS exceeds this many times the median rep's is refitted without.
+OUTLIER_RMS_FACTOR = 3.0
+#: ... if it also exceeds this [m/s].
+OUTLIER_MIN_RMS_M_S = 0.1
 #: Fewest samples a rep must have.
 MIN_SAMPLES_PER_REP = 8
 #: Loads as fractions of M* that make a well-spread session (the accuracy benchmark's).
@@ -91,6 +104,8 @@ _COARSE_DT_S = 4e-3
 _FINE_DT_S = 2e-3
 _FEASIBILITY_MARGIN = 1.02
 _CURVE_STEP_S = 0.004
+_SENSITIVITY_STEP_R = 0.01
+_SENSITIVITY_STEP_X = 0.005
 
 
 # ----------------------------------------------------------------------------- data classes
@@ -284,6 +299,11 @@ class FitResult:
         One or two sentences for the coach, with what would help.
     profile_fast_fraction, profile_one_rm : Profile
         The profile-likelihood curves behind the intervals.
+    robust : RobustAdjustment
+        The rep-to-rep (cluster-robust) widening of the thresholds.
+    excluded : tuple of ExcludedRep
+        Reps left out (index into the lifts given) and why: several pushes in
+        one rep, or a misfit far above the other reps' (then refitted without).
     inputs : FitInputs
     model_version : str
     method : str
@@ -302,6 +322,8 @@ class FitResult:
     profile_fast_fraction: Profile
     profile_one_rm: Profile
     inputs: FitInputs
+    robust: RobustAdjustment
+    excluded: tuple[ExcludedRep, ...] = ()
     model_version: str = MODEL_VERSION
     method: str = field(
         default="profile likelihood, residual variance inflated for autocorrelation"
@@ -331,6 +353,7 @@ class FitResult:
             "rms_residual_per_rep_m_s": list(self.rms_residual_per_rep_m_s),
             "time_offsets_s": list(self.time_offsets_s),
             "reps_used": self.reps_used,
+            "reps_excluded": [e.to_dict() for e in self.excluded],
             "loads_used": len({(r.load_kg, r.knee_angle_deg) for r in self.reps}),
             "quality": self.quality,
             "message": self.message,
@@ -341,6 +364,7 @@ class FitResult:
                 "n_samples": self.noise.n_samples,
                 "n_parameters": self.noise.n_parameters,
                 "threshold_m2_s2": self.noise.threshold,
+                "rep_variance_ratio": list(self.robust.variance_ratios),
             },
             "inputs": self.inputs.to_dict(),
             "model_version": self.model_version,
@@ -567,6 +591,48 @@ def _best_r(surface: _Surface) -> float:
     return float(res.x) if res.fun <= surface.a[k] else float(surface.R[k])
 
 
+# ----------------------------------------------------------------------------- screening
+
+
+@dataclass(frozen=True)
+class ExcludedRep:
+    """A rep left out of the fit, and why."""
+
+    index: int
+    load_kg: float
+    reason: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def _pushes(lift: MeasuredLift) -> int:
+    """Number of separate velocity humps (pushes) in a rep."""
+    peaks, _ = find_peaks(
+        np.concatenate([[0.0], lift.v_m_s, [0.0]]),
+        prominence=MULTI_PUSH_PROMINENCE * float(lift.v_m_s.max()),
+    )
+    return int(peaks.size)
+
+
+def _screen(lifts: Sequence[MeasuredLift]) -> list[ExcludedRep]:
+    """Reps that are not one push from rest (e.g. two reps merged by the segmentation)."""
+    return [
+        ExcludedRep(i, lift.load_kg, f"{n} pushes in one rep (reps merged or a restart)")
+        for i, lift in enumerate(lifts)
+        if (n := _pushes(lift)) > 1
+    ]
+
+
+def _misfit_outliers(result: FitResult, already: int) -> list[int]:
+    """Indices (among the fitted reps) whose misfit stands far out from the others'."""
+    rms = np.array(result.rms_residual_per_rep_m_s)
+    if rms.size < 3:
+        return []
+    limit = max(OUTLIER_RMS_FACTOR * float(np.median(rms)), OUTLIER_MIN_RMS_M_S)
+    return [i for i in np.flatnonzero(rms > limit) if already + 1 < rms.size]
+
+
 # ----------------------------------------------------------------------------- main
 
 
@@ -607,6 +673,41 @@ def fit_lifts(
         No usable lifts, or inputs outside the model's domain.
     """
     lifts = list(lifts)
+    if not lifts:
+        raise FitError("no lifts to fit: give at least one rep's velocity curve")
+    excluded = _screen(lifts)
+    keep = [i for i in range(len(lifts)) if i not in {e.index for e in excluded}]
+    if not keep:
+        raise FitError(
+            "every rep holds several pushes, none is one lift from rest; record one set per "
+            "load with a still pause between reps"
+        )
+    args = (body_mass_kg, limb_length_m, moment_arm_ratio, machine)
+    result = _fit([lifts[i] for i in keep], *args, excluded)
+    outliers = _misfit_outliers(result, len(excluded))
+    if outliers:
+        excluded = excluded + [
+            ExcludedRep(
+                keep[i],
+                lifts[keep[i]].load_kg,
+                f"misfit {result.reps[i].rms_residual_m_s:.2f} m/s, far above the other reps'",
+            )
+            for i in outliers
+        ]
+        keep = [k for j, k in enumerate(keep) if j not in set(outliers)]
+        result = _fit([lifts[i] for i in keep], *args, excluded)
+    return result
+
+
+def _fit(
+    lifts: list[MeasuredLift],
+    body_mass_kg: float,
+    limb_length_m: float,
+    moment_arm_ratio: float,
+    machine: Machine,
+    excluded: list[ExcludedRep],
+) -> FitResult:
+    """One fit of all the given lifts (see :func:`fit_lifts`)."""
     setup = _setup(lifts, body_mass_kg, limb_length_m, moment_arm_ratio, machine)
     n_parameters = 2 + setup.reps.n_reps
 
@@ -636,16 +737,28 @@ def fit_lifts(
     r_hat = _best_r(surface)
     a_spline, logb_spline, c_spline = surface.splines()
     x_hat = float(c_spline(r_hat))
-    _, misfit, u = setup.sse(np.array([r_hat]), np.exp([x_hat]), _FINE_DT_S)
-    noise = _noise_from_misfit(setup, misfit, u, n_parameters, _FINE_DT_S)
+    step_r = _SENSITIVITY_STEP_R if r_hat + _SENSITIVITY_STEP_R <= 1.0 else -_SENSITIVITY_STEP_R
+    _, misfit_all, u_all = setup.sse(
+        np.array([r_hat, r_hat + step_r, r_hat]),
+        np.exp([x_hat, x_hat, x_hat + _SENSITIVITY_STEP_X]),
+        _FINE_DT_S,
+    )
+    misfit = Misfit(misfit_all.sse[:1], misfit_all.sse_per_rep[:1], misfit_all.offsets_s[:1])
+    u = u_all[:1]
+    residuals = _residuals(setup, misfit, u, _FINE_DT_S)
+    noise = noise_model(residuals, n_parameters)
+    robust = cluster_robust_thresholds(
+        _sensitivities(setup, misfit_all, u_all, (step_r, _SENSITIVITY_STEP_X)), residuals, noise
+    )
+    threshold_r, threshold_x = robust.thresholds
 
     # 5. intervals, measured from the minimum of the same (parabola-spline) surface
     r_fine = np.linspace(0.0, 1.0, 1001)
     p_r = a_spline(r_fine)
     p_hat = min(float(np.min(p_r)), float(a_spline(r_hat)))
-    r_low, r_high = crossing_interval(r_fine, p_r, r_hat, p_hat + noise.threshold)
-    m_grid, q_m = _one_rm_profile(surface, noise.threshold, p_hat)
-    x_low, x_high = crossing_interval(m_grid, q_m, x_hat, p_hat + noise.threshold)
+    r_low, r_high = crossing_interval(r_fine, p_r, r_hat, p_hat + threshold_r)
+    m_grid, q_m = _one_rm_profile(surface, threshold_x, p_hat)
+    x_low, x_high = crossing_interval(m_grid, q_m, x_hat, p_hat + threshold_x)
     fast = Estimate(r_hat, max(r_low, 0.0), min(r_high, 1.0))
     strength = Estimate(math.exp(x_hat), math.exp(x_low), math.exp(x_high))
     correlation = _correlation(a_spline, logb_spline, c_spline, r_hat)
@@ -655,6 +768,12 @@ def fit_lifts(
     knee = Counter(lift.knee_angle_deg for lift in lifts).most_common(1)[0][0]
     at_start = _one_rm_at_start(strength, knee, setup)
     quality, message = assess(fast, strength, rms, lifts, setup, reps)
+    if excluded:
+        message += (
+            f" {len(excluded)} rep{'s' if len(excluded) > 1 else ''} left out: "
+            + "; ".join(f"{e.load_kg:g} kg ({e.reason})" for e in excluded)
+            + "."
+        )
     return FitResult(
         fast_fraction=fast,
         one_rm_kg=strength,
@@ -666,8 +785,10 @@ def fit_lifts(
         noise=noise,
         quality=quality,
         message=message,
-        profile_fast_fraction=Profile(r_fine[::10], (p_r[::10] - p_hat) / noise.threshold),
-        profile_one_rm=Profile(np.exp(m_grid[::4]), (q_m[::4] - p_hat) / noise.threshold),
+        profile_fast_fraction=Profile(r_fine[::10], (p_r[::10] - p_hat) / threshold_r),
+        profile_one_rm=Profile(np.exp(m_grid[::4]), (q_m[::4] - p_hat) / threshold_x),
+        robust=robust,
+        excluded=tuple(excluded),
         inputs=FitInputs(
             body_mass_kg=setup.body_mass_kg,
             limb_length_m=setup.limb_length_m,
@@ -690,6 +811,16 @@ def _residuals(setup: _Setup, misfit, u, dt_s: float) -> list[NDArray[np.float64
 
 def _noise_from_misfit(setup, misfit, u, n_parameters, dt_s) -> NoiseModel:
     return noise_model(_residuals(setup, misfit, u, dt_s), n_parameters)
+
+
+def _sensitivities(setup: _Setup, misfit: Misfit, u, steps) -> list[NDArray[np.float64]]:
+    """Per rep, (n_i, 2) forward differences of the prediction in (R, log M*), offsets
+    re-optimised at each perturbed point (profiled sensitivities)."""
+    reps = setup.reps
+    v, _ = predict(u[:, reps.condition, :], reps.t_s, misfit.offsets_s, _FINE_DT_S)
+    d_r = (v[1] - v[0]) / steps[0]
+    d_x = (v[2] - v[0]) / steps[1]
+    return [np.stack([d_r[i], d_x[i]], axis=1)[reps.mask[i]] for i in range(reps.n_reps)]
 
 
 def _one_rm_profile(surface: _Surface, threshold: float, p_hat: float):

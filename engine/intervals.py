@@ -150,3 +150,73 @@ def _interpolate_crossing(grid, profile, j: int, level: float) -> float:
         return float(grid[j])
     frac = np.clip((level - p0) / (p1 - p0), 0.0, 1.0)
     return float(grid[j] + frac * (grid[j + 1] - grid[j]))
+
+
+@dataclass(frozen=True)
+class RobustAdjustment:
+    """Interval thresholds widened for rep-to-rep variation (reps as clusters).
+
+    Attributes
+    ----------
+    thresholds : tuple of float
+        Δ_j per parameter (R, log M*) [m²/s²]: the larger of the model-based Δ
+        and the cluster-robust one.
+    variance_ratios : tuple of float
+        Cluster-robust over model-based variance per parameter [-].
+    n_clusters : int
+        Number of reps G.
+    """
+
+    thresholds: tuple[float, float]
+    variance_ratios: tuple[float, float]
+    n_clusters: int
+
+
+#: Fewest reps for the cluster-robust variance (with fewer, it is too noisy to use).
+MIN_CLUSTERS = 3
+
+
+def cluster_robust_thresholds(
+    sensitivities: Sequence[NDArray[np.float64]],
+    residuals: Sequence[NDArray[np.float64]],
+    noise: NoiseModel,
+    confidence: float = CONFIDENCE,
+) -> RobustAdjustment:
+    """Per-parameter profile thresholds that also hold when reps differ from each other.
+
+    Each rep of a real session deviates from the model in its own way (the start
+    knee angle, effort and foot position vary from rep to rep), an error shared
+    by all samples of that rep that no within-rep noise estimate can see. With
+    S_i the profiled sensitivities ∂v/∂θ of rep i (start-time offsets
+    re-optimised) and r_i its residuals, the cluster-robust ("sandwich")
+    variance is V = H⁻¹ B H⁻¹, H = Σ S_iᵀS_i, B = G/(G−1) Σ (S_iᵀr_i)(S_iᵀr_i)ᵀ
+    (Liang & Zeger 1986). For a sum of squares locally quadratic in θ the
+    profile of θ_j rises by d²/(H⁻¹)_jj at a distance d, so the interval
+    θ̂_j ± √(q V_jj) is the profile interval with threshold
+    Δ_j = q V_jj/(H⁻¹)_jj, q = F⁻¹(confidence; 1, G − 1). This is the robust
+    adjusted profile likelihood of Royall & Tsou (2003). Each Δ_j is the larger
+    of this and the model-based Δ of :func:`noise_model`.
+
+    Parameters
+    ----------
+    sensitivities : sequence of ndarray, shape (n_i, 2)
+        Profiled sensitivities of each rep's fitted samples to (R, log M*).
+    residuals : sequence of ndarray, shape (n_i,)
+        Residuals of each rep at the optimum [m/s].
+    noise : NoiseModel
+        The model-based noise and threshold.
+    """
+    base = noise.threshold
+    G = len(residuals)
+    H = sum(S.T @ S for S, _ in zip(sensitivities, residuals, strict=True))
+    if G < MIN_CLUSTERS or not np.all(np.isfinite(H)) or np.linalg.cond(H) > 1e12:
+        return RobustAdjustment((base, base), (1.0, 1.0), G)
+    scores = np.array([S.T @ r for S, r in zip(sensitivities, residuals, strict=True)])
+    B = G / (G - 1) * scores.T @ scores
+    H_inv = np.linalg.inv(H)
+    V = H_inv @ B @ H_inv
+    q = float(stats.f.ppf(confidence, 1, G - 1))
+    model_variance = noise.sigma_m_s**2 * noise.long_run_factor * np.diag(H_inv)
+    thresholds = tuple(max(base, q * V[j, j] / H_inv[j, j]) for j in range(2))
+    ratios = tuple(float(V[j, j] / model_variance[j]) for j in range(2))
+    return RobustAdjustment(thresholds, ratios, G)  # type: ignore[arg-type]

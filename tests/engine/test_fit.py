@@ -152,10 +152,23 @@ def test_r_undetermined_when_one_light_noisy_lift_cannot_tell() -> None:
 
 def test_poor_fit_when_the_curve_is_not_a_lift_of_this_model() -> None:
     t = np.arange(0.0, 1.5, 0.01)
-    v = 0.8 * np.abs(np.sin(2 * np.pi * 2.0 * t)) + 0.05  # two humps: not one push
+    v = np.clip(t / 0.1, 0.0, 1.0) * 0.9  # a fast rise, then a long constant-speed cruise
     fit = fit_lifts([MeasuredLift(120.0, 70.0, t, v)], body_mass_kg=80.0)
     assert fit.quality == "poor_fit"
     assert "Poor fit" in fit.message
+
+
+def test_a_rep_with_two_pushes_is_left_out_and_named() -> None:
+    lifts = _reps(0.5, 200.0, [100.0, 140.0, 170.0], noise=0.01, seed=6)
+    t = np.arange(0.0, 1.5, 0.01)
+    two_pushes = MeasuredLift(140.0, 70.0, t, 0.8 * np.abs(np.sin(2 * np.pi * t / 1.5 * 2)))
+    fit = fit_lifts([*lifts, two_pushes], body_mass_kg=80.0)
+    assert fit.reps_used == 3
+    assert [(e.index, e.load_kg) for e in fit.excluded] == [(3, 140.0)]
+    assert "pushes" in fit.message
+    assert fit.fast_fraction.contains(0.5)
+    with pytest.raises(FitError, match="several pushes"):
+        fit_lifts([two_pushes], body_mass_kg=80.0)
 
 
 def test_minimum_one_rm_inverts_the_start_angle_1rm() -> None:
