@@ -371,6 +371,7 @@ def _band(fig: go.Figure, days: Sequence[tuple[dt.date, Estimate]], name: str, c
             x=dates + dates[::-1],
             y=[e.high for _, e in days] + [e.low for _, e in days][::-1],
             fill="toself",
+            mode="lines",
             fillcolor=colour,
             opacity=0.2,
             line={"width": 0},

@@ -8,7 +8,10 @@
     if (!window.Plotly) { el.textContent = "The chart library did not load."; return Promise.resolve(); }
     var layout = figure.layout || {};
     if (window.matchMedia && window.matchMedia("(max-width: 40rem)").matches) {
-      layout.margin = { l: 48, r: 8, t: 32, b: 40 };
+      // Phone: the legend goes under the plot, where it can take several rows.
+      layout.margin = { l: 48, r: 8, t: 24, b: 40 };
+      layout.legend = { orientation: "h", x: 0, y: -0.25, yanchor: "top", font: { size: 11 } };
+      layout.height = Math.max(layout.height || 0, 420);
     }
     return window.Plotly.react(el, figure.data || [], layout, CONFIG).then(function () {
       el.dataset.drawn = String((figure.data || []).length);

@@ -85,6 +85,12 @@ class Server:
 
 @pytest.fixture(scope="session")
 def server(tmp_path_factory) -> Server:
+    running = os.environ.get("LEGPRESS_E2E_URL")
+    if running:  # development: a server already running on a demo database
+        from app.demo import DEMO_EMAIL, DEMO_PASSWORD
+
+        yield Server(running.rstrip("/"), DEMO_EMAIL, DEMO_PASSWORD, pathlib.Path("."))
+        return
     data_dir = tmp_path_factory.mktemp("e2e-data")
     env = os.environ | {
         "LEGPRESS_DATA_DIR": str(data_dir),
@@ -162,6 +168,11 @@ def _context(browser, server: Server, viewport: dict, requests: Requests):
     return context
 
 
+def _is_error(message) -> bool:
+    # A form sent back with its errors in words answers 422 on purpose.
+    return message.type == "error" and "status of 422" not in message.text
+
+
 @pytest.fixture()
 def requests_seen() -> Requests:
     return Requests()
@@ -173,7 +184,7 @@ def page(browser, server, requests_seen):
     pg = context.new_page()
     errors: list[str] = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
-    pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    pg.on("console", lambda m: errors.append(m.text) if _is_error(m) else None)
     yield pg
     context.close()
     assert not requests_seen.off_host(), f"requests left 127.0.0.1: {requests_seen.off_host()}"
