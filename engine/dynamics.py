@@ -287,17 +287,21 @@ _SERIES_TERMS = 14
 
 
 def _cos_sin_small(delta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """cos δ and sin δ by their Taylor series, to ~1e-16 for |δ| ≤ 0.5 (else np.cos/np.sin)."""
+    """cos δ and sin δ by their Taylor series, to ~1e-16 for |δ| ≤ 0.5 (else np.cos/np.sin).
+
+    The number of terms follows the largest |δ| of the batch, so the O(h²)
+    increments of :func:`split_step` cost only two or three terms.
+    """
     big = float(np.max(np.abs(delta), initial=0.0))
     if big > 0.5:
         return np.cos(delta), np.sin(delta)
     u = delta * delta
-    # number of nested levels so that the first omitted term is below 1e-17
+    # number of nested levels so that the first omitted term is below 1e-16
     levels, term, k = 0, 1.0, 0
     while True:
         term *= big * big / ((2 * k + 1) * (2 * k + 2))
         k += 1
-        if term < 1e-17 or k >= _SERIES_TERMS:
+        if term < 1e-16 or k >= _SERIES_TERMS:
             break
         levels += 1
     if levels == 0:
@@ -354,7 +358,7 @@ def kinetics_step_series(n, m, vt, k: BatchConstants, h):
     Cayley-Hamilton coefficients C = cosh(h√q), S = sinh(h√q)/√q are entire
     functions of u = h²q, C = Σ uʲ/(2j)!, S = h Σ uʲ/(2j+1)!, valid for either
     sign of q (real or complex eigenvalues); the sums are truncated below
-    1e-16.
+    1e-16 (closed form for |u| > 16).
     """
     a, b = k.a, k.b
     cc = vt * b
@@ -368,7 +372,7 @@ def kinetics_step_series(n, m, vt, k: BatchConstants, h):
     while True:
         term *= umax / ((2 * j + 1) * (2 * j + 2))
         j += 1
-        if term < 1e-17 or j >= 3 * _SERIES_TERMS:
+        if term < 1e-16 or j >= 3 * _SERIES_TERMS:
             break
         levels += 1
     C = 1.0
@@ -388,29 +392,37 @@ def kinetics_step_series(n, m, vt, k: BatchConstants, h):
     )
 
 
-def strang_step(phi, s, c, w, n, m, k: BatchConstants):
+def split_step(phi, s, c, w, n, m, k: BatchConstants):
     """One batched step of the split scheme (state φ, sin φ, cos φ, φ̇, n̄, m̄).
 
-    Kinetics over h/2 exactly at frozen φ̇ · mechanics (φ, φ̇) over h at frozen
-    F̄ by classical RK4 · kinetics over h/2 again (Strang splitting, second
-    order, no stiffness limit since the stiff part is solved exactly).
+    A Strang splitting: kinetics over h/2 exactly at frozen φ̇ · mechanics
+    (φ, φ̇) over h at frozen F̄ by classical RK4 · kinetics over h/2 again;
+    second order, with no stiffness limit since the stiff part is solved
+    exactly. The closing half-step of one step and the opening half-step of
+    the next use the same φ̇, so they are taken together as one exact step of
+    h: here (n̄, m̄) enter and leave half a step ahead of (φ, φ̇). Starting
+    from the isometric state n̄ = 1, m̄ = 0 at φ̇ = 0, which is the kinetics'
+    fixed point, the opening half-step is the identity. The mechanical state
+    at the nodes is exactly that of the Strang scheme.
+
+    sin φ and cos φ are carried and rotated by the stage increments (two of
+    which are O(h²) and need only a few series terms).
     """
     h = k.h
     half = 0.5 * h
-    n, m = kinetics_step_series(n, m, -k.k_g * w, k, half)
     F = n - m
     a1 = knee_acceleration_sc(s, c, w, F, k)
     w2 = w + half * a1
-    s2, c2 = rotate(s, c, half * w)
+    s2, c2 = rotate(s, c, half * w)  # φ + h/2 φ̇
     a2 = knee_acceleration_sc(s2, c2, w2, F, k)
     w3 = w + half * a2
-    s3, c3 = rotate(s, c, half * w2)
+    s3, c3 = rotate(s2, c2, half * (w2 - w))  # φ + h/2 φ̇₂
     a3 = knee_acceleration_sc(s3, c3, w3, F, k)
     w4 = w + h * a3
-    s4, c4 = rotate(s, c, h * w3)
+    s4, c4 = rotate(s3, c3, h * w3 - half * w2)  # φ + h φ̇₃
     a4 = knee_acceleration_sc(s4, c4, w4, F, k)
     dphi = (h / 6.0) * (w + 2.0 * (w2 + w3) + w4)
     w = w + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
-    s, c = rotate(s, c, dphi)
-    n, m = kinetics_step_series(n, m, -k.k_g * w, k, half)
+    s, c = rotate(s4, c4, dphi - h * w3)  # φ + Δφ
+    n, m = kinetics_step_series(n, m, -k.k_g * w, k, h)
     return phi + dphi, s, c, w, n, m

@@ -32,7 +32,7 @@ from engine.dynamics import (
     knee_acceleration,
     knee_acceleration_sc,
     rhs,
-    strang_step,
+    split_step,
 )
 from engine.errors import LiftFailedError, ModelError, SolverError
 from engine.fibres import kinetic_parameters
@@ -473,11 +473,18 @@ def simulate_batch(
     exactly over dt/2, the mechanics (φ, φ̇) at frozen F̄ by classical RK4 over
     dt, then the kinetics again over dt/2. The exact kinetic sub-step removes
     the stiffness (τ̄₂ ≈ 0.006-0.012), so dt is limited by the mechanics'
-    accuracy only; the scheme is second order. At the default dt_s = 2 ms the
-    peak velocity agrees with Radau (rtol 1e-9) to better than 0.2 % and the
-    time to peak to better than 1 ms (``tests/engine/test_simulate.py``,
-    ``benchmarks/simulate_speed.py``). Lifts that have ended leave the working
-    set, so the cost is proportional to the total simulated time.
+    accuracy only; the scheme is second order (:func:`engine.dynamics.split_step`).
+    At the default dt_s = 2 ms the peak velocity agrees with Radau (rtol 1e-9)
+    to within 0.06 % and the time to peak to within 0.15 ms over issue 2's
+    grid (``benchmarks/simulate_speed.py --full``; goals 0.2 % and 1 ms);
+    halving dt_s divides the errors by four. Lifts that have ended are frozen
+    and then dropped from the working set, so the cost is proportional to the
+    total simulated time. Throughput: see the benchmark (> 10,000 lifts/s on
+    one core for N ≳ 5,000; per-step overhead dominates for N ≲ 500).
+
+    Grid: ``t_s[k] = k · dt_s`` from 0 until the longest lift ends. Samples
+    are the integrator's nodes; after a lift's end they are NaN. The end time
+    (``duration_s``) lies between the last finite node and the next one.
 
     Failed lifts (load at or above the start-angle 1RM) are flagged in
     ``failed`` rather than raised, with NaN trajectories and metrics.
@@ -594,7 +601,7 @@ def _integrate_batch(
     while idx.size and step < n_max - 1:
         step += 1
         phi_old, w_old = phi, w
-        phi, s, c, w, n, m = strang_step(phi, s, c, w, n, m, k)
+        phi, s, c, w, n, m = split_step(phi, s, c, w, n, m, k)
         if step % _RESYNC_STEPS == 0:  # rounding drift of the carried sin/cos
             s, c = np.sin(phi), np.cos(phi)
         locked = phi <= 0.0
