@@ -1,0 +1,144 @@
+"""The upload page: several files at once, loads in kg or lb, errors next to the file."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.config import Settings
+from app.models import Recording, TestSession
+from tests.app.web_fixtures import login, make_app, seed
+
+
+@pytest.fixture(scope="module")
+def recordings():
+    from engine.params import Athlete, Lift, Machine
+    from engine.synthetic import synthesize_set
+    from engine.synthetic_writers import write_recording
+
+    athlete = Athlete(body_mass_kg=75.0, one_rm_kg=200.0, fast_fraction=0.5)
+    return {
+        load: write_recording(synthesize_set(athlete, Machine(), Lift(load), n_reps=2), fmt)
+        for load, fmt in ((90.0, "phyphox-csv"), (130.0, "sensorlogger-total"))
+    }
+
+
+@pytest.fixture()
+def world(tmp_path):
+    settings = Settings(
+        env="test", data_dir=tmp_path, cookie_secure=False, login_rate_limit="1000/minute"
+    )
+    application = make_app(settings)
+    with application.state.db.write() as db:
+        ours = seed(db, "Falcons", "coach@falcons.test")
+    with TestClient(application, base_url="http://127.0.0.1") as client:
+        client.csrf = login(client, ours["coach"])
+        yield application, client, ours
+
+
+def _form(ours, csrf, **extra):
+    return {
+        "csrf_token": csrf,
+        "athlete_id": str(ours["athlete"]),
+        "machine_id": str(ours["machine"]),
+        "test_date": "2026-03-30",
+        "knee_angle_deg": "70",
+        "unit": "kg",
+    } | extra
+
+
+def test_two_files_make_one_session_with_each_load_and_reps(world, recordings):
+    application, client, ours = world
+    files = [
+        ("file", ("set-90.csv", recordings[90.0], "text/csv")),
+        ("file", ("TotalAcceleration.csv", recordings[130.0], "text/csv")),
+    ]
+    data = _form(ours, client.csrf, load=["90", "130"])
+    r = client.post("/upload", data=data, files=files, follow_redirects=False)
+    assert r.status_code == 303, r.text
+    session_id = int(re.search(r"/sessions/(\d+)", r.headers["location"]).group(1))
+    with application.state.db.read() as db:
+        s = db.get(TestSession, session_id)
+        recs = sorted(s.recordings, key=lambda rec: rec.load_kg)
+        assert [rec.load_kg for rec in recs] == [90.0, 130.0]
+        assert [rec.format for rec in recs] == ["phyphox-csv", "sensorlogger-total"]
+        assert all(len(rec.reps) >= 2 for rec in recs)
+        assert s.fit_status == "queued"
+    page = client.get(r.headers["location"]).text
+    assert "phyphox-csv" in page and "sensorlogger-total" in page
+    assert 'data-status="queued"' in page and "/static/js/session.js" in page
+
+
+def test_pounds_are_stored_as_kilograms(world, recordings):
+    application, client, ours = world
+    files = [("file", ("set.csv", recordings[90.0], "text/csv"))]
+    data = _form(ours, client.csrf, unit="lb", load=["200"])
+    r = client.post("/upload", data=data, files=files, follow_redirects=False)
+    assert r.status_code == 303
+    with application.state.db.read() as db:
+        loads = [rec.load_kg for rec in db.query(Recording).all()]
+    assert any(abs(load - 90.718474) < 1e-6 for load in loads)
+
+
+def test_a_bad_file_is_named_beside_it_the_good_one_is_kept_and_the_form_too(world, recordings):
+    application, client, ours = world
+    files = [
+        ("file", ("good.csv", recordings[90.0], "text/csv")),
+        ("file", ("notes.csv", b"these are my notes, not numbers\n", "text/csv")),
+    ]
+    data = _form(ours, client.csrf, knee_angle_deg="75", load=["90", "110"])
+    r = client.post("/upload", data=data, files=files)
+    assert r.status_code == 422
+    html = r.text
+    error = re.search(r'id="file-error-1" role="alert">([^<]+)<', html)
+    assert error and len(error.group(1)) > 20
+    assert "file-error-0" not in html and "saved:" in html
+    assert 'value="75"' in html and 'value="110"' in html  # what was typed is kept
+    session_id = re.search(r'name="session_id" value="(\d+)"', html).group(1)
+    # sending the corrected file adds it to the same test session
+    retry = {
+        "csrf_token": client.csrf,
+        "session_id": session_id,
+        "unit": "kg",
+        "load": ["130"],
+    }
+    files = [("file", ("fixed.csv", recordings[130.0], "text/csv"))]
+    r = client.post("/upload", data=retry, files=files, follow_redirects=False)
+    assert r.headers["location"] == f"/sessions/{session_id}"
+    with application.state.db.read() as db:
+        assert len(db.get(TestSession, int(session_id)).recordings) == 2
+
+
+def test_nothing_is_left_behind_when_no_file_can_be_read(world):
+    application, client, ours = world
+    files = [("file", ("x.csv", b"\x00\x01garbage", "text/csv"))]
+    r = client.post("/upload", data=_form(ours, client.csrf, load=["90"]), files=files)
+    assert r.status_code == 422 and 'id="file-error-0"' in r.text
+    assert 'name="session_id" value=""' in r.text
+    with application.state.db.read() as db:
+        assert db.query(TestSession).filter(TestSession.test_date == "2026-03-30").count() == 0
+
+
+def test_missing_choices_are_named(world, recordings):
+    _, client, ours = world
+    files = [("file", ("good.csv", recordings[90.0], "text/csv"))]
+    data = _form(ours, client.csrf, athlete_id="", load=["90"])
+    r = client.post("/upload", data=data, files=files)
+    assert r.status_code == 422 and "choose the athlete" in r.text
+    r = client.post("/upload", data=_form(ours, client.csrf, load=[""]))
+    assert r.status_code == 422 and "choose at least one recording" in r.text
+
+
+def test_rep_exclusion_marks_the_rep_and_asks_for_a_fit(world):
+    _, client, ours = world
+    session_id = ours["sessions"][0]
+    r = client.post(
+        f"/sessions/{session_id}/reps/{ours['rep']}",
+        data={"csrf_token": client.csrf, "excluded": "1"},
+        follow_redirects=False,
+    )
+    assert r.status_code == 303
+    page = client.get(f"/sessions/{session_id}").text
+    assert "1 (excluded)" in page and 'data-status="queued"' in page
