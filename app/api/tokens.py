@@ -28,7 +28,7 @@ def create_token(
         name=body.name,
         coach_id=actor.coach_id,
     )
-    return TokenCreated.model_validate(row, from_attributes=True).model_copy(update={"token": raw})
+    return TokenCreated(**TokenOut.model_validate(row).model_dump(), token=raw)
 
 
 @router.delete("/{token_id}", response_model=TokenOut)
