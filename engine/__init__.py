@@ -22,6 +22,7 @@ from engine.params import (
     Machine,
     ModelParameters,
     nondimensionalise,
+    thesis_parameters,
 )
 from engine.simulate import (
     BatchTrajectory,
@@ -58,5 +59,6 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "simulate_nondimensional",
+    "thesis_parameters",
     "v_max_m_s",
 ]

@@ -140,3 +140,47 @@ def test_batch_agrees_with_radau_over_a_grid() -> None:
         slope = np.abs(np.gradient(ref.v_m_s, ref.t_s))
         allowed = 2e-3 * peak + 1e-4 * np.interp(t, ref.t_s, slope)
         assert np.all(np.abs(batch.v_m_s[i, live] - on_grid) <= allowed), cases[i]
+
+
+def test_batch_wires_every_input_like_the_single_lift_simulator() -> None:
+    """Machine, start angle, moment arm, limb-mass share and coupling reach the batch."""
+    rows = [
+        # R, M*, load, knee, BM, L, r/L, ramp, chair, limb share, coupling
+        (0.2, 180.0, 120.0, 55.0, 70.0, 0.45, 0.06, 0.3, 25.0, 0.20, "thesis"),
+        (0.9, 250.0, 200.0, 90.0, 95.0, 0.52, 0.09, 0.7, 0.0, 0.18, "thesis"),
+        (0.6, 150.0, 60.0, 70.0, 60.0, 0.42, 0.075, 0.0, 10.0, 0.22, "work-consistent"),
+    ]
+    for R, m_star, load, knee, bm, L, r_l, ramp, chair, share, coupling in rows:
+        batch = simulate_batch(
+            fast_fraction=R,
+            one_rm_kg=m_star,
+            load_kg=load,
+            knee_angle_deg=knee,
+            body_mass_kg=bm,
+            limb_length_m=L,
+            moment_arm_ratio=r_l,
+            ramp_angle_rad=ramp,
+            chair_mass_kg=chair,
+            limb_mass_fraction=share,
+            coupling=coupling,
+        )
+        athlete = Athlete(bm, m_star, R, L, r_l, limb_mass_fraction=share)
+        machine = Machine(ramp_angle_rad=ramp, chair_mass_kg=chair)
+        lift = Lift(load, knee)
+        ref = simulate(athlete, machine, lift, coupling=coupling).metrics
+        assert batch.peak_velocity_m_s[0] == pytest.approx(ref.peak_velocity_m_s, rel=2e-3)
+        assert batch.time_to_peak_s[0] == pytest.approx(ref.time_to_peak_s, abs=1e-3)
+        assert batch.displacement_m[0] == pytest.approx(ref.displacement_m, rel=1e-3)
+        assert batch.one_rm_at_start_kg[0] == pytest.approx(
+            one_rm_at_start_angle_kg(athlete, machine, knee)
+        )
+
+
+def test_unfinished_lifts_are_flagged_with_their_peak_so_far() -> None:
+    batch = simulate_batch(
+        fast_fraction=0.5, one_rm_kg=200, load_kg=[80, 150], body_mass_kg=80, max_duration_s=0.2
+    )
+    assert not batch.finished.any() and not batch.failed.any()
+    assert np.all(np.isnan(batch.duration_s))
+    assert np.all(batch.peak_velocity_m_s > 0)
+    assert batch.t_s[-1] == pytest.approx(0.2, abs=batch.dt_s)
