@@ -938,6 +938,12 @@ def _what_would_help(lifts: Sequence[MeasuredLift], one_rm_kg: float) -> str:
         f for f in SUGGESTED_LOAD_FRACTIONS if all(abs(f - have) > 0.08 for have in fractions)
     ]
     if not wanted:
+        heavy = round(0.92 * one_rm_kg / 2.5) * 2.5
+        if max(fractions) < 0.9:
+            return (
+                f"A heavier set (2–3 maximal reps at about {heavy:g} kg, 92 % of the model 1RM) "
+                "would separate them best; more reps at each load also help."
+            )
         return "More reps at each load (3 or more) would narrow it."
     kg = ", ".join(f"{round(f * one_rm_kg / 2.5) * 2.5:g} kg" for f in wanted)
     which = "another load" if len(wanted) == 1 else "other loads"
