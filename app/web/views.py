@@ -191,19 +191,25 @@ def velocity_per_load_figure(days: Sequence[LoadDay], plan: TrainingPlan | None)
 
 
 def recording_figure(recording) -> dict:
-    """The recording's reps on its own time line: each rep's velocity at its start time."""
+    """The recording's velocity with its reps shaded.
+
+    The whole reconstructed trace when the recording stores it (``trace_t_s``,
+    ``trace_v_m_s``); otherwise each rep's velocity at its place on the time line.
+    """
+    spans = [
+        charts.RepSpan(rep.index + 1, rep.start_s, rep.end_s, rep.peak_velocity_m_s, rep.excluded)
+        for rep in recording.reps
+    ]
+    trace_t = getattr(recording, "trace_t_s", None)
+    trace_v = getattr(recording, "trace_v_m_s", None)
+    if trace_t is not None and trace_v is not None and len(trace_t):
+        return charts.velocity_trace(_series(trace_t), _series(trace_v), spans)
     t: list[float | None] = []
     v: list[float | None] = []
-    spans = []
     for rep in recording.reps:
         ts = [rep.start_s + float(x) - float(rep.t_s[0]) for x in rep.t_s] if len(rep.t_s) else []
         t.extend([*ts, None])
         v.extend([*(float(x) for x in rep.v_m_s), None])
-        spans.append(
-            charts.RepSpan(
-                rep.index + 1, rep.start_s, rep.end_s, rep.peak_velocity_m_s, rep.excluded
-            )
-        )
     return charts.velocity_trace(t[:-1], v[:-1], spans)
 
 

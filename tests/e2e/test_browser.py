@@ -14,28 +14,28 @@ FIT_TIMEOUT_MS = 120_000
 
 
 @pytest.fixture(scope="module")
-def recording(tmp_path_factory):
-    """A phyphox CSV of three reps at 120 kg, made by the engine's phone-recording simulator."""
+def recordings(tmp_path_factory):
+    """Phyphox CSVs of three reps at 100 and 150 kg, from the engine's phone-recording simulator."""
     from engine.params import Athlete, Lift, Machine
     from engine.synthetic import synthesize_set
     from engine.synthetic_writers import write_recording
 
-    synthetic = synthesize_set(
-        Athlete(body_mass_kg=80.0, one_rm_kg=220.0, fast_fraction=0.55),
-        Machine(),
-        Lift(120.0),
-        n_reps=3,
-    )
-    path = tmp_path_factory.mktemp("upload") / "set-120kg.csv"
-    path.write_bytes(write_recording(synthetic, "phyphox-csv"))
-    return path
+    athlete = Athlete(body_mass_kg=80.0, one_rm_kg=220.0, fast_fraction=0.55)
+    folder = tmp_path_factory.mktemp("upload")
+    paths = []
+    for load in (100, 150):
+        synthetic = synthesize_set(athlete, Machine(), Lift(float(load)), n_reps=3)
+        path = folder / f"set-{load}kg.csv"
+        path.write_bytes(write_recording(synthetic, "phyphox-csv"))
+        paths.append(path)
+    return paths
 
 
 def _wait_fit_done(page) -> None:
     page.wait_for_selector("#fit-result[data-status='done']", timeout=FIT_TIMEOUT_MS)
 
 
-def test_upload_see_reps_wait_for_the_fit_and_see_the_result(page, server, recording):
+def test_upload_see_reps_wait_for_the_fit_and_see_the_result(page, server, recordings):
     page.goto("/login")
     shoot(page, "login")
     log_in(page, server)
@@ -44,15 +44,18 @@ def test_upload_see_reps_wait_for_the_fit_and_see_the_result(page, server, recor
 
     page.goto("/upload")
     page.select_option("#athlete_id", index=1)
-    page.set_input_files("#file-0", str(recording))
-    assert page.input_value("#load-0") == "120"  # guessed from the file name by upload.js
+    page.set_input_files("#file-0", str(recordings[0]))
+    page.set_input_files("#file-1", str(recordings[1]))
+    # the loads are guessed from the file names by upload.js
+    assert (page.input_value("#load-0"), page.input_value("#load-1")) == ("100", "150")
     shoot(page, "upload")
     page.get_by_role("button", name="Upload and find the reps").click()
     page.wait_for_url(re.compile(r"/sessions/\d+$"))
 
     # The detected format and the reps are there at once, over the velocity trace.
-    assert page.locator("[data-format]").first.inner_text() == "phyphox-csv"
-    assert page.locator("tr[id^='rep-']").count() >= 3
+    formats = page.locator("[data-format]").all_inner_texts()
+    assert formats == ["phyphox-csv", "phyphox-csv"]
+    assert page.locator("tr[id^='rep-']").count() >= 6
     drawn = charts_drawn(page)
     assert drawn and drawn[-1] >= 1
     shoot(page, "upload-reps-found")
@@ -67,7 +70,8 @@ def test_upload_see_reps_wait_for_the_fit_and_see_the_result(page, server, recor
     assert n_traces >= 2 and n_points > 50, (n_traces, n_points)
     assert page.locator("#plot-fit .main-svg").count() >= 1  # plotly.js drew it
     assert page.locator("#plot-profile .main-svg").count() >= 1
-    assert "95 %" in page.locator("#fit-result .cards").inner_text()
+    cards = page.locator("#fit-result .cards").inner_text()
+    assert "95 %" in cards and "Load–velocity e1RM" in cards
     assert page.locator("#quality").inner_text().strip()
     assert all(n >= 1 for n in traces)
     shoot(page, "test-day-result")
