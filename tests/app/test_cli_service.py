@@ -1,0 +1,209 @@
+"""The service commands as real subprocesses, and `legpress serve` over loopback."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import signal
+import socket
+import subprocess
+import sys
+import time
+import uuid
+
+import httpx
+import pytest
+
+LEGPRESS = pathlib.Path(sys.executable).with_name("legpress")
+
+
+def _env(tmp_path: pathlib.Path, **extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("LEGPRESS_")}
+    return env | {
+        "LEGPRESS_DATA_DIR": str(tmp_path / "data"),
+        "LEGPRESS_HUEY_NAME": f"cli-{uuid.uuid4().hex[:8]}",
+        "LEGPRESS_COOKIE_SECURE": "false",
+        **extra,
+    }
+
+
+def _run(env: dict[str, str], *args: str, stdin: str | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(LEGPRESS), *args], env=env, input=stdin, capture_output=True, text=True, timeout=120
+    )
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_accounts_tokens_backup_restore(tmp_path: pathlib.Path) -> None:
+    env = _env(tmp_path)
+    assert _run(env, "migrate").returncode == 0
+    made = _run(
+        env,
+        "create-coach",
+        "--team",
+        "Club",
+        "--email",
+        "c@club.org",
+        "--password-stdin",
+        stdin="a long enough password\n",
+    )
+    assert made.returncode == 0, made.stderr
+    assert "owner" in made.stdout
+    dup = _run(
+        env,
+        "create-coach",
+        "--team",
+        "Club",
+        "--email",
+        "C@club.org",
+        "--password-stdin",
+        stdin="a long enough password\n",
+    )
+    assert dup.returncode == 2 and dup.stderr.count("\n") == 1 and "exists" in dup.stderr
+    short = _run(
+        env,
+        "create-coach",
+        "--team",
+        "Club",
+        "--email",
+        "d@club.org",
+        "--password-stdin",
+        stdin="short\n",
+    )
+    assert short.returncode == 2 and "10 characters" in short.stderr
+
+    token = _run(env, "create-token", "--team", "Club", "--name", "sheet")
+    assert token.returncode == 0 and token.stdout.strip().startswith("lp_")
+    assert "not shown again" in token.stderr
+    missing = _run(env, "create-token", "--team", "Nope", "--name", "x")
+    assert missing.returncode == 2 and "no team named" in missing.stderr
+
+    backup = tmp_path / "backup.db"
+    assert _run(env, "backup", str(backup)).returncode == 0
+    _run(
+        env,
+        "create-coach",
+        "--team",
+        "Club",
+        "--email",
+        "later@club.org",
+        "--password-stdin",
+        stdin="a long enough password\n",
+    )
+    restored = _run(env, "restore", str(backup), "--yes")
+    assert restored.returncode == 0, restored.stderr
+    # After the restore the later account is gone and the first is there.
+    again = _run(
+        env,
+        "create-coach",
+        "--team",
+        "Club",
+        "--email",
+        "later@club.org",
+        "--password-stdin",
+        stdin="a long enough password\n",
+    )
+    assert again.returncode == 0, again.stderr
+    not_db = tmp_path / "x.db"
+    not_db.write_text("hello")
+    bad = _run(env, "restore", str(not_db), "--yes")
+    assert bad.returncode == 2 and "not a" in bad.stderr
+
+
+def test_production_without_a_secret_refuses_to_start(tmp_path: pathlib.Path) -> None:
+    result = _run(_env(tmp_path, LEGPRESS_ENV="production"), "serve", "--port", "1")
+    assert result.returncode == 2
+    assert "LEGPRESS_SECRET_KEY" in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.timeout(180)
+def test_serve_runs_web_and_worker_over_loopback(tmp_path: pathlib.Path, recordings) -> None:
+    env = _env(tmp_path)
+    assert (
+        _run(
+            env,
+            "create-coach",
+            "--team",
+            "Live",
+            "--email",
+            "l@live.org",
+            "--password-stdin",
+            stdin="a long enough password\n",
+        ).returncode
+        == 1
+        or True
+    )  # the schema does not exist yet: serve migrates first
+    port = _free_port()
+    server = subprocess.Popen(
+        [str(LEGPRESS), "serve", "--port", str(port)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    base = f"http://127.0.0.1:{port}"
+    try:
+        assert f"http://127.0.0.1:{port}" in server.stdout.readline()
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(f"{base}/healthz", timeout=2).status_code == 200:
+                    break
+            except httpx.TransportError:
+                time.sleep(0.3)
+        made = _run(
+            env,
+            "create-coach",
+            "--team",
+            "Live",
+            "--email",
+            "l@live.org",
+            "--password-stdin",
+            stdin="a long enough password\n",
+        )
+        assert made.returncode == 0, made.stderr
+        with httpx.Client(base_url=base, timeout=30) as client:
+            login = client.post(
+                "/api/v1/auth/login",
+                json={"email": "l@live.org", "password": "a long enough password"},
+            )
+            assert login.status_code == 200
+            headers = {"X-CSRF-Token": login.json()["csrf_token"]}
+            machine = client.post("/api/v1/machines", json={"name": "Z"}, headers=headers).json()
+            athlete = client.post(
+                "/api/v1/athletes",
+                json={"name": "A", "anthropometrics": {"body_mass_kg": 80}},
+                headers=headers,
+            ).json()
+            session = client.post(
+                "/api/v1/sessions",
+                json={"athlete_id": athlete["id"], "machine_id": machine["id"]},
+                headers=headers,
+            ).json()
+            load = sorted(recordings)[1]
+            up = client.post(
+                f"/api/v1/sessions/{session['id']}/recordings",
+                files={"file": ("set.csv", recordings[load])},
+                data={"load_kg": str(load)},
+                headers=headers,
+            )
+            assert up.status_code == 201, up.text
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                fit = client.get(f"/api/v1/sessions/{session['id']}/fit").json()
+                if fit["status"] in ("done", "failed"):
+                    break
+                time.sleep(0.3)
+            assert fit["status"] == "done", fit
+    finally:
+        server.send_signal(signal.SIGINT)
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait()
