@@ -124,20 +124,6 @@ def test_production_without_a_secret_refuses_to_start(tmp_path: pathlib.Path) ->
 @pytest.mark.timeout(180)
 def test_serve_runs_web_and_worker_over_loopback(tmp_path: pathlib.Path, recordings) -> None:
     env = _env(tmp_path)
-    assert (
-        _run(
-            env,
-            "create-coach",
-            "--team",
-            "Live",
-            "--email",
-            "l@live.org",
-            "--password-stdin",
-            stdin="a long enough password\n",
-        ).returncode
-        == 1
-        or True
-    )  # the schema does not exist yet: serve migrates first
     port = _free_port()
     server = subprocess.Popen(
         [str(LEGPRESS), "serve", "--port", str(port)],
