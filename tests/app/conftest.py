@@ -49,7 +49,7 @@ def postgres_server_url() -> Iterator[str]:
         pytest.skip("PostgreSQL tests need LEGPRESS_TEST_DATABASE_URL (set by .ci/run)")
     url = make_url(base)
     name = f"legpress_test_{uuid.uuid4().hex[:10]}"
-    admin = create_engine(url, isolation_level="AUTOCOMMIT")
+    admin = create_engine(url, isolation_level="AUTOCOMMIT", pool_pre_ping=True)
     with admin.connect() as conn:
         conn.execute(text(f'CREATE DATABASE "{name}"'))
     try:
