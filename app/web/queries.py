@@ -1,9 +1,12 @@
 """Read models of the pages, every query scoped to the caller's team.
 
-Web-side queries written while the service layer was landing; each takes an
-open SQLAlchemy session and a ``team_id`` and returns model rows or small
-dataclasses. An id of another team is treated exactly like a missing id
-(:class:`app.services.errors.NotFoundError`), so a page never shows whether it exists.
+The service's queries (:mod:`app.queries`) where they fit, plus the few the
+pages alone need (a session with its reps' series, the team's two latest
+fitted days per athlete). Each takes an open SQLAlchemy session and a
+``team_id`` and returns model rows or small dataclasses. An id of another
+team is treated exactly like a missing id
+(:class:`app.services.errors.NotFoundError`), so a page never shows whether
+it exists.
 """
 
 from __future__ import annotations
@@ -15,12 +18,10 @@ from dataclasses import dataclass
 from sqlalchemy import select
 from sqlalchemy.orm import Session, selectinload, undefer
 
+from app import queries as service_queries
 from app.models import (
     Anthropometrics,
-    ApiToken,
     Athlete,
-    FitJob,
-    FitResult,
     Machine,
     Recording,
     Rep,
@@ -36,44 +37,25 @@ def _one(row, what: str):
     return row
 
 
-# --- simple lists -------------------------------------------------------------
+# --- the service's queries, used as they are -----------------------------------------
+
+athlete = service_queries.athlete
+machine = service_queries.machine
+plan = service_queries.plan
+latest_job = service_queries.latest_job
+latest_result = service_queries.latest_result
 
 
 def athletes(db: Session, team_id: int) -> list[Athlete]:
-    return list(
-        db.scalars(select(Athlete).where(Athlete.team_id == team_id).order_by(Athlete.name))
-    )
-
-
-def athlete(db: Session, team_id: int, athlete_id: int) -> Athlete:
-    row = db.scalar(select(Athlete).where(Athlete.id == athlete_id, Athlete.team_id == team_id))
-    return _one(row, "athlete")
+    return list(db.scalars(service_queries.athletes(team_id)))
 
 
 def machines(db: Session, team_id: int) -> list[Machine]:
-    return list(
-        db.scalars(select(Machine).where(Machine.team_id == team_id).order_by(Machine.name))
-    )
-
-
-def machine(db: Session, team_id: int, machine_id: int) -> Machine:
-    row = db.scalar(select(Machine).where(Machine.id == machine_id, Machine.team_id == team_id))
-    return _one(row, "machine")
+    return list(db.scalars(service_queries.machines(team_id)))
 
 
 def plans(db: Session, team_id: int) -> list[TrainingPlan]:
-    query = select(TrainingPlan).where(TrainingPlan.team_id == team_id)
-    return list(db.scalars(query.order_by(TrainingPlan.start_date.desc())))
-
-
-def plan(db: Session, team_id: int, plan_id: int) -> TrainingPlan:
-    query = select(TrainingPlan).where(TrainingPlan.id == plan_id, TrainingPlan.team_id == team_id)
-    return _one(db.scalar(query), "training plan")
-
-
-def tokens(db: Session, team_id: int) -> list[ApiToken]:
-    query = select(ApiToken).where(ApiToken.team_id == team_id)
-    return list(db.scalars(query.order_by(ApiToken.created_at.desc())))
+    return list(db.scalars(service_queries.plans(team_id)))
 
 
 def latest_anthropometrics(a: Athlete, on: dt.date | None = None) -> Anthropometrics | None:
@@ -86,12 +68,8 @@ def latest_anthropometrics(a: Athlete, on: dt.date | None = None) -> Anthropomet
 
 
 def sessions_of_athlete(db: Session, team_id: int, athlete_id: int) -> list[TestSession]:
-    query = (
-        select(TestSession)
-        .where(TestSession.team_id == team_id, TestSession.athlete_id == athlete_id)
-        .order_by(TestSession.test_date, TestSession.id)
-    )
-    return list(db.scalars(query))
+    """An athlete's sessions, oldest first."""
+    return service_queries.progress_sessions(db, team_id, athlete_id)
 
 
 def session(db: Session, team_id: int, session_id: int, *, with_series: bool = False):
@@ -105,28 +83,6 @@ def session(db: Session, team_id: int, session_id: int, *, with_series: bool = F
         .options(rep_load)
     )
     return _one(db.scalar(query), "test session")
-
-
-def latest_job(db: Session, session_id: int) -> FitJob | None:
-    query = select(FitJob).where(FitJob.session_id == session_id).order_by(FitJob.id.desc())
-    return db.scalars(query.limit(1)).first()
-
-
-def latest_result(db: Session, session_id: int) -> FitResult | None:
-    query = (
-        select(FitResult).where(FitResult.session_id == session_id).order_by(FitResult.id.desc())
-    )
-    return db.scalars(query.limit(1)).first()
-
-
-def recording_bytes(db: Session, team_id: int, recording_id: int) -> Recording:
-    query = (
-        select(Recording)
-        .join(TestSession, TestSession.id == Recording.session_id)
-        .where(Recording.id == recording_id, TestSession.team_id == team_id)
-        .options(undefer(Recording.content))
-    )
-    return _one(db.scalar(query), "recording")
 
 
 # --- the team -----------------------------------------------------------------
