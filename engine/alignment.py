@@ -5,8 +5,9 @@ each candidate and each rep the model's lift may start at any time δ on the
 rep's own clock (the segmentation's rep start is not the muscle's). This
 module evaluates the sum of squared velocity residuals with δ minimised for
 every (candidate, rep) pair at once: δ starts from aligning the first
-half-peak crossing of the rise and is refined by a few Gauss–Newton steps (with
-backtracking) on the piecewise-linear model curve. No simulation is repeated for δ.
+half-peak crossing of the rise, the peaks, or halfway between (whichever fits
+best) and is refined by a few Gauss–Newton steps (with backtracking) on the
+piecewise-linear model curve. No simulation is repeated for δ.
 """
 
 from __future__ import annotations
@@ -225,10 +226,8 @@ def profile_offsets(
         Gauss–Newton steps on the offsets.
     """
     u_rep = u[:, reps.condition, :]
-    half_model = half_rise_times(u_rep, dt_s)
     low = -OFFSET_MARGIN_S
     high = reps.peak_time_s[None, :]
-    offsets = np.clip(reps.half_rise_s[None, :] - half_model, low, high)
     w = reps.mask[None, :, :]
 
     def evaluate(trial):
@@ -244,9 +243,24 @@ def profile_offsets(
             step = np.where(den > 0, -num / den, 0.0)
         return np.clip(step, -OFFSET_STEP_LIMIT_S, OFFSET_STEP_LIMIT_S)
 
-    # Gauss-Newton with backtracking: the misfit is kinked where the model's lock-out
-    # crosses a sample, so a step is kept only if it lowers the misfit, else halved.
-    best_sse, r, s = evaluate(offsets)
+    # Start from the best of three alignments: half-peak crossings of the rise, peaks,
+    # and halfway between. The misfit jumps where the model's lock-out (≈ 20 ms after
+    # its peak) enters the fitted window, so no single start suits every candidate.
+    half = reps.half_rise_s[None, :] - half_rise_times(u_rep, dt_s)
+    peak = reps.peak_time_s[None, :] - np.argmax(u_rep, axis=-1) * dt_s
+    offsets, best_sse, r, s = None, None, None, None
+    for start in (half, peak, 0.5 * (half + peak)):
+        trial = np.clip(start, low, high)
+        sse, r_t, s_t = evaluate(trial)
+        if offsets is None:
+            offsets, best_sse, r, s = trial, sse, r_t, s_t
+            continue
+        better = sse < best_sse
+        offsets = np.where(better, trial, offsets)
+        best_sse = np.where(better, sse, best_sse)
+        r = np.where(better[..., None], r_t, r)
+        s = np.where(better[..., None], s_t, s)
+    # Gauss-Newton with backtracking: a step is kept only if it lowers the misfit, else halved.
     step = gauss_newton_step(r, s)
     for _ in range(iterations):
         trial = np.clip(offsets + step, low, high)
