@@ -28,7 +28,7 @@ from app.schemas import (
 from app.services import athletes as athlete_service
 from app.services import machines as machine_service
 from app.services import plans as plan_service
-from app.services.errors import ServiceError
+from app.services.errors import NotFoundError, ServiceError
 from app.web import queries
 from app.web.deps import PageCoach, checked_form, page
 from app.web.errors import PageRoute
@@ -96,6 +96,8 @@ async def athlete_create(request: Request, db: DbSession, coach: PageCoach) -> R
         )
     except ValidationError as exc:
         return _athletes_page(request, db, coach, values, _errors(exc), 422)
+    except NotFoundError:
+        raise  # another team's plan: 404, like every other team's id
     except ServiceError as exc:
         return _athletes_page(request, db, coach, values, {exc.field or "form": exc.message}, 422)
     return RedirectResponse(f"/manage/athletes/{created.id}", status_code=303)
@@ -228,6 +230,8 @@ async def machine_save(request: Request, db: DbSession, coach: PageCoach) -> Res
     data = await checked_form(request)
     values = _fields(data, MACHINE_FIELDS)
     edit = int(data["machine_id"]) if str(data.get("machine_id", "")).isdigit() else None
+    if edit is not None:
+        queries.machine(db, coach.team_id, edit)  # another team's machine: 404, not a form error
     try:
         if edit is None:
             machine_service.create_machine(db, coach.team_id, _parse(MachineCreate, values))
@@ -324,6 +328,8 @@ async def plan_save(request: Request, db: DbSession, coach: PageCoach) -> Respon
     values: dict[str, Any] = _fields(data, PLAN_FIELDS)
     phases = _phase_values(data)
     edit = int(data["plan_id"]) if str(data.get("plan_id", "")).isdigit() else None
+    if edit is not None:
+        queries.plan(db, coach.team_id, edit)  # another team's plan: 404, not a form error
     try:
         phase_models = [_parse(PhaseIn, ph) for ph in phases]
         payload = _blank_to_none(values) | {"phases": phase_models}

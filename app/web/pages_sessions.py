@@ -10,7 +10,7 @@ from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Resp
 from starlette.datastructures import UploadFile
 
 from app.auth import DbSession
-from app.services.errors import ServiceError
+from app.services.errors import NotFoundError, ServiceError
 from app.web import ingest, queries, views
 from app.web.deps import PageCoach, checked_form, page
 from app.web.errors import PageRoute
@@ -101,6 +101,8 @@ async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Re
     created_here = not form.session_id
     try:
         session = ingest.session_for_upload(db, coach.team_id, form)
+    except NotFoundError:
+        raise  # another team's session, athlete or machine: 404, like every other team's id
     except ServiceError as exc:
         form.errors[exc.field or "form"] = exc.message
     except ValueError as exc:
