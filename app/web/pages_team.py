@@ -80,12 +80,22 @@ def team_map(request: Request, db: DbSession, coach: PageCoach) -> HTMLResponse:
         [s.body_mass_kg for s in latest if s.body_mass_kg],
         [s.latest.fit_m_star_kg for s in latest if s.latest.fit_m_star_kg],
     )
+    machine, knee = views.typical_setup(summaries)
     boards = views.leaderboards(summaries)
     context = {
         "reference": (bm, m_star),
+        "machine": machine,
+        "knee_angle_deg": knee,
         "boards": boards,
         "map_figure": charts.team_map(
-            views.team_map_points(summaries), model_curves.curves(bm, m_star)
+            views.team_map_points(summaries),
+            model_curves.curves(
+                bm,
+                m_star,
+                knee_angle_deg=knee,
+                ramp_angle_deg=machine.ramp_angle_deg if machine else 30.0,
+                chair_mass_kg=machine.chair_mass_kg if machine else 0.0,
+            ),
         ),
         "board_figures": {
             "m_star": charts.leaderboard(boards.m_star, "M*", "kg"),

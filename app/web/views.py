@@ -298,6 +298,20 @@ def load_velocity_figure(session: TestSession, result: FitResult | None) -> dict
     )
 
 
+def typical_setup(summaries: Sequence[AthleteSummary]) -> tuple[Any, float]:
+    """The machine most latest tests were done on, and their median start knee angle [deg]."""
+    latest = [s.latest for s in summaries if s.latest is not None]
+    if not latest:
+        return None, 70.0
+    counts: dict[int, int] = defaultdict(int)
+    for s in latest:
+        counts[s.machine_id] += 1
+    machine_id = max(counts, key=counts.__getitem__)
+    machine = next(s.machine for s in latest if s.machine_id == machine_id)
+    knee = statistics.median(s.start_knee_angle_deg for s in latest)
+    return machine, round(float(knee))
+
+
 def team_map_points(summaries: Sequence[AthleteSummary]) -> list[charts.MapPoint]:
     return [
         charts.MapPoint(
