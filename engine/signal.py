@@ -70,6 +70,8 @@ class SignalOptions:
     still_velocity_m_s, still_window_s : float
         Inside a rest the integrated velocity stays within ``still_velocity_m_s``
         plus the noise's 3-sigma drift over ``still_window_s`` [s] (see :func:`trim_rests`).
+    anchor_rest_s : float
+        Shortest quiet stretch [s] from which a rest before it is checked backwards.
     min_rest_s : float
         Shortest quiet stretch [s] taken as a possible rest.
     rest_velocity_ratio, rest_velocity_abs_m_s : float
@@ -90,6 +92,7 @@ class SignalOptions:
     rest_level_factor: float = 1.5
     still_velocity_m_s: float = 0.01
     still_window_s: float = 0.5
+    anchor_rest_s: float = 0.6
     min_rest_s: float = 0.15
     rest_velocity_ratio: float = 0.2
     rest_velocity_abs_m_s: float = 0.04
@@ -214,10 +217,17 @@ def analyze(recording: Recording, **options: float) -> Analysis:
             f"the recording lasts {recording.duration_s:.2f} s, too short to hold a rep: "
             "start recording before the first rep and stop after the last"
         )
-    t_regular, period = regular_times(recording.t_s)
+    t_regular, period, ticks = regular_times(recording.t_s)
     # on a regular clock the grid is the samples themselves: no interpolation of the sharp end
     fs = min(1.0 / period, opts.max_rate_hz)
-    t, acc = resample(t_regular, recording.acc_m_s2, fs)
+    on_clock = ticks is not None and fs == 1.0 / period
+    n_grid = int(ticks[-1]) + 1 if on_clock else None
+    t, acc = resample(t_regular, recording.acc_m_s2, fs, n_grid)
+    missing = np.ones(t.size, dtype=bool)
+    if on_clock:
+        missing[ticks] = False
+    else:
+        missing[:] = False
     quiet = quiet_mask(acc, fs, opts)
     runs = _runs(quiet, round(opts.min_rest_s * fs))
     empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
@@ -237,15 +247,19 @@ def analyze(recording: Recording, **options: float) -> Analysis:
     vertical, a_up = vertical_acceleration(acc, quiet_samples, ~quiet)
     sigma = noise_level(acc, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
     tolerance = _still_tolerance(sigma, fs, opts)
+    walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
+    anchor = round(opts.anchor_rest_s * fs)
     v_raw, t_v = integrate_samples(a_up, t, fs)
-    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts)
+    gaps = gap_uncertainty(a_up, missing, fs)
+    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor)
     # again with gravity and offset from the confirmed rests only
     rest_samples = np.concatenate([np.arange(a, b) for a, b in rests])
     vertical, a_up = vertical_acceleration(acc, rest_samples, ~quiet, robust=False)
     v_raw, t_v = integrate_samples(a_up, t, fs)
-    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts)
+    gaps = gap_uncertainty(a_up, missing, fs)
+    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor)
     a_up = lowpass(a_up, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
-    v = zero_velocity_update(v_raw, rests)
+    v = zero_velocity_update(v_raw, rests, gaps)
     if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
@@ -278,7 +292,7 @@ def _options(options: dict[str, float]) -> SignalOptions:
 # --- steps -----------------------------------------------------------------------------
 
 
-def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float]:
+def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float, np.ndarray | None]:
     """Timestamps of a regular sensor clock, fitted through jittered ones (gaps kept).
 
     Phones sample on a regular hardware clock but stamp the samples when they
@@ -293,17 +307,20 @@ def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float]:
         The times [s], from 0.
     period_s : float
         The clock's period [s] (the median interval when the stamps are kept).
+    clock_index : numpy.ndarray of int or None
+        Each sample's tick on the clock from 0 (missing ticks are dropped
+        samples); None when the stamps are kept.
     """
     median = float(np.median(np.diff(t_s)))
     if t_s.size < 3:
-        return t_s, median
-    period = median
-    start = float(t_s[0])
-    n = min(32, t_s.size)
-    while True:  # widen the fit step by step, so that the period's error never slips an index
-        k = np.round((t_s[:n] - start) / period)
-        if np.any(np.diff(k) <= 0):
-            return t_s, median
+        return t_s, median, None
+    period = _coherent_period(t_s[:CLOCK_SEARCH_SAMPLES], median)
+    n = min(CLOCK_SEARCH_SAMPLES, t_s.size)
+    # the clock's phase: the mean phasor's angle (the first stamp is jittered like the others)
+    phasor = np.mean(np.exp(2j * np.pi * (t_s[:n] - t_s[0]) / period))
+    start = float(t_s[0] + period * np.angle(phasor) / (2 * np.pi))
+    while True:  # widen the fit step by step, so that the period's error never slips a tick
+        k = _increasing(np.round((t_s[:n] - start) / period))
         period, start = np.polyfit(k, t_s[:n], 1)
         if n == t_s.size:
             break
@@ -311,14 +328,43 @@ def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float]:
     fitted = start + period * k
     residual = t_s - fitted
     if np.std(residual) > 0.3 * period or np.max(np.abs(residual)) > 0.6 * period:
-        return t_s, median
-    return fitted - fitted[0], float(period)
+        return t_s, median, None
+    return fitted - fitted[0], float(period), (k - k[0]).astype(np.int64)
 
 
-def resample(t_s: np.ndarray, acc: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
-    """Linear interpolation onto a uniform grid at ``fs`` [Hz] (fills dropped samples)."""
-    grid = np.arange(0.0, t_s[-1] + 0.5 / fs, 1.0 / fs)
-    grid = grid[grid <= t_s[-1]]
+#: Samples used to find the clock's period by phase coherence.
+CLOCK_SEARCH_SAMPLES = 400
+
+
+def _coherent_period(t_s: np.ndarray, guess: float) -> float:
+    """The period within 5 % of ``guess`` on which the stamps' phases line up best.
+
+    On the right period every stamp sits near a tick whatever the drops, so
+    the mean phasor exp(2 pi i t / p) is longest (a periodogram of the stamps).
+    """
+    trial = guess * (1.0 + np.linspace(-0.05, 0.05, 1001))
+    phase = np.exp(2j * np.pi * (t_s - t_s[0])[None, :] / trial[:, None])
+    return float(trial[int(np.argmax(np.abs(phase.mean(axis=1))))])
+
+
+def _increasing(k: np.ndarray) -> np.ndarray:
+    """Ticks made strictly increasing (two stamps jittered towards each other share a tick)."""
+    steps = np.arange(k.size)
+    return np.maximum.accumulate(k - steps) + steps
+
+
+def resample(
+    t_s: np.ndarray, acc: np.ndarray, fs: float, n: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Linear interpolation onto a uniform grid at ``fs`` [Hz] (fills dropped samples).
+
+    ``n`` fixes the number of grid points (the clock's ticks, see :func:`regular_times`).
+    """
+    if n is not None:
+        grid = np.arange(n) / fs
+    else:
+        grid = np.arange(0.0, t_s[-1] + 0.5 / fs, 1.0 / fs)
+        grid = grid[grid <= t_s[-1]]
     out = np.column_stack([np.interp(grid, t_s, acc[:, k]) for k in range(acc.shape[1])])
     return grid, out
 
@@ -374,7 +420,9 @@ def vertical_acceleration(
     offset; its mean over the quiet samples gives the vertical of a phone at
     any tilt, and subtracting its magnitude removes gravity and the offset
     along the vertical. Without gravity the mean is the offset alone, and the
-    vertical is the principal axis of the motion (sign fixed later). With
+    vertical is the principal axis of the motion (sign fixed later). A single
+    axis reads g cos(tilt) at rest, so its readings are scaled by g over that
+    (an offset along it then errs the scale by offset/g). With
     ``robust`` the median stands in for the mean (some quiet samples may be
     a stack moving at near-constant speed).
     """
@@ -382,6 +430,9 @@ def vertical_acceleration(
     magnitude = float(np.linalg.norm(rest))
     if magnitude > 4.9:
         vertical = rest / magnitude
+        if acc.shape[1] == 1:
+            # one axis sees g cos(tilt) at rest: undo the tilt's cos, taking local g as G_M_S2
+            return vertical, (acc @ vertical - magnitude) * max(G_M_S2 / magnitude, 1.0)
         return vertical, acc @ vertical - magnitude
     centred = acc - rest
     if acc.shape[1] == 1:
@@ -448,35 +499,93 @@ def trim_rests(
     return trimmed
 
 
+def gap_uncertainty(a: np.ndarray, missing: np.ndarray, fs: float) -> np.ndarray:
+    """How far [m/s] each dropped sample's interpolated acceleration may move the velocity.
+
+    Interpolating across a dropped sample is exact where the acceleration
+    changes smoothly and can miss most of a velocity change where it jumps
+    (the sharp end of a push, the touchdown). Each dropped sample's bound is
+    one period times the largest step between its present neighbours, doubled.
+    """
+    bound = np.zeros(a.size)
+    idx = np.flatnonzero(missing)
+    present = np.flatnonzero(~missing)
+    if idx.size == 0 or present.size < 4:
+        return bound
+    after = np.searchsorted(present, idx).clip(2, present.size - 2)
+    p2, p1, n1, n2 = (a[present[after + shift]] for shift in (-2, -1, 0, 1))
+    steps = np.max(np.abs([p1 - n1, p2 - p1, n2 - n1]), axis=0)
+    bound[idx] = 2.0 * steps / fs
+    return bound
+
+
 def confirm_rests(
-    v_raw: np.ndarray, runs: list[tuple[int, int]], opts: SignalOptions = DEFAULT_OPTIONS
+    v_raw: np.ndarray,
+    runs: list[tuple[int, int]],
+    opts: SignalOptions = DEFAULT_OPTIONS,
+    walk_m_s: float = 0.0,
+    anchor_samples: int = 50,
 ) -> list[tuple[int, int]]:
     """Keep the quiet runs where the stack is at rest, not moving at constant speed.
 
-    Walking forward from the first quiet run, a run is a rest when the velocity
-    integrated from the last rest to it is small compared with the motion in
-    between (``SignalOptions.rest_velocity_*``).
+    A quiet run is a rest when the velocity integrated to it is small compared
+    with the motion on the way (``SignalOptions.rest_velocity_*``, plus the
+    noise's random walk, ``walk_m_s`` [m/s] per sample step, growing with the
+    square root of the samples), integrated both forwards from the last rest
+    and backwards from the next quiet run of at least ``anchor_samples``. A
+    dropped sample at the sharp end of a push can make a moment of steady
+    lowering look still one way, hardly both ways.
     """
+    if not runs:
+        return []
+    long_runs = [r for r in runs if r[1] - r[0] >= anchor_samples]
     rests = [runs[0]]
     for start, stop in runs[1:]:
+        level = float(np.mean(v_raw[start:stop]))
         anchor = rests[-1][1] - 1
-        between = v_raw[anchor:start] - v_raw[anchor]
-        reached = float(np.max(np.abs(between))) if between.size else 0.0
-        arrived = float(np.mean(v_raw[start:stop]) - v_raw[anchor])
-        if abs(arrived) <= opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached:
+        forward = _arrival(v_raw[anchor:start], level, v_raw[anchor], opts, walk_m_s)
+        later = [r for r in long_runs if r[0] >= stop]
+        backward = True
+        if later:
+            nxt = later[0]
+            nxt_level = float(np.mean(v_raw[nxt[0] : nxt[1]]))
+            backward = _arrival(v_raw[stop : nxt[0]], level, nxt_level, opts, walk_m_s)
+        if forward and backward:
             rests.append((start, stop))
     return rests
 
 
-def zero_velocity_update(v_raw: np.ndarray, rests: list[tuple[int, int]]) -> np.ndarray:
-    """Velocity zero in rests; between two rests the drift is removed as a linear ramp."""
+def _arrival(
+    path: np.ndarray, level: float, anchor_level: float, opts: SignalOptions, walk_m_s: float
+) -> bool:
+    """Whether a run at velocity ``level`` is at rest, seen from an anchor at ``anchor_level``."""
+    reached = float(np.max(np.abs(path - anchor_level))) if path.size else 0.0
+    allowed = opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached
+    allowed += walk_m_s * np.sqrt(path.size)
+    return abs(level - anchor_level) <= allowed
+
+
+def zero_velocity_update(
+    v_raw: np.ndarray, rests: list[tuple[int, int]], gaps: np.ndarray | None = None
+) -> np.ndarray:
+    """Velocity zero in rests; between two rests the velocity is brought back to zero.
+
+    What dropped samples in between may hide (``gaps``) takes the closing
+    error first, as steps at those samples; the rest is drift, removed as a
+    linear ramp.
+    """
+    gaps = gaps if gaps is not None else np.zeros(v_raw.size)
     v = np.zeros_like(v_raw)
     first_start = rests[0][0]
     v[:first_start] = v_raw[:first_start] - v_raw[first_start]
     for (_, stop), (start, _) in itertools.pairwise(rests):
         a, b = stop - 1, start
+        closing = v_raw[b] - v_raw[a]
+        bounds = np.concatenate(([0.0], np.cumsum(gaps[a + 1 : b + 1])))
+        stepped = float(np.clip(closing, -bounds[-1], bounds[-1]))
+        steps = stepped * bounds / bounds[-1] if bounds[-1] > 0 else np.zeros_like(bounds)
         ramp = np.linspace(0.0, 1.0, b - a + 1)
-        v[a : b + 1] = v_raw[a : b + 1] - v_raw[a] - ramp * (v_raw[b] - v_raw[a])
+        v[a : b + 1] = v_raw[a : b + 1] - v_raw[a] - steps - ramp * (closing - stepped)
     last = rests[-1][1] - 1
     v[last:] = v_raw[last:] - v_raw[last]
     for start, stop in rests:

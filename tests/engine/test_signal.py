@@ -1,0 +1,196 @@
+"""Signal processing against analytic velocity profiles (no forward model needed)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from engine.errors import RecordingError
+from engine.recordings import Recording
+from engine.signal import analyze, regular_times
+
+G = 9.81
+FINE = 1e-4
+
+
+def half_sine(peak: float, duration: float):
+    return lambda t: peak * np.sin(np.pi * t / duration)
+
+
+def make_recording(
+    concentric,
+    duration: float,
+    *,
+    n_reps: int = 3,
+    fs: float = 100.0,
+    up=(0.0, 0.0, 1.0),
+    gravity: bool = True,
+    noise: float = 0.0,
+    offset=(0.0, 0.0, 0.0),
+    rest: float = 1.5,
+    eccentric: float = 1.2,
+    seed: int = 0,
+) -> tuple[Recording, list[float]]:
+    """Rest, then n_reps x (concentric, eccentric raised-cosine lowering, rest); a sensor that
+    reports the mean acceleration over each sample interval."""
+    rng = np.random.default_rng(seed)
+    pieces, starts, now = [np.zeros(int(rest / FINE))], [], rest
+    for _ in range(n_reps):
+        t = np.arange(0.0, duration, FINE)
+        v = concentric(t)
+        displacement = np.trapezoid(v, t)
+        te = np.arange(0.0, eccentric, FINE)
+        lowering = -displacement / eccentric * (1 - np.cos(2 * np.pi * te / eccentric))
+        starts.append(now)
+        pieces += [v, lowering, np.zeros(int(rest / FINE))]
+        now += (t.size + te.size + int(rest / FINE)) * FINE
+    v = np.concatenate(pieces)
+    t_fine = np.arange(v.size) * FINE
+    t_s = np.arange(0.0, t_fine[-1] - 1.0 / fs, 1.0 / fs)
+    a = (np.interp(t_s + 0.5 / fs, t_fine, v) - np.interp(t_s - 0.5 / fs, t_fine, v)) * fs
+    unit = np.asarray(up, dtype=float) / np.linalg.norm(up)
+    acc = np.outer(a + (G if gravity else 0.0), unit) + np.asarray(offset)
+    acc = acc + rng.normal(0.0, noise, size=acc.shape)
+    return Recording("generic-csv", t_s, acc, gravity, fs), starts
+
+
+def test_half_sine_reps_are_measured():
+    peak, duration = 0.8, 0.8
+    rec, starts = make_recording(half_sine(peak, duration), duration)
+    result = analyze(rec)
+    assert result.message is None
+    assert len(result.reps) == 3
+    for rep, start in zip(result.reps, starts, strict=True):
+        assert rep.start_s == pytest.approx(start, abs=0.01)
+        assert rep.duration_s == pytest.approx(duration, abs=0.015)
+        assert rep.peak_velocity_m_s == pytest.approx(peak, rel=0.01)
+        assert rep.time_to_peak_s == pytest.approx(duration / 2, abs=0.01)
+        assert rep.mean_velocity_m_s == pytest.approx(2 * peak / np.pi, abs=0.01)
+        assert rep.displacement_m == pytest.approx(2 * peak * duration / np.pi, rel=0.02)
+        assert rep.t_s[0] == 0.0 and rep.v_m_s[0] == 0.0
+        assert rep.t_s[-1] == pytest.approx(rep.duration_s)
+        assert np.max(rep.v_m_s) == pytest.approx(rep.peak_velocity_m_s)
+
+
+@pytest.mark.parametrize("fs", [50.0, 100.0, 200.0, 400.0])
+def test_rates_from_50_to_400_hz(fs):
+    rec, _ = make_recording(half_sine(1.0, 0.6), 0.6, fs=fs, noise=0.05, n_reps=2)
+    reps = analyze(rec).reps
+    assert len(reps) == 2
+    for rep in reps:
+        assert rep.peak_velocity_m_s == pytest.approx(1.0, rel=0.03)
+        assert rep.time_to_peak_s == pytest.approx(0.3, abs=0.02)
+
+
+@pytest.mark.parametrize(
+    "up",
+    [(0, 0, 1), (0, 0, -1), (1, 0, 0), (0, -1, 0), (math.sin(0.5), 0, math.cos(0.5))],
+    ids=["flat", "face-down", "on-edge-x", "on-edge-y", "tilted-29deg"],
+)
+def test_any_orientation_with_offset(up):
+    rec, _ = make_recording(
+        half_sine(0.9, 0.7), 0.7, up=up, noise=0.05, offset=(0.08, -0.05, 0.06), n_reps=2
+    )
+    reps = analyze(rec).reps
+    assert len(reps) == 2
+    for rep in reps:
+        assert rep.peak_velocity_m_s == pytest.approx(0.9, rel=0.03)
+        assert rep.mean_velocity_m_s == pytest.approx(2 * 0.9 / np.pi, abs=0.02)
+
+
+@pytest.mark.parametrize("up", [(0, 0, 1), (0.3, -0.2, -0.9)])
+def test_gravity_removed_by_the_app(up):
+    rec, _ = make_recording(half_sine(0.9, 0.7), 0.7, up=up, gravity=False, noise=0.03)
+    result = analyze(rec)
+    assert len(result.reps) == 3
+    assert all(r.peak_velocity_m_s == pytest.approx(0.9, rel=0.03) for r in result.reps)
+
+
+def test_single_axis_recording():
+    rec, _ = make_recording(half_sine(0.7, 0.9), 0.9, n_reps=2)
+    single = Recording("generic-csv", rec.t_s, rec.acc_m_s2[:, 2:3], True, rec.sample_rate_hz)
+    reps = analyze(single).reps
+    assert len(reps) == 2
+    assert reps[0].peak_velocity_m_s == pytest.approx(0.7, rel=0.02)
+
+
+def test_mean_propulsive_velocity_stops_where_deceleration_exceeds_g():
+    peak, duration = 1.5, 0.4  # deceleration up to 1.5 pi / 0.4 = 11.8 m/s^2 > g
+    rec, _ = make_recording(half_sine(peak, duration), duration, fs=400.0, n_reps=1)
+    rep = analyze(rec).reps[0]
+    t_p = duration / np.pi * np.arccos(-G * duration / (np.pi * peak))
+    expected = peak * duration / np.pi * (1 - np.cos(np.pi * t_p / duration)) / t_p
+    assert rep.mean_propulsive_velocity_m_s == pytest.approx(expected, rel=0.03)
+    assert rep.mean_propulsive_velocity_m_s > rep.mean_velocity_m_s
+
+
+def test_dropped_samples_and_jittered_stamps():
+    rec, _ = make_recording(half_sine(0.8, 0.8), 0.8, fs=100.0, noise=0.05)
+    rng = np.random.default_rng(1)
+    keep = rng.uniform(size=rec.t_s.size) > 0.02
+    keep[:5] = True
+    stamps = rec.t_s + rng.normal(0, 0.1 / rec.sample_rate_hz, size=rec.t_s.size)
+    bad = Recording("generic-csv", stamps[keep] - stamps[0], rec.acc_m_s2[keep], True, 100.0)
+    reps = analyze(bad).reps
+    assert len(reps) == 3
+    for rep in reps:
+        assert rep.peak_velocity_m_s == pytest.approx(0.8, rel=0.03)
+
+
+def test_regular_times_recovers_the_clock_and_keeps_irregular_stamps():
+    rng = np.random.default_rng(3)
+    true = np.arange(2000) * 0.01
+    stamps = true + rng.normal(0, 0.001, true.size)
+    keep = np.ones(true.size, dtype=bool)
+    keep[[100, 101, 700]] = False
+    fitted, period, ticks = regular_times(stamps[keep])
+    assert period == pytest.approx(0.01, rel=1e-4)
+    np.testing.assert_allclose(fitted, true[keep] - true[0], atol=3e-4)
+    np.testing.assert_array_equal(ticks, np.flatnonzero(keep))
+    irregular = np.cumsum(rng.uniform(0.001, 0.02, 500))
+    same, _, none = regular_times(irregular)
+    np.testing.assert_array_equal(same, irregular)
+    assert none is None
+
+
+def test_constant_speed_lowering_is_not_a_rest():
+    """A long eccentric at constant speed is quiet to an accelerometer but is no rest."""
+
+    def trapezoid_lowering(t):
+        return 0.9 * np.sin(np.pi * t / 0.7)
+
+    rec, _ = make_recording(trapezoid_lowering, 0.7, eccentric=3.0, n_reps=2, noise=0.05)
+    result = analyze(rec)
+    assert len(result.reps) == 2
+    assert result.reps[1].peak_velocity_m_s == pytest.approx(0.9, rel=0.03)
+
+
+def test_rest_only_gives_zero_reps_and_says_why():
+    t = np.arange(0, 10, 0.01)
+    rng = np.random.default_rng(0)
+    acc = np.tile([0.1, 0.2, G], (t.size, 1)) + rng.normal(0, 0.05, (t.size, 3))
+    result = analyze(Recording("generic-csv", t, acc, True, 100.0))
+    assert result.reps == ()
+    assert "rest" in result.message
+
+
+def test_small_jiggles_are_not_reps():
+    t = np.arange(0, 8, 0.01)
+    rng = np.random.default_rng(0)
+    bump = 0.5 * np.exp(-(((t - 4.0) / 0.05) ** 2))  # a knock on the plate
+    acc = np.column_stack([0 * t, 0 * t, G + bump]) + rng.normal(0, 0.03, (t.size, 3))
+    result = analyze(Recording("generic-csv", t, acc, True, 100.0))
+    assert result.reps == ()
+    assert result.message
+
+
+def test_too_short_and_unknown_option():
+    t = np.arange(0, 0.5, 0.01)
+    acc = np.tile([0, 0, G], (t.size, 1))
+    with pytest.raises(RecordingError, match="too short"):
+        analyze(Recording("generic-csv", t, acc, True, 100.0))
+    rec, _ = make_recording(half_sine(0.8, 0.8), 0.8, n_reps=1)
+    with pytest.raises(RecordingError, match="unknown analysis option"):
+        analyze(rec, bogus=1.0)
