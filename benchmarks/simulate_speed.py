@@ -74,28 +74,31 @@ def _solve_ivp_lift(case: dict[str, float], rtol: float, atol: float):
     )
 
 
-def _throughput(n: int, repeats: int) -> float:
+def _throughput(n: int, repeats: int) -> tuple[float, float]:
+    """Lifts per second of wall time and of this process's CPU time (medians)."""
     cases = _cases(n)
     simulate_batch(**{k: v[:50] for k, v in cases.items()})  # warm-up
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         batch = simulate_batch(**cases)
-        times.append(time.perf_counter() - t0)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     assert batch.finished.all() and not batch.failed.any()
-    return n / statistics.median(times)
+    return n / statistics.median(wall), n / statistics.median(cpu)
 
 
-def _loop(n: int, rtol: float, atol: float) -> float:
+def _loop(n: int, rtol: float, atol: float) -> tuple[float, float]:
     cases = _cases(n)
-    per_lift = []
+    wall, cpu = [], []
     for i in range(n):
         case = {k: float(v[i]) for k, v in cases.items()}
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sol = _solve_ivp_lift(case, rtol, atol)
-        per_lift.append(time.perf_counter() - t0)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         assert sol.status == 1, sol.message
-    return 1.0 / statistics.median(per_lift)
+    return 1.0 / statistics.median(wall), 1.0 / statistics.median(cpu)
 
 
 def _accuracy(full: bool) -> tuple[float, float, int]:
@@ -147,21 +150,27 @@ def main() -> None:
         f"machine: {cpu}; {os.cpu_count()} cores; Python {platform.python_version()}; "
         f"numpy {np.__version__}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}"
     )
-    batch_rate = _throughput(args.lifts, args.repeats)
-    ref_rate = _loop(args.loop_lifts, rtol=1e-9, atol=1e-12)
-    loose_rate = _loop(args.loop_lifts, rtol=1e-6, atol=1e-9)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
-        f"batched simulate_batch (dt 2 ms), {args.lifts} lifts: {batch_rate:,.0f} lifts/s "
-        f"(median of {args.repeats})"
+        f"load average at start: {load:.1f} (other processes share the cores; the CPU-time "
+        "figures count this process only)"
     )
+    batch_rate, batch_cpu = _throughput(args.lifts, args.repeats)
+    ref_rate, ref_cpu = _loop(args.loop_lifts, rtol=1e-9, atol=1e-12)
+    loose_rate, loose_cpu = _loop(args.loop_lifts, rtol=1e-6, atol=1e-9)
     print(
-        f"loop of solve_ivp Radau rtol 1e-9 (reference), {args.loop_lifts} lifts: "
-        f"{ref_rate:,.1f} lifts/s -> batch is {batch_rate / ref_rate:,.0f}x"
+        f"batched simulate_batch (dt 2 ms), {args.lifts} lifts: {batch_rate:,.0f} lifts/s wall, "
+        f"{batch_cpu:,.0f} lifts/s CPU (median of {args.repeats})"
     )
-    print(
-        f"loop of solve_ivp Radau rtol 1e-6, {args.loop_lifts} lifts: "
-        f"{loose_rate:,.1f} lifts/s -> batch is {batch_rate / loose_rate:,.0f}x"
-    )
+    for name, wall, cpu in (
+        ("Radau rtol 1e-9 (reference)", ref_rate, ref_cpu),
+        ("Radau rtol 1e-6", loose_rate, loose_cpu),
+    ):
+        print(
+            f"loop of solve_ivp {name}, {args.loop_lifts} lifts: {wall:,.1f} lifts/s wall, "
+            f"{cpu:,.1f} CPU -> batch is {batch_rate / wall:,.0f}x (wall), "
+            f"{batch_cpu / cpu:,.0f}x (CPU)"
+        )
     rel, dt, n = _accuracy(args.full)
     print(
         f"accuracy vs Radau rtol 1e-9 over {n} lifts: max |peak velocity error| "

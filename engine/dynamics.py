@@ -396,17 +396,21 @@ def split_step(phi, s, c, w, n, m, k: BatchConstants):
     """One batched step of the split scheme (state φ, sin φ, cos φ, φ̇, n̄, m̄).
 
     A Strang splitting: kinetics over h/2 exactly at frozen φ̇ · mechanics
-    (φ, φ̇) over h at frozen F̄ by classical RK4 · kinetics over h/2 again;
-    second order, with no stiffness limit since the stiff part is solved
-    exactly. The closing half-step of one step and the opening half-step of
-    the next use the same φ̇, so they are taken together as one exact step of
-    h: here (n̄, m̄) enter and leave half a step ahead of (φ, φ̇). Starting
-    from the isometric state n̄ = 1, m̄ = 0 at φ̇ = 0, which is the kinetics'
-    fixed point, the opening half-step is the identity. The mechanical state
-    at the nodes is exactly that of the Strang scheme.
+    (φ, φ̇) over h at frozen F̄ by the explicit midpoint rule · kinetics over
+    h/2 again; second order, with no stiffness limit since the stiff part is
+    solved exactly. The closing half-step of one step and the opening
+    half-step of the next use the same φ̇, so they are taken together as one
+    exact step of h: here (n̄, m̄) enter and leave half a step ahead of
+    (φ, φ̇). Starting from the isometric state n̄ = 1, m̄ = 0 at φ̇ = 0, which
+    is the kinetics' fixed point, the opening half-step is the identity.
 
-    sin φ and cos φ are carried and rotated by the stage increments (two of
-    which are O(h²) and need only a few series terms).
+    Why the midpoint rule and not RK4 for the mechanics: the scheme is second
+    order either way, and measured against Radau (rtol 1e-9) the midpoint
+    rule's error partly cancels the splitting error (frozen F̄ over the step):
+    at dt = 2 ms the peak-velocity error is 3x and the end-time error 10x
+    smaller than with RK4, at half the cost (``benchmarks/simulate_speed.py``).
+
+    sin φ and cos φ are carried and rotated by the stage increments.
     """
     h = k.h
     half = 0.5 * h
@@ -415,14 +419,8 @@ def split_step(phi, s, c, w, n, m, k: BatchConstants):
     w2 = w + half * a1
     s2, c2 = rotate(s, c, half * w)  # φ + h/2 φ̇
     a2 = knee_acceleration_sc(s2, c2, w2, F, k)
-    w3 = w + half * a2
-    s3, c3 = rotate(s2, c2, half * (w2 - w))  # φ + h/2 φ̇₂
-    a3 = knee_acceleration_sc(s3, c3, w3, F, k)
-    w4 = w + h * a3
-    s4, c4 = rotate(s3, c3, h * w3 - half * w2)  # φ + h φ̇₃
-    a4 = knee_acceleration_sc(s4, c4, w4, F, k)
-    dphi = (h / 6.0) * (w + 2.0 * (w2 + w3) + w4)
-    w = w + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
-    s, c = rotate(s4, c4, dphi - h * w3)  # φ + Δφ
+    dphi = h * w2
+    w = w + h * a2
+    s, c = rotate(s, c, dphi)  # φ + Δφ
     n, m = kinetics_step_series(n, m, -k.k_g * w, k, h)
     return phi + dphi, s, c, w, n, m

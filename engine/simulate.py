@@ -470,8 +470,8 @@ def simulate_batch(
     Method: a fixed step in time, dt_s, shared by all lifts (each lift's
     non-dimensional step is dt_s/T with its own T = √(L/g)); each step is a
     Strang splitting — the kinetics (linear in n̄, m̄ for a frozen φ̇) advanced
-    exactly over dt/2, the mechanics (φ, φ̇) at frozen F̄ by classical RK4 over
-    dt, then the kinetics again over dt/2. The exact kinetic sub-step removes
+    exactly over dt/2, the mechanics (φ, φ̇) at frozen F̄ by the explicit midpoint
+    rule over dt, then the kinetics again over dt/2. The exact kinetic sub-step removes
     the stiffness (τ̄₂ ≈ 0.006-0.012), so dt is limited by the mechanics'
     accuracy only; the scheme is second order (:func:`engine.dynamics.split_step`).
     At the default dt_s = 2 ms the peak velocity agrees with Radau (rtol 1e-9)
