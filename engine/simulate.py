@@ -39,11 +39,11 @@ from engine.fibres import kinetic_parameters
 from engine.params import (
     GRAVITY_M_S2,
     Athlete,
+    FibreProperties,
     Lift,
     Machine,
     ModelParameters,
     nondimensionalise,
-    start_angle_rad,
     torso_mass_kg,
 )
 
@@ -458,6 +458,7 @@ def simulate_batch(
     limb_mass_fraction: ArrayLike = 0.20,
     coupling: str = "thesis",
     striation: str = "horizontal",
+    fibres: FibreProperties | None = None,
     dt_s: float = BATCH_DT_S,
     max_duration_s: float = MAX_DURATION_S,
 ) -> BatchTrajectory:
@@ -465,7 +466,8 @@ def simulate_batch(
 
     All array-like inputs broadcast to N lifts (same meaning and units as
     :class:`~engine.params.Athlete`, :class:`~engine.params.Machine`,
-    :class:`~engine.params.Lift`; fibre properties are table 2's defaults).
+    :class:`~engine.params.Lift`); ``striation`` and ``fibres`` (table 2's
+    values by default) are shared by the whole batch.
 
     Method: a fixed step in time, dt_s, shared by all lifts (each lift's
     non-dimensional step is dt_s/T with its own T = √(L/g)); each step is a
@@ -495,6 +497,7 @@ def simulate_batch(
         Inputs outside the model's domain (e.g. R outside [0, 1], non-positive masses).
     """
     k = coupling_factor(coupling)
+    fibres = fibres or FibreProperties()
     arrays = np.broadcast_arrays(
         *(
             np.asarray(a, dtype=float)
@@ -519,9 +522,9 @@ def simulate_batch(
     mu_t = ((1.0 - f_a) * bm + m_c) / m_a
     mu_w = m_w / m_a
     mu_star = m_star / m_a
-    phi0 = start_angle_rad(0.0) - np.radians(theta0) / 2.0
+    phi0 = (math.pi - np.radians(theta0)) / 2.0  # φ₀ = (π − θ₀)/2
     G, tau1, tau2 = kinetic_parameters(
-        R, limb_length_m=L, moment_arm_ratio=r_l, striation=striation
+        R, limb_length_m=L, moment_arm_ratio=r_l, fibres=fibres, striation=striation
     )
     sg = np.sin(gam)
     strength = mu_star + (mu_t + 0.5) * sg
