@@ -26,6 +26,26 @@
     });
   }
 
+  var many = document.getElementById("many-files");
+  var manyField = document.getElementById("many-files-field");
+  if (many && manyField) {
+    manyField.hidden = false;
+    many.addEventListener("change", function () {
+      Array.prototype.forEach.call(rows, function (row) {
+        row.querySelector('input[type="file"]').value = "";
+      });
+      place(many.files, 0);
+      many.value = "";
+    });
+    manyField.addEventListener("dragover", function (e) { e.preventDefault(); manyField.classList.add("dragover"); });
+    manyField.addEventListener("dragleave", function () { manyField.classList.remove("dragover"); });
+    manyField.addEventListener("drop", function (e) {
+      e.preventDefault();
+      manyField.classList.remove("dragover");
+      if (e.dataTransfer && e.dataTransfer.files.length) { place(e.dataTransfer.files, 0); }
+    });
+  }
+
   Array.prototype.forEach.call(rows, function (row, index) {
     var input = row.querySelector('input[type="file"]');
     input.addEventListener("change", function () {

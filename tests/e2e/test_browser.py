@@ -44,9 +44,10 @@ def test_upload_see_reps_wait_for_the_fit_and_see_the_result(page, server, recor
 
     page.goto("/upload")
     page.select_option("#athlete_id", index=1)
-    page.set_input_files("#file-0", str(recordings[0]))
-    page.set_input_files("#file-1", str(recordings[1]))
-    # the loads are guessed from the file names by upload.js
+    # several files picked at once go to their own rows (upload.js), each with its load
+    page.set_input_files("#many-files", [str(p) for p in recordings])
+    names = page.evaluate("[0, 1].map(i => document.getElementById('file-' + i).files[0].name)")
+    assert names == [p.name for p in recordings]
     assert (page.input_value("#load-0"), page.input_value("#load-1")) == ("100", "150")
     shoot(page, "upload")
     page.get_by_role("button", name="Upload and find the reps").click()
