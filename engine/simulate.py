@@ -337,6 +337,14 @@ def simulate(
         ``lift.load_kg`` is at or above :func:`one_rm_at_start_angle_kg`.
     SolverError
         The lift did not end within ``max_duration_s``.
+
+    Examples
+    --------
+    >>> from engine import Athlete, Lift, Machine, simulate
+    >>> lift = simulate(Athlete(body_mass_kg=80, one_rm_kg=200, fast_fraction=0.5),
+    ...                 Machine(), Lift(load_kg=120))
+    >>> round(lift.metrics.peak_velocity_m_s, 2), lift.end_reason
+    (1.96, 'lockout')
     """
     p = nondimensionalise(athlete, machine, lift)
     if initial_acceleration(p) >= 0.0:
@@ -495,6 +503,16 @@ def simulate_batch(
     ------
     ModelError
         Inputs outside the model's domain (e.g. R outside [0, 1], non-positive masses).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from engine import simulate_batch
+    >>> batch = simulate_batch(fast_fraction=[[0.2], [0.8]], one_rm_kg=200,
+    ...                        load_kg=[100, 150, 300], body_mass_kg=80)
+    >>> batch.v_m_s.shape[0], batch.failed.tolist()
+    (6, [False, False, True, False, False, True])
+    >>> v_at = np.interp(0.25, batch.t_s, batch.v_m_s[0])  # velocity at a measured time
     """
     k = coupling_factor(coupling)
     fibres = fibres or FibreProperties()

@@ -184,3 +184,11 @@ def test_unfinished_lifts_are_flagged_with_their_peak_so_far() -> None:
     assert np.all(np.isnan(batch.duration_s))
     assert np.all(batch.peak_velocity_m_s > 0)
     assert batch.t_s[-1] == pytest.approx(0.2, abs=batch.dt_s)
+
+
+def test_docstring_examples_run() -> None:
+    import doctest
+    import importlib
+
+    for name in ("engine.simulate", "engine.fibres", "engine.params"):
+        assert doctest.testmod(importlib.import_module(name)).failed == 0, name
