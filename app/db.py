@@ -23,6 +23,9 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.config import Settings
 
 IMMEDIATE = "legpress_immediate"
+# More connections than the web server's worker threads (anyio's 40): a request thread must
+# never wait for a connection held by a request that waits for a thread.
+POOL = {"pool_size": 10, "max_overflow": 50}
 #: ``Session.info`` key: ids of fit jobs to enqueue once the transaction commits.
 PENDING_FIT_JOBS = "legpress_fit_jobs_to_enqueue"
 
@@ -31,13 +34,14 @@ def make_engine(url: str, *, busy_timeout_ms: int = 30_000, echo: bool = False) 
     """Create the SQLAlchemy engine for ``url`` with the pragmas the service relies on."""
     parsed = make_url(url)
     if parsed.get_backend_name() != "sqlite":
-        return create_engine(url, echo=echo, pool_pre_ping=True)
+        return create_engine(url, echo=echo, pool_pre_ping=True, **POOL)
     if parsed.database and parsed.database != ":memory:":
         pathlib.Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
     engine = create_engine(
         url,
         echo=echo,
         connect_args={"check_same_thread": False, "timeout": busy_timeout_ms / 1000},
+        **POOL,
     )
     _install_sqlite_pragmas(engine, busy_timeout_ms)
     return engine

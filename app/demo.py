@@ -22,7 +22,7 @@ from app.config import Settings
 from app.db import Database
 from app.models import Athlete, FitJob, Machine, TestSession, TrainingPlan
 from app.schemas import AnthropometricsIn, AthleteCreate, MachineCreate, PhaseIn, PlanCreate
-from app.services import athletes, fitting, ingest, machines, plans
+from app.services import athletes, fitting, ingest, machines, plans, summaries
 from app.services.errors import ConflictError
 
 DEMO_TEAM = "Demo team"
@@ -222,6 +222,7 @@ def _test_day(
             )
             db.add(row)
             db.flush()
+            summaries.refresh_athlete(db, athlete_id)
         have = {rec.original_filename for rec in queries.recordings_of_session(db, row.id)}
     specs = []
     for j, fraction in enumerate(LOAD_FRACTIONS):

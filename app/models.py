@@ -202,6 +202,11 @@ class Athlete(Base):
         ForeignKey("training_plans.id", ondelete="SET NULL"), index=True
     )
     created_at: Mapped[dt.datetime] = _created()
+    # Summary for the team overview (kept by app.services.summaries): the test count and the
+    # two latest fitted sessions. Plain ids, not foreign keys, to keep the graph acyclic.
+    test_count: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    latest_session_id: Mapped[int | None] = mapped_column(Integer)
+    previous_session_id: Mapped[int | None] = mapped_column(Integer)
 
     anthropometrics: Mapped[list[Anthropometrics]] = relationship(
         back_populates="athlete",
@@ -315,7 +320,9 @@ class Recording(Base):
     sample_rate_hz: Mapped[float | None] = mapped_column(Float)
     load_kg: Mapped[float] = mapped_column(Float)
     message: Mapped[str] = mapped_column(Text, default="")
+    # Summary of the included reps (kept up to date by ingest and rep exclusion).
     mean_velocity_m_s: Mapped[float | None] = mapped_column(Float)
+    rep_count: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
     created_at: Mapped[dt.datetime] = _created()
 
     session: Mapped[TestSession] = relationship(back_populates="recordings")

@@ -7,13 +7,13 @@ A row of another team is answered exactly like a row that does not exist
 from __future__ import annotations
 
 import datetime as dt
-from collections.abc import Sequence
 from typing import Any, TypeVar
 
 from sqlalchemy import Select, func, select
-from sqlalchemy.orm import Session, undefer
+from sqlalchemy.orm import Session, aliased, undefer
 
 from app.models import (
+    Anthropometrics,
     Athlete,
     Base,
     FitJob,
@@ -167,7 +167,7 @@ def anthropometrics_on(athlete_row: Athlete, day: dt.date) -> Any:
 
 
 def progress_sessions(db: Session, team_id: int, athlete_id: int) -> list[TestSession]:
-    """An athlete's sessions, oldest first (summary columns only: no joins)."""
+    """An athlete's sessions as rows, oldest first (for pages that need the whole row)."""
     query = (
         select(TestSession)
         .where(TestSession.team_id == team_id, TestSession.athlete_id == athlete_id)
@@ -176,64 +176,85 @@ def progress_sessions(db: Session, team_id: int, athlete_id: int) -> list[TestSe
     return list(db.scalars(query))
 
 
-def velocity_by_load(
-    db: Session, session_ids: Sequence[int]
-) -> list[tuple[int, float, float, int]]:
-    """(session id, load, mean of the reps' mean concentric velocity, reps) over included reps."""
-    if not session_ids:
-        return []
+def progress_rows(db: Session, athlete_id: int) -> list[Any]:
+    """An athlete's sessions, oldest first: the summary columns only."""
+    query = (
+        select(
+            TestSession.id,
+            TestSession.test_date,
+            TestSession.fit_status,
+            TestSession.fit_r,
+            TestSession.fit_r_low,
+            TestSession.fit_r_high,
+            TestSession.fit_m_star_kg,
+            TestSession.fit_m_star_low_kg,
+            TestSession.fit_m_star_high_kg,
+            TestSession.e1rm_kg,
+            TestSession.body_mass_kg,
+        )
+        # By athlete only, so SQLite walks the (athlete_id, test_date) index; the caller has
+        # checked the athlete is in the team (queries.athlete).
+        .where(TestSession.athlete_id == athlete_id)
+        .order_by(TestSession.test_date, TestSession.id)
+    )
+    return list(db.execute(query))
+
+
+def velocity_by_load(db: Session, athlete_id: int) -> list[tuple[int, float, float, int]]:
+    """(session id, load, mean concentric velocity of the included reps, their number)."""
+    reps = func.sum(Recording.rep_count)
     query = (
         select(
             Recording.session_id,
             Recording.load_kg,
-            func.avg(Rep.mean_velocity_m_s),
-            func.count(Rep.id),
+            func.sum(Recording.mean_velocity_m_s * Recording.rep_count) / reps,
+            reps,
         )
-        .join(Rep, Rep.recording_id == Recording.id)
-        .where(Recording.session_id.in_(session_ids), Rep.excluded.is_(False))
+        .join(TestSession, TestSession.id == Recording.session_id)
+        .where(TestSession.athlete_id == athlete_id, Recording.rep_count > 0)
         .group_by(Recording.session_id, Recording.load_kg)
         .order_by(Recording.session_id, Recording.load_kg)
     )
     return [(s, float(load), float(v), int(n)) for s, load, v, n in db.execute(query)]
 
 
-def overview_rows(db: Session, team_id: int) -> list[tuple[Athlete, list[TestSession], int]]:
-    """Each athlete with their two latest fitted sessions (latest first) and their test count."""
-    ranked = (
+def overview_rows(db: Session, team_id: int) -> list[Any]:
+    """Each athlete with their latest and previous fitted sessions' summaries (one query)."""
+    latest, previous = aliased(TestSession), aliased(TestSession)
+    current_mass = (
+        select(Anthropometrics.body_mass_kg)
+        .where(Anthropometrics.athlete_id == Athlete.id)
+        .order_by(Anthropometrics.measured_on.desc())
+        .limit(1)
+        .scalar_subquery()
+    )
+    query = (
         select(
-            TestSession.id,
-            func.row_number()
-            .over(
-                partition_by=TestSession.athlete_id,
-                order_by=(TestSession.test_date.desc(), TestSession.id.desc()),
-            )
-            .label("rank"),
+            Athlete.id.label("athlete_id"),
+            Athlete.name,
+            Athlete.test_count,
+            current_mass.label("current_body_mass_kg"),
+            latest.test_date.label("last_test_date"),
+            latest.body_mass_kg.label("body_mass_kg"),
+            latest.fit_r.label("r"),
+            latest.fit_r_low.label("r_low"),
+            latest.fit_r_high.label("r_high"),
+            latest.fit_m_star_kg.label("m_star_kg"),
+            latest.fit_m_star_low_kg.label("m_star_low_kg"),
+            latest.fit_m_star_high_kg.label("m_star_high_kg"),
+            latest.e1rm_kg.label("e1rm_kg"),
+            latest.mean_peak_velocity_m_s.label("mean_peak_velocity_m_s"),
+            latest.mean_time_to_peak_s.label("mean_time_to_peak_s"),
+            previous.test_date.label("previous_test_date"),
+            previous.fit_r.label("previous_r"),
+            previous.fit_m_star_kg.label("previous_m_star_kg"),
         )
-        .where(TestSession.team_id == team_id, TestSession.fit_status == "done")
-        .subquery()
+        .outerjoin(latest, latest.id == Athlete.latest_session_id)
+        .outerjoin(previous, previous.id == Athlete.previous_session_id)
+        .where(Athlete.team_id == team_id)
+        .order_by(Athlete.name, Athlete.id)
     )
-    latest = list(
-        db.scalars(
-            select(TestSession)
-            .join(ranked, ranked.c.id == TestSession.id)
-            .where(ranked.c.rank <= 2)
-            .order_by(TestSession.athlete_id, ranked.c.rank)
-        )
-    )
-    counts = dict(
-        db.execute(
-            select(TestSession.athlete_id, func.count(TestSession.id))
-            .where(TestSession.team_id == team_id)
-            .group_by(TestSession.athlete_id)
-        ).all()
-    )
-    by_athlete: dict[int, list[TestSession]] = {}
-    for row in latest:
-        by_athlete.setdefault(row.athlete_id, []).append(row)
-    people = db.scalars(
-        select(Athlete).where(Athlete.team_id == team_id).order_by(Athlete.name, Athlete.id)
-    )
-    return [(a, by_athlete.get(a.id, []), counts.get(a.id, 0)) for a in people]
+    return list(db.execute(query))
 
 
 def export_reps(db: Session, team_id: int, athlete_id: int | None = None) -> Any:

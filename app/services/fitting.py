@@ -28,6 +28,7 @@ from app import queries
 from app.config import Settings
 from app.db import PENDING_FIT_JOBS, Database
 from app.models import FitJob, FitResult, TestSession, utcnow
+from app.services import summaries
 from engine.errors import LegpressError
 
 log = logging.getLogger(__name__)
@@ -377,6 +378,7 @@ def _store(
         session_row.e1rm_kg = outcome.e1rm_kg
         session_row.body_mass_kg = inputs.body_mass_kg
         session_row.fitted_at = now
+        summaries.refresh_athlete(db, session_row.athlete_id)
         return True
 
 

@@ -196,6 +196,7 @@ def refresh_summaries(db: Session, session_row: TestSession) -> None:
     times: list[float] = []
     for rec in queries.recordings_of_session(db, session_row.id):
         included = [r for r in rec.reps if not r.excluded]
+        rec.rep_count = len(included)
         rec.mean_velocity_m_s = (
             sum(r.mean_velocity_m_s for r in included) / len(included) if included else None
         )

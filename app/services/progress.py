@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from sqlalchemy.orm import Session
 
 from app import queries
-from app.models import Athlete, TestSession, TrainingPlan
+from app.models import Athlete, TrainingPlan
 
 
 @dataclass(frozen=True)
@@ -48,33 +48,24 @@ class Progress:
     points: list[ProgressPoint]
 
 
-def r_of(row: TestSession) -> Estimate:
-    return Estimate(row.fit_r, row.fit_r_low, row.fit_r_high)
-
-
-def m_star_of(row: TestSession) -> Estimate:
-    return Estimate(row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg)
-
-
 def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
     """R, M* (with intervals), e1RM and mean concentric velocity per load, per test day."""
     athlete = queries.athlete(db, team_id, athlete_id)
-    rows = queries.progress_sessions(db, team_id, athlete.id)
     by_session: dict[int, list[LoadVelocity]] = {}
-    for session_id, load, velocity, n in queries.velocity_by_load(db, [r.id for r in rows]):
+    for session_id, load, velocity, n in queries.velocity_by_load(db, athlete.id):
         by_session.setdefault(session_id, []).append(LoadVelocity(load, velocity, n))
     points = [
         ProgressPoint(
             session_id=row.id,
             test_date=row.test_date,
             fit_status=row.fit_status,
-            r=r_of(row),
-            m_star_kg=m_star_of(row),
+            r=Estimate(row.fit_r, row.fit_r_low, row.fit_r_high),
+            m_star_kg=Estimate(row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg),
             e1rm_kg=row.e1rm_kg,
             body_mass_kg=row.body_mass_kg,
             mean_velocity_by_load=by_session.get(row.id, []),
         )
-        for row in rows
+        for row in queries.progress_rows(db, athlete.id)
     ]
     plan = queries.plan(db, team_id, athlete.plan_id) if athlete.plan_id else None
     return Progress(athlete=athlete, plan=plan, points=points)
@@ -109,35 +100,24 @@ def team_overview(db: Session, team_id: int) -> TeamOverview:
     """Every athlete with their latest fitted test and the change since the one before."""
     team = queries.team(db, team_id)
     entries = []
-    for athlete, latest_two, tests in queries.overview_rows(db, team_id):
-        last = latest_two[0] if latest_two else None
-        previous = latest_two[1] if len(latest_two) > 1 else None
-        body_mass = (last.body_mass_kg if last else None) or _current_body_mass(athlete)
+    for row in queries.overview_rows(db, team_id):
+        body_mass = row.body_mass_kg or row.current_body_mass_kg
         entries.append(
             AthleteOverview(
-                athlete_id=athlete.id,
-                name=athlete.name,
-                tests=tests,
-                last_test_date=last.test_date if last else None,
+                athlete_id=row.athlete_id,
+                name=row.name,
+                tests=row.test_count,
+                last_test_date=row.last_test_date,
                 body_mass_kg=body_mass,
-                r=r_of(last) if last else Estimate(None, None, None),
-                m_star_kg=m_star_of(last) if last else Estimate(None, None, None),
-                m_star_per_kg=(
-                    last.fit_m_star_kg / body_mass
-                    if last and last.fit_m_star_kg is not None and body_mass
-                    else None
-                ),
-                e1rm_kg=last.e1rm_kg if last else None,
-                previous_test_date=previous.test_date if previous else None,
-                r_change=_change(
-                    last.fit_r if last else None, previous.fit_r if previous else None
-                ),
-                m_star_change_kg=_change(
-                    last.fit_m_star_kg if last else None,
-                    previous.fit_m_star_kg if previous else None,
-                ),
-                mean_peak_velocity_m_s=last.mean_peak_velocity_m_s if last else None,
-                mean_time_to_peak_s=last.mean_time_to_peak_s if last else None,
+                r=Estimate(row.r, row.r_low, row.r_high),
+                m_star_kg=Estimate(row.m_star_kg, row.m_star_low_kg, row.m_star_high_kg),
+                m_star_per_kg=row.m_star_kg / body_mass if row.m_star_kg and body_mass else None,
+                e1rm_kg=row.e1rm_kg,
+                previous_test_date=row.previous_test_date,
+                r_change=_change(row.r, row.previous_r),
+                m_star_change_kg=_change(row.m_star_kg, row.previous_m_star_kg),
+                mean_peak_velocity_m_s=row.mean_peak_velocity_m_s,
+                mean_time_to_peak_s=row.mean_time_to_peak_s,
             )
         )
     return TeamOverview(team_id=team.id, team_name=team.name, athletes=entries)
@@ -145,7 +125,3 @@ def team_overview(db: Session, team_id: int) -> TeamOverview:
 
 def _change(now: float | None, before: float | None) -> float | None:
     return None if now is None or before is None else now - before
-
-
-def _current_body_mass(athlete: Athlete) -> float | None:
-    return athlete.anthropometrics[-1].body_mass_kg if athlete.anthropometrics else None

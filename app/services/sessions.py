@@ -7,7 +7,7 @@ from sqlalchemy.orm import Session
 from app import queries
 from app.models import TestSession
 from app.schemas import SessionCreate, SessionUpdate
-from app.services import fitting
+from app.services import fitting, summaries
 
 
 def create_session(db: Session, team_id: int, data: SessionCreate) -> TestSession:
@@ -23,6 +23,7 @@ def create_session(db: Session, team_id: int, data: SessionCreate) -> TestSessio
     )
     db.add(row)
     db.flush()
+    summaries.refresh_athlete(db, athlete.id)
     return row
 
 
@@ -40,6 +41,8 @@ def update_session(db: Session, team_id: int, session_id: int, data: SessionUpda
     for name, value in changes.items():
         setattr(row, name, value)
     db.flush()
+    if "test_date" in changes:
+        summaries.refresh_athlete(db, row.athlete_id)
     if refit and row.rep_count:
         fitting.request_fit(db, row)
     return row
@@ -47,5 +50,6 @@ def update_session(db: Session, team_id: int, session_id: int, data: SessionUpda
 
 def delete_session(db: Session, team_id: int, session_id: int) -> None:
     row = queries.session(db, team_id, session_id)
+    athlete_id = row.athlete_id
     db.delete(row)
-    db.flush()
+    summaries.refresh_athlete(db, athlete_id)
