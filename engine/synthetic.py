@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -207,6 +207,8 @@ def synthesize_set(
     artifacts: PhoneArtifacts | None = None,
     timing: SetTiming | None = None,
     rng: np.random.Generator | None = None,
+    sample_rate_hz: float | None = None,
+    noise_m_s2: float | None = None,
 ) -> SyntheticSet:
     """Simulate a set of ``n_reps`` reps and the phone's recording of it.
 
@@ -223,6 +225,8 @@ def synthesize_set(
         Ranges of the phases' durations.
     rng : numpy.random.Generator, optional
         Source of randomness; ``np.random.default_rng(0)`` if omitted.
+    sample_rate_hz, noise_m_s2 : float, optional
+        Shortcuts that override the same fields of ``artifacts``.
 
     Returns
     -------
@@ -238,6 +242,12 @@ def synthesize_set(
     if n_reps < 0:
         raise ModelError(f"n_reps must be zero or positive, got {n_reps}")
     artifacts = artifacts or PhoneArtifacts()
+    if sample_rate_hz is not None:
+        artifacts = replace(artifacts, sample_rate_hz=float(sample_rate_hz))
+    if noise_m_s2 is not None:
+        artifacts = replace(artifacts, noise_m_s2=float(noise_m_s2))
+    if not 5.0 <= artifacts.sample_rate_hz <= 5000.0:
+        raise ModelError(f"sample_rate_hz must lie in 5-5000 Hz, got {artifacts.sample_rate_hz}")
     timing = timing or SetTiming()
     rng = rng if rng is not None else np.random.default_rng(0)
     pieces = [np.zeros(_steps(rng.uniform(*timing.first_rest_s)))]

@@ -102,3 +102,29 @@ def test_missing_file(tmp_path):
     result = run(tmp_path / "nope.csv")
     assert result.returncode == 2
     assert "cannot read" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_synthetic_set_reps_match_the_truth(tmp_path):
+    import numpy as np
+
+    from engine.params import Athlete, Lift, Machine
+    from engine.synthetic import synthesize_set, write_recording
+
+    s = synthesize_set(
+        Athlete(body_mass_kg=75.0, one_rm_kg=180.0, fast_fraction=0.6),
+        Machine(),
+        Lift(load_kg=110.0),
+        n_reps=4,
+        sample_rate_hz=100.0,
+        rng=np.random.default_rng(21),
+    )
+    path = tmp_path / "set.csv"
+    path.write_bytes(write_recording(s, "phyphox-csv", separator=";", decimal=","))
+    result = run(path, "--json", "--format", "phyphox-csv")
+    assert result.returncode == 0, result.stderr
+    payload = json.loads(result.stdout)
+    assert payload["format"] == "phyphox-csv" and payload["message"] is None
+    assert len(payload["reps"]) == 4
+    for rep, truth in zip(payload["reps"], s.reps, strict=True):
+        assert abs(rep["start_s"] - truth.start_s) < 0.03
+        assert abs(rep["peak_velocity_m_s"] / truth.peak_velocity_m_s - 1) < 0.03
