@@ -11,6 +11,7 @@ from starlette.datastructures import UploadFile
 
 from app.auth import DbSession
 from app.services.errors import NotFoundError, ServiceError
+from app.services.ingest import describe_size
 from app.web import ingest, queries, views
 from app.web.deps import PageCoach, checked_form, page
 from app.web.errors import PageRoute
@@ -46,10 +47,13 @@ class UploadForm:
 
 
 def _form_page(request, db, coach, form: UploadForm, status_code: int = 200) -> HTMLResponse:
+    limit = request.app.state.settings.max_upload_bytes
     context = {
         "form": form,
         "athletes": queries.athletes(db, coach.team_id),
         "machines": queries.machines(db, coach.team_id),
+        "max_upload_bytes": limit,
+        "max_upload_text": describe_size(limit),
     }
     return page(request, coach, "upload.html", context, active="upload", status_code=status_code)
 

@@ -46,6 +46,37 @@
     });
   }
 
+  // A file over the size limit is named beside it before anything is sent.
+  var maxBytes = Number(form.dataset.maxBytes || 0);
+  function sizeText(n) {
+    if (n >= 1e6) { return (n / 1e6).toPrecision(3) + " MB"; }
+    if (n >= 1e3) { return (n / 1e3).toPrecision(3) + " kB"; }
+    return n + " bytes";
+  }
+  form.addEventListener("submit", function (e) {
+    var first = null;
+    Array.prototype.forEach.call(rows, function (row, index) {
+      var input = row.querySelector('input[type="file"]');
+      var old = row.querySelector(".file-error.client");
+      if (old) { old.remove(); }
+      input.removeAttribute("aria-invalid");
+      var file = input.files[0];
+      if (maxBytes && file && file.size > maxBytes) {
+        var msg = document.createElement("span");
+        msg.className = "file-error client";
+        msg.id = "file-size-error-" + index;
+        msg.setAttribute("role", "alert");
+        msg.textContent = "This file is " + sizeText(file.size) + "; the limit is " +
+          form.dataset.maxText + ". Trim the recording to the set, or export it as a zip.";
+        input.insertAdjacentElement("afterend", msg);
+        input.setAttribute("aria-invalid", "true");
+        input.setAttribute("aria-describedby", msg.id);
+        first = first || input;
+      }
+    });
+    if (first) { e.preventDefault(); first.focus(); }
+  });
+
   Array.prototype.forEach.call(rows, function (row, index) {
     var input = row.querySelector('input[type="file"]');
     input.addEventListener("change", function () {

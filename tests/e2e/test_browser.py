@@ -104,6 +104,22 @@ def test_a_bad_file_is_named_next_to_it_and_the_form_is_kept(page, server, tmp_p
     shoot(page, "upload-file-error")
 
 
+def test_a_file_over_the_size_limit_is_named_before_it_is_sent(page, server, tmp_path):
+    log_in(page, server)
+    page.goto("/upload")
+    limit = int(page.get_attribute("#upload-form", "data-max-bytes"))
+    big = tmp_path / "whole-session.csv"
+    big.write_bytes(b"0" * (limit + 1))
+    page.select_option("#athlete_id", index=1)
+    page.set_input_files("#file-0", str(big))
+    page.fill("#load-0", "100")
+    page.get_by_role("button", name="Upload and find the reps").click()
+    message = page.locator("#file-size-error-0")
+    message.wait_for()
+    assert "the limit is" in message.inner_text()
+    assert page.url.endswith("/upload")  # nothing was sent
+
+
 def test_progress_report_and_team_map_are_drawn(page, server):
     log_in(page, server)
     page.locator("table tbody th a").first.click()
