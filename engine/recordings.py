@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import io
 import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -252,7 +253,14 @@ def _member(archive: zipfile.ZipFile, name: str) -> bytes:
         if info.file_size > MAX_MEMBER_BYTES:
             raise RecordingError(f"'{name}' in the zip is too large to be a phone recording")
         return archive.read(name)
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError) as exc:
+    except (
+        zipfile.BadZipFile,
+        OSError,
+        ValueError,
+        EOFError,
+        NotImplementedError,
+        zlib.error,
+    ) as exc:
         raise RecordingError(f"could not unpack '{name}' from the zip ({exc})") from None
     except RuntimeError as exc:  # encrypted member
         raise RecordingError(f"could not unpack '{name}' from the zip ({exc})") from None
