@@ -83,6 +83,14 @@ def set_rep_excluded(
     ingest_service.set_rep_excluded(db, team_id, rep_id, excluded=excluded, refit=True)
 
 
+def delete_recording(db: Session, team_id: int, session_id: int, recording_id: int) -> None:
+    """Remove one file of this session (its reps go with it; the rest is re-fitted)."""
+    recording = service_queries.recording(db, team_id, recording_id)
+    if recording.session_id != session_id:
+        raise NotFoundError(f"no recording {recording_id} in test session {session_id}")
+    ingest_service.delete_recording(db, team_id, recording_id)
+
+
 def request_refit(db: Session, team_id: int, session_id: int) -> None:
     fitting.refit(db, team_id, session_id)
 

@@ -198,6 +198,15 @@ async def set_rep_excluded(
     return RedirectResponse(f"/sessions/{session_id}#rep-{rep_id}", status_code=303)
 
 
+@router.post("/sessions/{session_id}/recordings/{recording_id}/delete")
+async def delete_recording(
+    request: Request, session_id: int, recording_id: int, db: DbSession, coach: PageCoach
+) -> Response:
+    await checked_form(request)
+    ingest.delete_recording(db, coach.team_id, session_id, recording_id)
+    return RedirectResponse(f"/sessions/{session_id}", status_code=303)
+
+
 @router.post("/sessions/{session_id}/refit")
 async def refit(request: Request, session_id: int, db: DbSession, coach: PageCoach) -> Response:
     await checked_form(request)

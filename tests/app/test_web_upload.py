@@ -142,3 +142,23 @@ def test_rep_exclusion_marks_the_rep_and_asks_for_a_fit(world):
     assert r.status_code == 303
     page = client.get(f"/sessions/{session_id}").text
     assert "1 (excluded)" in page and 'data-status="queued"' in page
+
+
+def test_removing_a_recording_keeps_the_others_and_another_sessions_answer_404(world):
+    application, client, ours = world
+    first, second = ours["sessions"]
+    with application.state.db.read() as db:
+        recs = [r.id for r in db.get(TestSession, first).recordings]
+    r = client.post(
+        f"/sessions/{second}/recordings/{recs[0]}/delete", data={"csrf_token": client.csrf}
+    )
+    assert r.status_code == 404  # a recording of another session is not reachable this way
+    r = client.post(
+        f"/sessions/{first}/recordings/{recs[0]}/delete",
+        data={"csrf_token": client.csrf},
+        follow_redirects=False,
+    )
+    assert r.status_code == 303
+    with application.state.db.read() as db:
+        assert [rec.id for rec in db.get(TestSession, first).recordings] == recs[1:]
+        assert db.get(TestSession, first).fit_status == "queued"
