@@ -249,6 +249,17 @@ def csrf_token(request: Request) -> str | None:
     return csrf_token_for(request.app.state.settings, token) if token else None
 
 
+def check_csrf_header(request: Request) -> None:
+    """Raise :class:`ForbiddenError` unless header ``X-CSRF-Token`` holds the session's token."""
+    expected = csrf_token(request)
+    given = request.headers.get(CSRF_HEADER)
+    if not expected or not given or not hmac.compare_digest(expected, given):
+        raise ForbiddenError(
+            "the request did not carry this session's CSRF token (header X-CSRF-Token, "
+            "returned by login); reload the page and try again"
+        )
+
+
 async def verify_csrf(request: Request) -> None:
     """Raise :class:`ForbiddenError` unless the request carries its session's CSRF token."""
     expected = csrf_token(request)
@@ -352,8 +363,12 @@ def current_coach(request: Request, db: DbSession) -> Coach | None:
     return coach_for_session_token(db, request.app.state.settings, token) if token else None
 
 
-async def get_actor(request: Request, db: DbSession) -> Actor:
-    """The caller, from a bearer token or a session cookie (with CSRF on writes); else 401."""
+def get_actor(request: Request, db: DbSession) -> Actor:
+    """The caller, from a bearer token or a session cookie (with CSRF on writes); else 401.
+
+    API writes with a cookie carry the CSRF token in the ``X-CSRF-Token`` header
+    (HTML forms use :func:`verify_csrf`, which also reads the form field).
+    """
     settings: Settings = request.app.state.settings
     authorization = request.headers.get("authorization", "")
     if authorization:
@@ -371,7 +386,7 @@ async def get_actor(request: Request, db: DbSession) -> Actor:
             "log in first, or send an API token as 'Authorization: Bearer ...'"
         )
     if request.method not in SAFE_METHODS:
-        await verify_csrf(request)
+        check_csrf_header(request)
     return Actor(team_id=coach.team_id, coach_id=coach.id, role=coach.role)
 
 

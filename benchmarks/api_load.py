@@ -242,6 +242,29 @@ async def drive(
     return timings
 
 
+def load_average() -> str:
+    return "/".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def single_client(base: str, token: str, athletes: int, n: int = 40) -> dict[str, list[float]]:
+    """Latencies of one client alone: the floor the concurrent run is compared with."""
+    out: dict[str, list[float]] = {
+        "GET /healthz": [],
+        "GET /api/v1/athletes/{id}/progress": [],
+        "GET /api/v1/team/overview": [],
+    }
+    rng = random.Random(0)
+    with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}) as client:
+        for i in range(n):
+            for name in out:
+                url = name.split(" ")[1].replace("{id}", str(rng.randint(1, athletes)))
+                t0 = time.perf_counter()
+                client.get(url).raise_for_status()
+                if i >= 3:  # warm-up
+                    out[name].append((time.perf_counter() - t0) * 1000)
+    return out
+
+
 def upload_to_fit_done(base: str, token: str, uploads: int) -> list[float]:
     from engine.params import Athlete, Lift, Machine
     from engine.synthetic import synthesize_set, write_recording
@@ -342,10 +365,20 @@ def main() -> None:
                 if time.monotonic() > deadline:
                     raise SystemExit("the server did not start")
                 time.sleep(0.2)
+            alone = single_client(base, token, args.athletes)
+            print(
+                "one client, sequential (no contention from our own load), "
+                f"load average {load_average()}:"
+            )
+            for name, values in alone.items():
+                print(
+                    f"  {name:38s} n={len(values):5d}  p50 {percentile(values, 50):7.1f} ms"
+                    f"  p95 {percentile(values, 95):7.1f} ms"
+                )
             timings = asyncio.run(drive(base, token, args.athletes, args.clients, args.duration))
             print(
                 f"read load: {args.clients} concurrent clients for {args.duration:.0f} s "
-                "over loopback (2-core machine, shared)"
+                f"over loopback, load average {load_average()} on {os.cpu_count()} cores"
             )
             total = sum(len(v) for v in timings.values())
             print(f"  {total} requests, {total / args.duration:.0f} req/s")

@@ -69,6 +69,7 @@ def serve(host: str, port: int, workers: int | None, no_worker: bool) -> None:
             host=host,
             port=port,
             log_level="warning",
+            access_log=False,
             proxy_headers=True,
         )
     finally:
