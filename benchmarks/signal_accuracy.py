@@ -118,11 +118,11 @@ def line(label: str, t: Tally) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--full", action="store_true", help="10x the sets (several minutes)")
+    parser.add_argument("--full", action="store_true", help="10x the sets (about 15 min)")
     parser.add_argument("--sets", type=int, default=None, help="number of synthetic sets")
     parser.add_argument("--seed", type=int, default=2026)
     args = parser.parse_args()
-    n_sets = args.sets or (250 if args.full else 25)
+    n_sets = args.sets or (200 if args.full else 20)
     rng = np.random.default_rng(args.seed)
     tallies: dict[str, Tally] = defaultdict(Tally)
     started = time.perf_counter()

@@ -251,13 +251,13 @@ def analyze(recording: Recording, **options: float) -> Analysis:
     anchor = round(opts.anchor_rest_s * fs)
     v_raw, t_v = integrate_samples(a_up, t, fs)
     gaps = gap_uncertainty(a_up, missing, fs)
-    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor)
+    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps)
     # again with gravity and offset from the confirmed rests only
     rest_samples = np.concatenate([np.arange(a, b) for a, b in rests])
     vertical, a_up = vertical_acceleration(acc, rest_samples, ~quiet, robust=False)
     v_raw, t_v = integrate_samples(a_up, t, fs)
     gaps = gap_uncertainty(a_up, missing, fs)
-    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor)
+    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps)
     a_up = lowpass(a_up, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
     v = zero_velocity_update(v_raw, rests, gaps)
     if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
@@ -525,6 +525,7 @@ def confirm_rests(
     opts: SignalOptions = DEFAULT_OPTIONS,
     walk_m_s: float = 0.0,
     anchor_samples: int = 50,
+    gaps: np.ndarray | None = None,
 ) -> list[tuple[int, int]]:
     """Keep the quiet runs where the stack is at rest, not moving at constant speed.
 
@@ -534,34 +535,44 @@ def confirm_rests(
     square root of the samples), integrated both forwards from the last rest
     and backwards from the next quiet run of at least ``anchor_samples``. A
     dropped sample at the sharp end of a push can make a moment of steady
-    lowering look still one way, hardly both ways.
+    lowering look still one way, hardly both ways; and what dropped samples on
+    a way may hide (``gaps``, see :func:`gap_uncertainty`) is allowed on it,
+    which leaves the decision to the other way.
     """
     if not runs:
         return []
+    hidden = np.concatenate(([0.0], np.cumsum(gaps if gaps is not None else np.zeros(v_raw.size))))
     long_runs = [r for r in runs if r[1] - r[0] >= anchor_samples]
     rests = [runs[0]]
     for start, stop in runs[1:]:
         level = float(np.mean(v_raw[start:stop]))
         anchor = rests[-1][1] - 1
-        forward = _arrival(v_raw[anchor:start], level, v_raw[anchor], opts, walk_m_s)
+        slack = hidden[start] - hidden[anchor]
+        forward = _arrival(v_raw[anchor:start], level, v_raw[anchor], opts, walk_m_s, slack)
         later = [r for r in long_runs if r[0] >= stop]
         backward = True
         if later:
             nxt = later[0]
             nxt_level = float(np.mean(v_raw[nxt[0] : nxt[1]]))
-            backward = _arrival(v_raw[stop : nxt[0]], level, nxt_level, opts, walk_m_s)
+            slack = hidden[nxt[0]] - hidden[stop]
+            backward = _arrival(v_raw[stop : nxt[0]], level, nxt_level, opts, walk_m_s, slack)
         if forward and backward:
             rests.append((start, stop))
     return rests
 
 
 def _arrival(
-    path: np.ndarray, level: float, anchor_level: float, opts: SignalOptions, walk_m_s: float
+    path: np.ndarray,
+    level: float,
+    anchor_level: float,
+    opts: SignalOptions,
+    walk_m_s: float,
+    slack_m_s: float,
 ) -> bool:
     """Whether a run at velocity ``level`` is at rest, seen from an anchor at ``anchor_level``."""
     reached = float(np.max(np.abs(path - anchor_level))) if path.size else 0.0
     allowed = opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached
-    allowed += walk_m_s * np.sqrt(path.size)
+    allowed += walk_m_s * np.sqrt(path.size) + slack_m_s
     return abs(level - anchor_level) <= allowed
 
 
