@@ -1,4 +1,4 @@
-"""Static files of the browser side, and plotly.js straight from the installed plotly package.
+"""plotly.js straight from the installed plotly package (``static/`` is mounted by create_app).
 
 plotly.js is not copied into the repository (4.8 MB minified): the route
 below serves the very file the ``plotly`` Python package ships, so the charts
@@ -15,16 +15,13 @@ import pathlib
 import plotly
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, Response
-from fastapi.staticfiles import StaticFiles
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-STATIC_DIR = ROOT / "static"
 PLOTLY_JS = pathlib.Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 PLOTLY_URL = "/vendor/plotly.min.js"
 ONE_YEAR_S = 365 * 24 * 3600
 
 router = APIRouter(include_in_schema=False)
-router.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
 
 
 @functools.lru_cache(maxsize=1)

@@ -25,27 +25,12 @@ PASSWORD = "correct horse battery"
 
 
 def make_app(settings):
-    """The service's create_app() when it exists, else a bare app with the pages' router."""
+    """The service's app over a freshly migrated database."""
+    from app.main import create_app
     from app.migrate import upgrade
 
     upgrade(settings.effective_database_url)
-    try:
-        from app.main import create_app
-    except ImportError:
-        create_app = None
-    if create_app is not None:
-        return create_app(settings)
-    from fastapi import FastAPI
-
-    from app.db import Database
-    from app.web.routes import router
-
-    application = FastAPI()
-    application.state.settings = settings
-    application.state.db = Database.from_settings(settings)
-    application.state.login_limiter = auth.LoginRateLimiter(settings)
-    application.include_router(router)
-    return application
+    return create_app(settings)
 
 
 def _rep(index: int, start: float, load: float, *, excluded: bool = False) -> Rep:
