@@ -70,7 +70,11 @@ def plan_start(today: dt.date | None = None) -> dt.date:
 
 
 def seed_demo(
-    settings: Settings, *, fit: bool = True, progress: Callable[[str], None] = lambda _m: None
+    settings: Settings,
+    *,
+    fit: bool = True,
+    athletes: int = len(ROSTER),
+    progress: Callable[[str], None] = lambda _m: None,
 ) -> str:
     """Create (or complete) the demo team; return a one-line summary."""
     database = Database.from_settings(settings, on_fit_jobs=None if fit else _enqueue(settings))
@@ -78,7 +82,7 @@ def seed_demo(
         start = plan_start()
         team_id, machine_id, plan_id = _team_machine_plan(database, start)
         specs: list[RecordingSpec] = []
-        for k, person in enumerate(ROSTER):
+        for k, person in enumerate(ROSTER[:athletes]):
             athlete_id = _athlete(database, team_id, plan_id, person, start)
             for week in TEST_WEEKS:
                 specs += _test_day(database, team_id, machine_id, athlete_id, k, start, week)
@@ -96,7 +100,7 @@ def seed_demo(
     finally:
         database.dispose()
     return (
-        f"demo team {DEMO_TEAM!r}: {len(ROSTER)} athletes, {len(TEST_WEEKS)} test days each; "
+        f"demo team {DEMO_TEAM!r}: {athletes} athletes, {len(TEST_WEEKS)} test days each; "
         f"{created} recordings added, {fitted} sessions fitted"
     )
 

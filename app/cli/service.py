@@ -58,6 +58,7 @@ def serve(host: str, port: int, workers: int | None, no_worker: bool) -> None:
     import uvicorn
 
     settings = _settings()
+    _check_port_free(host, port)
     _migrate(settings)
     worker = None if no_worker else _spawn_worker(workers)
     click.echo(f"legpress: serving on http://{host}:{port}  (API docs: http://{host}:{port}/docs)")
@@ -75,6 +76,19 @@ def serve(host: str, port: int, workers: int | None, no_worker: bool) -> None:
     finally:
         if worker is not None:
             _stop(worker)
+
+
+def _check_port_free(host: str, port: int) -> None:
+    import socket
+
+    with socket.socket() as probe:
+        try:
+            probe.bind((host, port))
+        except OSError as exc:
+            raise ServiceError(
+                f"cannot listen on {host}:{port} ({exc.strerror}); is legpress already running? "
+                "Choose another port with --port"
+            ) from None
 
 
 def _spawn_worker(workers: int | None) -> subprocess.Popen[bytes]:
@@ -195,13 +209,19 @@ def create_token(team_name: str, name: str) -> None:
 
 @click.command()
 @click.option("--fit/--no-fit", default=True, show_default=True, help="fit the sessions now")
-def demo(fit: bool) -> None:
+@click.option("--athletes", type=click.IntRange(1, 12), default=12, help="seed fewer (quicker)")
+def demo(fit: bool, athletes: int) -> None:
     """Seed the demo team (idempotent): athletes, a 12-week plan, recordings, fits."""
     from app.demo import DEMO_EMAIL, DEMO_PASSWORD, seed_demo
 
     settings = _settings()
     _migrate(settings)
-    report = seed_demo(settings, fit=fit, progress=lambda m: click.echo(f"legpress: {m}", err=True))
+    report = seed_demo(
+        settings,
+        fit=fit,
+        athletes=athletes,
+        progress=lambda m: click.echo(f"legpress: {m}", err=True),
+    )
     click.echo(f"legpress: {report}")
     click.echo(f"legpress: log in as {DEMO_EMAIL} with password {DEMO_PASSWORD}")
 

@@ -193,3 +193,36 @@ def test_serve_runs_web_and_worker_over_loopback(tmp_path: pathlib.Path, recordi
         except subprocess.TimeoutExpired:
             server.kill()
             server.wait()
+
+
+@pytest.mark.timeout(240)
+def test_demo_seeds_fitted_data_once(tmp_path: pathlib.Path) -> None:
+    import sqlite3
+
+    env = _env(tmp_path)
+    first = _run(env, "demo", "--athletes", "1")
+    assert first.returncode == 0, first.stderr
+    assert "15 recordings added, 5 sessions fitted" in first.stdout
+    assert "coach@demo.legpress.local" in first.stdout and "password" in first.stdout
+    second = _run(env, "demo", "--athletes", "1")
+    assert second.returncode == 0, second.stderr
+    assert "0 recordings added, 0 sessions fitted" in second.stdout
+    db = sqlite3.connect(tmp_path / "data" / "legpress.db")
+    try:
+        statuses = db.execute(
+            "SELECT fit_status, count(*) FROM test_sessions GROUP BY 1"
+        ).fetchall()
+        summary = db.execute("SELECT test_count, latest_session_id FROM athletes").fetchall()
+    finally:
+        db.close()
+    assert statuses == [("done", 5)]
+    assert summary[0][0] == 5 and summary[0][1] is not None
+
+
+def test_serve_on_a_busy_port_says_so(tmp_path: pathlib.Path) -> None:
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        result = _run(_env(tmp_path), "serve", "--port", str(port))
+    assert result.returncode == 2 and "--port" in result.stderr
