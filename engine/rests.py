@@ -1,0 +1,193 @@
+"""Rests of the weight stack and the zero-velocity updates anchored on them.
+
+Quiet stretches are found from the acceleration; each is kept as a rest only
+if the velocity integrated to it is small both ways (a stack lowered at
+steady speed is quiet too); between rests the velocity is brought back to
+zero, first at dropped samples (which may hide a velocity change), the rest
+as linear drift.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from scipy import ndimage
+
+from engine.filters import lowpass, noise_level
+from engine.signal_options import DEFAULT_OPTIONS, SignalOptions
+
+
+def quiet_mask(acc: np.ndarray, fs: float, opts: SignalOptions = DEFAULT_OPTIONS) -> np.ndarray:
+    """Samples where the stack is still: the low-passed acceleration hardly varies around the
+    level of the still phone (a stack moving with changing speed varies or sits off that level)."""
+    smooth_hz = min(opts.rest_smooth_hz, 0.2 * fs)
+    smooth = lowpass(acc, fs, smooth_hz, order=2)
+    width = max(3, round(opts.rest_window_s * fs))
+    mean = ndimage.uniform_filter1d(smooth, width, axis=0, mode="nearest")
+    mean_sq = ndimage.uniform_filter1d(smooth**2, width, axis=0, mode="nearest")
+    spread = np.sqrt(np.clip(mean_sq - mean**2, 0.0, None).sum(axis=1))
+    cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
+    sigma = noise_level(acc, fs, cutoff) * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
+    threshold = opts.rest_floor_m_s2 + 3.0 * sigma
+    steady = spread < threshold
+    if not steady.any():
+        return steady
+    level = np.median(mean[steady], axis=0)
+    return steady & (np.linalg.norm(mean - level, axis=1) < opts.rest_level_factor * threshold)
+
+
+def quiet_runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:
+    """Half-open index ranges of True runs at least ``min_length`` long."""
+    padded = np.concatenate(([False], mask, [False]))
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    starts, stops = edges[::2], edges[1::2]
+    return [(int(a), int(b)) for a, b in zip(starts, stops, strict=True) if b - a >= min_length]
+
+
+def still_tolerance(sigma: float, fs: float, opts: SignalOptions) -> float:
+    """Velocity drift [m/s] that noise alone reaches over ``still_window_s`` (3 sigma)."""
+    return opts.still_velocity_m_s + 3.0 * sigma * np.sqrt(opts.still_window_s / fs)
+
+
+def trim_rests(
+    v_raw: np.ndarray, runs: list[tuple[int, int]], tolerance: float
+) -> list[tuple[int, int]]:
+    """Cut from each quiet run the edges where the stack already moves.
+
+    A heavy rep starts with so little acceleration that the first tenths of a
+    second look quiet; integrating from the run's middle shows the velocity
+    leaving zero. Each run keeps the stretch around its middle where the
+    integrated velocity stays within ``tolerance`` [m/s] of the middle's.
+    """
+    trimmed = []
+    for start, stop in runs:
+        length = stop - start
+        core_lo, core_hi = (
+            start + length // 3,
+            max(start + 2 * length // 3, start + length // 3 + 1),
+        )
+        level = float(np.mean(v_raw[core_lo:core_hi]))
+        off = np.abs(v_raw[start:stop] - level) > tolerance
+        after = np.flatnonzero(off[core_hi - start :])
+        before = np.flatnonzero(off[: core_lo - start])
+        deviation = v_raw - level
+        new_stop, new_start = stop, start
+        if after.size:  # back to where the velocity last crossed the rest's level
+            exceed = core_hi + int(after[0])
+            sign = np.sign(deviation[exceed])
+            same = np.flatnonzero(np.sign(deviation[core_hi:exceed]) != sign)
+            new_stop = core_hi + int(same[-1]) + 1 if same.size else core_hi
+        if before.size:
+            exceed = start + int(before[-1])
+            sign = np.sign(deviation[exceed])
+            same = np.flatnonzero(np.sign(deviation[exceed:core_lo]) != sign)
+            new_start = exceed + int(same[0]) if same.size else core_lo
+        if new_stop - new_start >= 2:
+            trimmed.append((new_start, new_stop))
+    return trimmed
+
+
+def gap_uncertainty(a: np.ndarray, missing: np.ndarray, fs: float) -> np.ndarray:
+    """How far [m/s] each dropped sample's interpolated acceleration may move the velocity.
+
+    Interpolating across a dropped sample is exact where the acceleration
+    changes smoothly and can miss most of a velocity change where it jumps
+    (the sharp end of a push, the touchdown). Each dropped sample's bound is
+    one period times the largest step between its present neighbours, doubled.
+    """
+    bound = np.zeros(a.size)
+    idx = np.flatnonzero(missing)
+    present = np.flatnonzero(~missing)
+    if idx.size == 0 or present.size < 4:
+        return bound
+    after = np.searchsorted(present, idx).clip(2, present.size - 2)
+    p2, p1, n1, n2 = (a[present[after + shift]] for shift in (-2, -1, 0, 1))
+    steps = np.max(np.abs([p1 - n1, p2 - p1, n2 - n1]), axis=0)
+    bound[idx] = 2.0 * steps / fs
+    return bound
+
+
+def confirm_rests(
+    v_raw: np.ndarray,
+    runs: list[tuple[int, int]],
+    opts: SignalOptions = DEFAULT_OPTIONS,
+    walk_m_s: float = 0.0,
+    anchor_samples: int = 50,
+    gaps: np.ndarray | None = None,
+) -> list[tuple[int, int]]:
+    """Keep the quiet runs where the stack is at rest, not moving at constant speed.
+
+    A quiet run is a rest when the velocity integrated to it is small compared
+    with the motion on the way (``SignalOptions.rest_velocity_*``, plus the
+    noise's random walk, ``walk_m_s`` [m/s] per sample step, growing with the
+    square root of the samples), integrated both forwards from the last rest
+    and backwards from the next quiet run of at least ``anchor_samples``. A
+    dropped sample at the sharp end of a push can make a moment of steady
+    lowering look still one way, hardly both ways; and what dropped samples on
+    a way may hide (``gaps``, see :func:`gap_uncertainty`) is allowed on it,
+    which leaves the decision to the other way.
+    """
+    if not runs:
+        return []
+    hidden = np.concatenate(([0.0], np.cumsum(gaps if gaps is not None else np.zeros(v_raw.size))))
+    long_runs = [r for r in runs if r[1] - r[0] >= anchor_samples]
+    rests = [runs[0]]
+    for start, stop in runs[1:]:
+        level = float(np.mean(v_raw[start:stop]))
+        anchor = rests[-1][1] - 1
+        slack = hidden[start] - hidden[anchor]
+        forward = _arrival(v_raw[anchor:start], level, v_raw[anchor], opts, walk_m_s, slack)
+        later = [r for r in long_runs if r[0] >= stop]
+        backward = True
+        if later:
+            nxt = later[0]
+            nxt_level = float(np.mean(v_raw[nxt[0] : nxt[1]]))
+            slack = hidden[nxt[0]] - hidden[stop]
+            backward = _arrival(v_raw[stop : nxt[0]], level, nxt_level, opts, walk_m_s, slack)
+        if forward and backward:
+            rests.append((start, stop))
+    return rests
+
+
+def _arrival(
+    path: np.ndarray,
+    level: float,
+    anchor_level: float,
+    opts: SignalOptions,
+    walk_m_s: float,
+    slack_m_s: float,
+) -> bool:
+    """Whether a run at velocity ``level`` is at rest, seen from an anchor at ``anchor_level``."""
+    reached = float(np.max(np.abs(path - anchor_level))) if path.size else 0.0
+    allowed = opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached
+    allowed += walk_m_s * np.sqrt(path.size) + slack_m_s
+    return abs(level - anchor_level) <= allowed
+
+
+def zero_velocity_update(
+    v_raw: np.ndarray, rests: list[tuple[int, int]], gaps: np.ndarray | None = None
+) -> np.ndarray:
+    """Velocity zero in rests; between two rests the velocity is brought back to zero.
+
+    What dropped samples in between may hide (``gaps``) takes the closing
+    error first, as steps at those samples; the rest is drift, removed as a
+    linear ramp.
+    """
+    gaps = gaps if gaps is not None else np.zeros(v_raw.size)
+    v = np.zeros_like(v_raw)
+    first_start = rests[0][0]
+    v[:first_start] = v_raw[:first_start] - v_raw[first_start]
+    for (_, stop), (start, _) in itertools.pairwise(rests):
+        a, b = stop - 1, start
+        closing = v_raw[b] - v_raw[a]
+        bounds = np.concatenate(([0.0], np.cumsum(gaps[a + 1 : b + 1])))
+        stepped = float(np.clip(closing, -bounds[-1], bounds[-1]))
+        steps = stepped * bounds / bounds[-1] if bounds[-1] > 0 else np.zeros_like(bounds)
+        ramp = np.linspace(0.0, 1.0, b - a + 1)
+        v[a : b + 1] = v_raw[a : b + 1] - v_raw[a] - steps - ramp * (closing - stepped)
+    last = rests[-1][1] - 1
+    v[last:] = v_raw[last:] - v_raw[last]
+    for start, stop in rests:
+        v[start:stop] = 0.0
+    return v
