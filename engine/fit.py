@@ -2,35 +2,46 @@
 
 :func:`fit_lifts` takes the measured concentric velocity curve of each rep
 (several reps per load allowed; one rep works too, with wider intervals) and
-returns R and M* with 95 % profile-likelihood intervals, a quality verdict a
-coach can read, and the model curves at the estimate (MODEL.md, "The inverse
-problem"; thesis section 2.2.3's idea of "back-calculating" the parameters).
+returns R and M* with 95 % intervals, a quality verdict a coach can read, and
+the model curves at the estimate (MODEL.md, "The inverse problem"; the thesis'
+idea of "back-calculating" the parameters from lift trajectories, section 2.2.2).
 
-Unknowns: R ∈ [0, 1], M* > the smallest strength that can start every load
-from its start angle, and one start-time offset per rep (nuisance). The
-objective is the sum of squared velocity residuals over all samples.
+Unknowns: R ∈ [0, 1], M* above the smallest strength that can start every
+load from its start angle, and one start-time offset per rep (nuisance). The
+objective is the sum of squared velocity residuals, each rep fitted from its
+start to just past its peak (:data:`engine.alignment.FIT_END_FRACTION`: the
+model's lock-out drop of velocity is left out).
 
-Method (no starting guess is needed; every stage is a few large calls of
-:func:`engine.simulate.simulate_batch`):
+Method (no starting guess; every stage is one large call of
+:func:`engine.simulate.simulate_batch`, offsets profiled out analytically by
+:mod:`engine.alignment` without further simulation):
 
 1. *Global grid*: 11 values of R × 14 log-spaced M* from the feasibility
-   bound to 8× it (widened if the best lies at the top), each rep's offset
-   profiled out analytically (:mod:`engine.alignment`).
-2. *Ridge*: 21 values of R, M* on a 7-point stencil around the best M* of the
-   grid for that R; a parabola in log M* per R locates the ridge M*(R).
-3. *Profile*: the same per-R refinement at the fine time step on a stencil
-   whose width matches the conditional uncertainty of M*, with extra rows
-   near the best R. Per R, a parabola gives the profiled minimum p(R), the
-   ridge c(R) and the curvature b(R): SSE(R, log M*) ≈ p(R) + b(R)(log M* − c(R))².
-4. *Optimum*: R̂ minimises a cubic spline of p(R) (``scipy.optimize``),
-   M̂* = exp c(R̂); the residuals there give the noise level.
-5. *Intervals* by profile likelihood: R's interval is {R : p(R) − p̂ ≤ Δ};
-   M*'s is {M* : min_R SSE(R, M*) − p̂ ≤ Δ}, with Δ from
-   :func:`engine.intervals.noise_model` (residual variance inflated by the
-   residuals' long-run variance factor, F-quantile with the effective number
-   of observations). Their calibration is measured by
-   ``benchmarks/fit_accuracy.py`` and ``tests/engine/test_calibration.py``.
-   R's interval is clipped to [0, 1]; the profile is what bounds it.
+   bound to 8× it (moved up if the best lies at the top).
+2. *Ridge*: for 11 values of R, a 5-point stencil in log M* around the grid's
+   best; a parabola per R locates the ridge M*(R) (R and M* trade off along it).
+3. *Profile*: 15 values of R plus 6 near the best, each with a 5-point stencil
+   as wide as the conditional uncertainty of M*, at the fine time step (2 ms).
+   Per R a parabola gives the profiled minimum p(R), the ridge c(R) and the
+   curvature b(R): SSE(R, log M*) ≈ p(R) + b(R)(log M* − c(R))².
+4. *Optimum*: R̂ minimises a cubic spline of p(R) (local refinement by
+   ``scipy.optimize.minimize_scalar``), M̂* = exp c(R̂).
+5. *Intervals by profile likelihood*: R's is {R : p(R) − p̂ ≤ Δ_R}, M*'s is
+   {M* : min_R SSE(R, M*) − p̂ ≤ Δ_M}. Δ comes from the residuals at the
+   optimum (:func:`engine.intervals.noise_model`: residual variance inflated
+   by its long-run variance factor for the autocorrelation of filtered
+   signals, F-quantile with the effective number of observations), widened
+   per parameter where the cluster-robust variance with reps as clusters is
+   larger (:func:`engine.intervals.cluster_robust_thresholds`; the robust
+   adjusted profile likelihood of Royall & Tsou 2003), which accounts for
+   rep-to-rep variation (start angle, effort) the model does not carry.
+   Calibration is measured end to end from synthetic phone files by
+   ``benchmarks/fit_accuracy.py`` (≥ 200 cases) and
+   ``tests/engine/test_calibration.py``.
+
+Reps that hold several pushes are left out before the fit, and a rep whose
+misfit is far above the others' is left out and the fit repeated; both are
+named in the result and its message.
 """
 
 from __future__ import annotations
@@ -105,6 +116,9 @@ _FINE_DT_S = 2e-3
 _FEASIBILITY_MARGIN = 1.02
 _CURVE_STEP_S = 0.004
 _SENSITIVITY_STEP_R = 0.01
+# The profile stencils' width follows the conditional uncertainty of M*; a narrow
+# provisional noise estimate keeps them where the surface is quadratic.
+_STENCIL_BANDWIDTH_FRACTION = 0.25
 _SENSITIVITY_STEP_X = 0.005
 
 
@@ -624,6 +638,19 @@ def _screen(lifts: Sequence[MeasuredLift]) -> list[ExcludedRep]:
     ]
 
 
+def _exclusion_sentence(excluded: Sequence[ExcludedRep]) -> str:
+    pushes = [e for e in excluded if "pushes" in e.reason]
+    misfits = [e for e in excluded if "pushes" not in e.reason]
+    parts = []
+    if pushes:
+        parts.append(f"{len(pushes)} with several pushes in one rep (merged reps or a restart)")
+    if misfits:
+        loads = ", ".join(f"{e.load_kg:g} kg" for e in misfits)
+        parts.append(f"{len(misfits)} fitting far worse than the others ({loads})")
+    n = len(excluded)
+    return f"{n} rep{'s' if n > 1 else ''} left out: {'; '.join(parts)}."
+
+
 def _misfit_outliers(result: FitResult, already: int) -> list[int]:
     """Indices (among the fitted reps) whose misfit stands far out from the others'."""
     rms = np.array(result.rms_residual_per_rep_m_s)
@@ -721,7 +748,11 @@ def _fit(
     ridge = _Surface(_RIDGE_R, a_b, b_b, c_b)
     r_ridge = _best_r(ridge)
     # provisional noise level from the best ridge point, for the stencil width
-    provisional = _noise_from_misfit(setup, misfit_b, u_b, n_parameters, _COARSE_DT_S)
+    provisional = noise_model(
+        _residuals(setup, misfit_b, u_b, _COARSE_DT_S),
+        n_parameters,
+        bandwidth_fraction=_STENCIL_BANDWIDTH_FRACTION,
+    )
 
     # 3. profile rows at the fine step
     R_c = np.unique(np.clip(np.concatenate([_PROFILE_R, r_ridge + _PROFILE_EXTRA_R]), 0.0, 1.0))
@@ -769,11 +800,7 @@ def _fit(
     at_start = _one_rm_at_start(strength, knee, setup)
     quality, message = assess(fast, strength, rms, lifts, setup, reps)
     if excluded:
-        message += (
-            f" {len(excluded)} rep{'s' if len(excluded) > 1 else ''} left out: "
-            + "; ".join(f"{e.load_kg:g} kg ({e.reason})" for e in excluded)
-            + "."
-        )
+        message += " " + _exclusion_sentence(excluded)
     return FitResult(
         fast_fraction=fast,
         one_rm_kg=strength,
@@ -807,10 +834,6 @@ def _residuals(setup: _Setup, misfit, u, dt_s: float) -> list[NDArray[np.float64
     reps = setup.reps
     v, _ = predict(u[:1, reps.condition, :], reps.t_s, misfit.offsets_s[:1], dt_s)
     return [(reps.v_m_s[i] - v[0, i])[reps.mask[i]] for i in range(reps.n_reps)]
-
-
-def _noise_from_misfit(setup, misfit, u, n_parameters, dt_s) -> NoiseModel:
-    return noise_model(_residuals(setup, misfit, u, dt_s), n_parameters)
 
 
 def _sensitivities(setup: _Setup, misfit: Misfit, u, steps) -> list[NDArray[np.float64]]:

@@ -31,7 +31,10 @@ from scipy import stats
 
 #: Confidence level of every interval the fitter reports.
 CONFIDENCE = 0.95
-#: Bartlett bandwidth as a fraction of the shortest rep's sample count.
+#: Bartlett bandwidth as a fraction of the shortest rep's sample count. Wide, because the
+#: velocity errors of an integrated, filtered phone signal stay correlated over much of a
+#: rep; with 0.25 the R and M* intervals of the calibration benchmark covered 95 % and 80 %,
+#: with 0.5 (this value) 100 % and 95 % (40 cases, engine.calibration).
 BANDWIDTH_FRACTION = 0.5
 
 
@@ -100,14 +103,17 @@ def long_run_variance_factor(
 
 
 def noise_model(
-    residuals: Sequence[NDArray[np.float64]], n_parameters: int, confidence: float = CONFIDENCE
+    residuals: Sequence[NDArray[np.float64]],
+    n_parameters: int,
+    confidence: float = CONFIDENCE,
+    bandwidth_fraction: float = BANDWIDTH_FRACTION,
 ) -> NoiseModel:
     """σ̂, f and the profile-likelihood threshold Δ from the residuals at the optimum."""
     n = int(sum(np.size(r) for r in residuals))
     sse = float(sum(np.dot(r, r) for r in residuals))
     dof = max(n - n_parameters, 1)
     sigma2 = sse / dof
-    f = long_run_variance_factor(residuals)
+    f = long_run_variance_factor(residuals, bandwidth_fraction)
     nu = max(n / f - n_parameters, 1.0)
     quantile = float(stats.f.ppf(confidence, 1, nu))
     return NoiseModel(

@@ -135,3 +135,17 @@ def test_bad_input_exits_2_with_one_line(set_files, tmp_path) -> None:
         assert len(lines) == 1 and lines[0].startswith("legpress: error:"), result.stderr
         assert words in lines[0], (args, lines[0])
         assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    "name", ["phyphox-ios-without-g-jumping.csv", "sensorlogger-android-Accelerometer-driving.csv"]
+)
+def test_real_exports_that_are_not_leg_presses_never_crash(real_fixtures, name) -> None:
+    result = run("--body-mass-kg", "80", f"{real_fixtures / name}:100", "--json")
+    assert "Traceback" not in result.stderr
+    if result.returncode == 0:  # something fitted: the verdict must not call it good silently
+        out = json.loads(result.stdout)
+        assert out["quality"] in {"good", "poor_fit", "r_undetermined"} and out["message"]
+    else:
+        assert result.returncode == 2
+        assert len(result.stderr.strip().splitlines()) == 1

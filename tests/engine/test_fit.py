@@ -208,3 +208,34 @@ def test_no_lifts_or_a_bad_body_mass_raise_a_fit_error() -> None:
     lift = MeasuredLift(100.0, 70.0, np.arange(50) * 0.01, np.sin(np.linspace(0, np.pi, 50)))
     with pytest.raises(FitError, match="body mass"):
         fit_lifts([lift], body_mass_kg=5.0)
+
+
+def test_long_run_factor_is_one_for_white_noise_and_large_for_correlated_noise() -> None:
+    from engine.intervals import long_run_variance_factor
+
+    rng = np.random.default_rng(0)
+    white = [rng.standard_normal(200) for _ in range(10)]
+    assert long_run_variance_factor(white) == pytest.approx(1.0, abs=0.3)
+    rho = 0.8  # AR(1): the long-run factor is (1 + rho)/(1 - rho) = 9
+    series = []
+    for _ in range(10):
+        x = np.zeros(200)
+        for k in range(1, 200):
+            x[k] = rho * x[k - 1] + rng.standard_normal()
+        series.append(x)
+    assert 6.0 < long_run_variance_factor(series) < 10.0
+
+
+def test_cluster_robust_variance_matches_the_model_for_independent_noise() -> None:
+    from engine.intervals import cluster_robust_thresholds, noise_model
+
+    rng = np.random.default_rng(1)
+    t = np.linspace(0.0, 1.0, 50)
+    S = [np.stack([t, t**2], axis=1) for _ in range(12)]
+    white = [0.01 * rng.standard_normal(50) for _ in range(12)]
+    noise = noise_model(white, n_parameters=14)
+    robust = cluster_robust_thresholds(S, white, noise)
+    assert all(0.4 < ratio < 2.5 for ratio in robust.variance_ratios)
+    assert min(robust.thresholds) >= noise.threshold
+    two = cluster_robust_thresholds(S[:2], white[:2], noise_model(white[:2], n_parameters=4))
+    assert two.n_clusters == 2 and two.variance_ratios == (1.0, 1.0)
