@@ -171,6 +171,12 @@ def main() -> None:
             f"{cpu:,.1f} CPU -> batch is {batch_rate / wall:,.0f}x (wall), "
             f"{batch_cpu / cpu:,.0f}x (CPU)"
         )
+    small = min(500, args.lifts)
+    small_rate, small_cpu = _throughput(small, args.repeats)
+    print(
+        f"  (per-step overhead: with {small} lifts per call {small_rate:,.0f} lifts/s wall, "
+        f"{small_cpu:,.0f} CPU)"
+    )
     rel, dt, n = _accuracy(args.full)
     print(
         f"accuracy vs Radau rtol 1e-9 over {n} lifts: max |peak velocity error| "
