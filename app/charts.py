@@ -492,13 +492,17 @@ def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure
                 + "<extra></extra>",
             )
         )
+    order = sorted(range(len(points)), key=lambda i: points[i].time_to_peak_s)
+    positions = ["top center"] * len(points)
+    for rank, i in enumerate(order):  # alternate labels so that neighbours do not overlap
+        positions[i] = "top center" if rank % 2 == 0 else "bottom center"
     fig.add_trace(
         go.Scatter(
             x=[p.time_to_peak_s for p in points],
             y=[p.peak_velocity_m_s for p in points],
             mode="markers+text",
             text=[p.name for p in points],
-            textposition="top center",
+            textposition=positions,
             textfont={"size": 11},
             marker={
                 "size": 11,
@@ -515,12 +519,21 @@ def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure
     )
     fig.update_layout(
         _layout(
-            xaxis=_axis("mean time to peak [s]", rangemode="tozero"),
-            yaxis=_axis("mean peak velocity [m/s]", rangemode="tozero"),
+            xaxis=_axis("mean time to peak [s]", **_zoom([p.time_to_peak_s for p in points])),
+            yaxis=_axis("mean peak velocity [m/s]", **_zoom([p.peak_velocity_m_s for p in points])),
             height=480,
         )
     )
     return _finish(fig)
+
+
+def _zoom(values: Sequence[float]) -> dict:
+    """An axis range around the athletes (the model curves run on past it), else from zero."""
+    if not values:
+        return {"rangemode": "tozero"}
+    low, high = min(values), max(values)
+    pad = max(0.35 * (high - low), 0.15 * high, 1e-3)
+    return {"range": [max(0.0, low - pad), high + pad]}
 
 
 def leaderboard(rows: Sequence[tuple[str, Estimate]], title: str, unit: str = "") -> Figure:

@@ -122,6 +122,9 @@ def test_team_map_puts_athletes_over_model_curves():
     assert athletes["text"] == ["Ann", "Bo"]
     assert athletes["x"] == [0.31, 0.5]
     assert athletes["marker"]["color"] == [0.6, 0.5]
+    assert athletes["textposition"] == ["top center", "bottom center"]
+    low, high = fig["layout"]["xaxis"]["range"]
+    assert low < 0.31 and high > 0.5  # zoomed on the athletes
 
 
 def test_leaderboard_orders_best_first_with_asymmetric_errors():
