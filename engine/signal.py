@@ -396,6 +396,10 @@ def _measure(
     )
 
 
+#: A last velocity step this many times the one before it is a stop within one sample.
+SHARP_STOP = 3.0
+
+
 def _crossing_time(t: np.ndarray, v: np.ndarray, i: int, *, rising: bool) -> float:
     """Where a rep starts or ends: the secant through sample ``i`` (the first or last above
     the onset threshold) and its neighbour below it, extrapolated to v = 0, but not beyond
@@ -410,7 +414,15 @@ def _crossing_time(t: np.ndarray, v: np.ndarray, i: int, *, rising: bool) -> flo
         return float(max(t[i] - v[i] / slope, bound)) if slope > 0 else float(t[i])
     below = np.flatnonzero(v[i:] <= 0.0)
     bound = t[i + below[0]] if below.size else t[-1]
-    return float(min(t[i] - v[i] / slope, bound)) if slope < 0 else float(t[i])
+    if slope >= 0:
+        return float(t[i])
+    shift = -v[i] / slope
+    before = v[i] - v[i - 1] if i > 0 else 0.0
+    if v[i] - v[j] > SHARP_STOP * abs(before):
+        # a stop within one sample (lock-out): it lies anywhere in the interval, the secant
+        # would put it at the interval's end; half the secant's reach is unbiased
+        shift *= 0.5
+    return float(min(t[i] + shift, bound))
 
 
 def _refined_peak_time(t: np.ndarray, v: np.ndarray, i: int, dt: float) -> float:

@@ -194,3 +194,21 @@ def test_too_short_and_unknown_option():
     rec, _ = make_recording(half_sine(0.8, 0.8), 0.8, n_reps=1)
     with pytest.raises(RecordingError, match="unknown analysis option"):
         analyze(rec, bogus=1.0)
+
+
+@pytest.mark.parametrize("fs", [50.0, 100.0])
+def test_a_stop_within_one_sample_ends_the_rep_inside_that_interval(fs):
+    """The model's lock-out stops the stack within a millisecond: the end must not be put a
+    whole sample late (that would bias the mean velocity low by about 1/(fs duration))."""
+    errors = []
+    for shift in np.linspace(0.0, 1.0 / fs, 5, endpoint=False):
+        duration = 0.5 + shift
+
+        def ramp(t, d=duration):
+            return 1.6 * t / d
+
+        rec, starts = make_recording(ramp, duration, fs=fs, n_reps=1)
+        rep = analyze(rec).reps[0]
+        errors.append(rep.end_s - (starts[0] + duration))
+    assert abs(np.mean(errors)) < 0.2 / fs
+    assert max(abs(e) for e in errors) < 0.6 / fs
