@@ -134,7 +134,7 @@ def _accuracy(full: bool) -> tuple[float, float, int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--full", action="store_true", help="full accuracy grid (576 lifts)")
+    parser.add_argument("--full", action="store_true", help="full accuracy grid (1152 lifts)")
     parser.add_argument("--lifts", type=int, default=5000, help="batch size for throughput")
     parser.add_argument("--loop-lifts", type=int, default=40, help="solve_ivp calls timed")
     parser.add_argument("--repeats", type=int, default=5, help="batch repeats (median)")

@@ -405,11 +405,12 @@ class BatchTrajectory:
         Stack velocity [m/s] and displacement [m] of each lift at t_s; NaN
         after the lift's end (and for failed lifts). These are the integrator's
         own nodes (no interpolation), accurate to the scheme's error (see
-        :func:`simulate_batch`): at the default dt_s = 2 ms within about 0.1 %
-        of the peak velocity, except on the steep flank just before lock-out,
-        where the error is a time shift of < 0.1 ms (velocity falls to 0 within
-        a few ms there). Linear interpolation between nodes adds at most
-        dt²/8 · max|d²v/dt²|, below 1e-3 m/s away from that flank.
+        :func:`simulate_batch`): at the default dt_s = 2 ms within 0.05 % of
+        the peak velocity except in the last ~10 ms before lock-out, where the
+        velocity falls to 0 within a few ms and the error is a time shift of a
+        few hundredths of a ms (up to 0.6 % of the peak in velocity). Linear
+        interpolation between nodes adds at most dt²/8 · max|d²v/dt²|, below
+        1e-3 m/s away from that flank.
     peak_velocity_m_s, time_to_peak_s, duration_s, mean_velocity_m_s, displacement_m : ndarray (N,)
         Lift metrics (NaN for failed lifts); the peak is refined between
         nodes by a parabola through the three nodes around the largest
@@ -485,12 +486,13 @@ def simulate_batch(
     the stiffness (τ̄₂ ≈ 0.006-0.012), so dt is limited by the mechanics'
     accuracy only; the scheme is second order (:func:`engine.dynamics.split_step`).
     At the default dt_s = 2 ms the peak velocity agrees with Radau (rtol 1e-9)
-    to within 0.06 % and the time to peak to within 0.15 ms over issue 2's
-    grid (``benchmarks/simulate_speed.py --full``; goals 0.2 % and 1 ms);
-    halving dt_s divides the errors by four. Lifts that have ended are frozen
-    and then dropped from the working set, so the cost is proportional to the
-    total simulated time. Throughput: see the benchmark (> 10,000 lifts/s on
-    one core for N ≳ 5,000; per-step overhead dominates for N ≲ 500).
+    to within 0.02 % and the time to peak to within 0.2 ms over issue 2's grid
+    (1152 lifts, ``benchmarks/simulate_speed.py --full``; goals 0.2 % and
+    1 ms); halving dt_s divides the errors by about four. Lifts that have
+    ended are frozen and then dropped from the working set, so the cost is
+    proportional to the total simulated time. Throughput: see the benchmark
+    (about 10,000 lifts/s wall time on a shared 2-core machine for N ≳ 5,000;
+    per-step overhead dominates for N ≲ 500).
 
     Grid: ``t_s[k] = k · dt_s`` from 0 until the longest lift ends. Samples
     are the integrator's nodes; after a lift's end they are NaN. The end time
