@@ -13,6 +13,7 @@ from engine.errors import (
     SolverError,
 )
 from engine.fibres import kinetic_parameters, v_max_m_s
+from engine.fit import FitResult, MeasuredLift, fit_lifts
 from engine.params import (
     GRAVITY_M_S2,
     THESIS_SINGLE_FIBRE,
@@ -42,17 +43,20 @@ __all__ = [
     "BatchTrajectory",
     "FibreProperties",
     "FitError",
+    "FitResult",
     "LegpressError",
     "Lift",
     "LiftFailedError",
     "LiftMetrics",
     "Machine",
+    "MeasuredLift",
     "ModelError",
     "ModelParameters",
     "NondimensionalTrajectory",
     "RecordingError",
     "SolverError",
     "Trajectory",
+    "fit_lifts",
     "kinetic_parameters",
     "nondimensionalise",
     "one_rm_at_start_angle_kg",
