@@ -30,10 +30,11 @@ from app.services.errors import NotFoundError
 M = TypeVar("M", bound=Base)
 
 MAX_PAGE = 500
+MAX_DB_ID = 2**31 - 1  # PostgreSQL INTEGER
 
 
 def _scoped_get(db: Session, model: type[M], team_id: int, row_id: int, label: str) -> M:
-    row = db.get(model, row_id)
+    row = db.get(model, row_id) if 1 <= row_id <= MAX_DB_ID else None
     if row is None or row.team_id != team_id:  # type: ignore[attr-defined]
         raise NotFoundError(f"no {label} {row_id} in your team")
     return row
@@ -63,10 +64,14 @@ def session(db: Session, team_id: int, session_id: int) -> TestSession:
 
 
 def recording(db: Session, team_id: int, recording_id: int) -> Recording:
-    row = db.scalar(
-        select(Recording)
-        .join(TestSession, TestSession.id == Recording.session_id)
-        .where(Recording.id == recording_id, TestSession.team_id == team_id)
+    row = (
+        None
+        if not 1 <= recording_id <= MAX_DB_ID
+        else db.scalar(
+            select(Recording)
+            .join(TestSession, TestSession.id == Recording.session_id)
+            .where(Recording.id == recording_id, TestSession.team_id == team_id)
+        )
     )
     if row is None:
         raise NotFoundError(f"no recording {recording_id} in your team")
@@ -74,11 +79,15 @@ def recording(db: Session, team_id: int, recording_id: int) -> Recording:
 
 
 def rep(db: Session, team_id: int, rep_id: int) -> Rep:
-    row = db.scalar(
-        select(Rep)
-        .join(Recording, Recording.id == Rep.recording_id)
-        .join(TestSession, TestSession.id == Recording.session_id)
-        .where(Rep.id == rep_id, TestSession.team_id == team_id)
+    row = (
+        None
+        if not 1 <= rep_id <= MAX_DB_ID
+        else db.scalar(
+            select(Rep)
+            .join(Recording, Recording.id == Rep.recording_id)
+            .join(TestSession, TestSession.id == Recording.session_id)
+            .where(Rep.id == rep_id, TestSession.team_id == team_id)
+        )
     )
     if row is None:
         raise NotFoundError(f"no rep {rep_id} in your team")

@@ -7,13 +7,20 @@ stores and answers kg, and accepts a load in lb where a load is entered.
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Generic, Literal, TypeVar
+from typing import Annotated, Any, Generic, Literal, TypeVar
 
+from fastapi import Path, Query
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 Sex = Literal["female", "male", "other"]
 JobStatus = Literal["queued", "running", "done", "failed"]
 LB_TO_KG = 0.45359237
+#: Largest id a table holds (PostgreSQL INTEGER); larger ids are refused as input.
+MAX_DB_ID = 2**31 - 1
+DbId = Annotated[int, Field(ge=1, le=MAX_DB_ID)]
+PathId = Annotated[int, Path(ge=1, le=MAX_DB_ID)]
+QueryId = Annotated[int | None, Query(ge=1, le=MAX_DB_ID)]
+Offset = Annotated[int, Query(ge=0, le=MAX_DB_ID)]
 T = TypeVar("T")
 
 
@@ -110,7 +117,7 @@ class AthleteCreate(BaseModel):
     sex: Sex | None = None
     birth_year: int | None = Field(default=None, ge=1900, le=2100)
     notes: str = Field(default="", max_length=10_000)
-    plan_id: int | None = None
+    plan_id: DbId | None = None
     anthropometrics: AnthropometricsIn
 
 
@@ -119,7 +126,7 @@ class AthleteUpdate(BaseModel):
     sex: Sex | None = None
     birth_year: int | None = Field(default=None, ge=1900, le=2100)
     notes: str | None = Field(default=None, max_length=10_000)
-    plan_id: int | None = None
+    plan_id: DbId | None = None
 
 
 class AthleteOut(Out):
@@ -217,15 +224,15 @@ class PlanOut(Out):
 
 
 class SessionCreate(BaseModel):
-    athlete_id: int
-    machine_id: int
+    athlete_id: DbId
+    machine_id: DbId
     test_date: dt.date = Field(default_factory=dt.date.today)
     start_knee_angle_deg: float = Field(default=70.0, ge=20, le=180)
     notes: str = Field(default="", max_length=10_000)
 
 
 class SessionUpdate(BaseModel):
-    machine_id: int | None = None
+    machine_id: DbId | None = None
     test_date: dt.date | None = None
     start_knee_angle_deg: float | None = Field(default=None, ge=20, le=180)
     notes: str | None = Field(default=None, max_length=10_000)

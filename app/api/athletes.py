@@ -14,7 +14,9 @@ from app.schemas import (
     AthleteUpdate,
     Interval,
     LoadVelocity,
+    Offset,
     Page,
+    PathId,
     PlanOut,
     ProgressOut,
     ProgressPoint,
@@ -29,7 +31,7 @@ def list_athletes(
     actor: CurrentActor,
     db: DbSession,
     limit: int = Query(50, ge=1, le=queries.MAX_PAGE),
-    offset: int = Query(0, ge=0),
+    offset: Offset = 0,
 ) -> Page[AthleteOut]:
     rows, total = queries.page(db, queries.athletes(actor.team_id), limit=limit, offset=offset)
     return Page[AthleteOut](
@@ -43,26 +45,26 @@ def create_athlete(body: AthleteCreate, actor: CurrentActor, db: DbSession) -> A
 
 
 @router.get("/{athlete_id}", response_model=AthleteOut)
-def get_athlete(athlete_id: int, actor: CurrentActor, db: DbSession) -> AthleteOut:
+def get_athlete(athlete_id: PathId, actor: CurrentActor, db: DbSession) -> AthleteOut:
     return AthleteOut.model_validate(queries.athlete(db, actor.team_id, athlete_id))
 
 
 @router.patch("/{athlete_id}", response_model=AthleteOut)
 def update_athlete(
-    athlete_id: int, body: AthleteUpdate, actor: CurrentActor, db: DbSession
+    athlete_id: PathId, body: AthleteUpdate, actor: CurrentActor, db: DbSession
 ) -> AthleteOut:
     return AthleteOut.model_validate(athletes.update_athlete(db, actor.team_id, athlete_id, body))
 
 
 @router.delete("/{athlete_id}", status_code=204)
-def delete_athlete(athlete_id: int, actor: CurrentActor, db: DbSession) -> None:
+def delete_athlete(athlete_id: PathId, actor: CurrentActor, db: DbSession) -> None:
     """Delete the athlete and all their data (sessions, recordings, fits, measures)."""
     athletes.delete_athlete(db, actor.team_id, athlete_id)
 
 
 @router.post("/{athlete_id}/anthropometrics", response_model=AnthropometricsOut, status_code=201)
 def add_anthropometrics(
-    athlete_id: int, body: AnthropometricsIn, actor: CurrentActor, db: DbSession
+    athlete_id: PathId, body: AnthropometricsIn, actor: CurrentActor, db: DbSession
 ) -> AnthropometricsOut:
     """Record body measures on a date (replacing that date's ones); fits use each day's values."""
     row = athletes.add_anthropometrics(db, actor.team_id, athlete_id, body)
@@ -71,13 +73,13 @@ def add_anthropometrics(
 
 @router.delete("/{athlete_id}/anthropometrics/{measure_id}", status_code=204)
 def delete_anthropometrics(
-    athlete_id: int, measure_id: int, actor: CurrentActor, db: DbSession
+    athlete_id: PathId, measure_id: PathId, actor: CurrentActor, db: DbSession
 ) -> None:
     athletes.delete_anthropometrics(db, actor.team_id, athlete_id, measure_id)
 
 
 @router.get("/{athlete_id}/progress", response_model=ProgressOut)
-def get_progress(athlete_id: int, actor: CurrentActor, db: DbSession) -> ProgressOut:
+def get_progress(athlete_id: PathId, actor: CurrentActor, db: DbSession) -> ProgressOut:
     """R and M* with their intervals per test day, the e1RM and mean velocity per load."""
     found = progress.athlete_progress(db, actor.team_id, athlete_id)
     return ProgressOut(

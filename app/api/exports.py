@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter
 from fastapi.responses import Response
 
 from app.auth import CurrentActor, DbSession
+from app.schemas import QueryId
 from app.services import export
 
 router = APIRouter(prefix="/export", tags=["export"])
@@ -22,12 +23,12 @@ def _csv(text: str, name: str) -> Response:
 
 
 @router.get("/reps.csv", responses=CSV, response_class=Response)
-def reps_csv(actor: CurrentActor, db: DbSession, athlete_id: int | None = Query(None)) -> Response:
+def reps_csv(actor: CurrentActor, db: DbSession, athlete_id: QueryId = None) -> Response:
     """Every rep of the team (or of one athlete), excluded ones marked."""
     return _csv(export.reps_csv(db, actor.team_id, athlete_id), "reps.csv")
 
 
 @router.get("/fits.csv", responses=CSV, response_class=Response)
-def fits_csv(actor: CurrentActor, db: DbSession, athlete_id: int | None = Query(None)) -> Response:
+def fits_csv(actor: CurrentActor, db: DbSession, athlete_id: QueryId = None) -> Response:
     """Every fitted test day of the team (or of one athlete)."""
     return _csv(export.fits_csv(db, actor.team_id, athlete_id), "fits.csv")

@@ -6,7 +6,7 @@ from fastapi import APIRouter, Query
 
 from app import queries
 from app.auth import CurrentActor, DbSession
-from app.schemas import MachineCreate, MachineOut, MachineUpdate, Page
+from app.schemas import MachineCreate, MachineOut, MachineUpdate, Offset, Page, PathId
 from app.services import machines
 
 router = APIRouter(prefix="/machines", tags=["machines"])
@@ -17,7 +17,7 @@ def list_machines(
     actor: CurrentActor,
     db: DbSession,
     limit: int = Query(50, ge=1, le=queries.MAX_PAGE),
-    offset: int = Query(0, ge=0),
+    offset: Offset = 0,
 ) -> Page[MachineOut]:
     rows, total = queries.page(db, queries.machines(actor.team_id), limit=limit, offset=offset)
     return Page[MachineOut](
@@ -31,17 +31,17 @@ def create_machine(body: MachineCreate, actor: CurrentActor, db: DbSession) -> M
 
 
 @router.get("/{machine_id}", response_model=MachineOut)
-def get_machine(machine_id: int, actor: CurrentActor, db: DbSession) -> MachineOut:
+def get_machine(machine_id: PathId, actor: CurrentActor, db: DbSession) -> MachineOut:
     return MachineOut.model_validate(queries.machine(db, actor.team_id, machine_id))
 
 
 @router.patch("/{machine_id}", response_model=MachineOut)
 def update_machine(
-    machine_id: int, body: MachineUpdate, actor: CurrentActor, db: DbSession
+    machine_id: PathId, body: MachineUpdate, actor: CurrentActor, db: DbSession
 ) -> MachineOut:
     return MachineOut.model_validate(machines.update_machine(db, actor.team_id, machine_id, body))
 
 
 @router.delete("/{machine_id}", status_code=204)
-def delete_machine(machine_id: int, actor: CurrentActor, db: DbSession) -> None:
+def delete_machine(machine_id: PathId, actor: CurrentActor, db: DbSession) -> None:
     machines.delete_machine(db, actor.team_id, machine_id)

@@ -6,7 +6,7 @@ from fastapi import APIRouter, Query
 
 from app import queries
 from app.auth import CurrentActor, DbSession
-from app.schemas import Page, PlanCreate, PlanOut, PlanUpdate
+from app.schemas import Offset, Page, PathId, PlanCreate, PlanOut, PlanUpdate
 from app.services import plans
 
 router = APIRouter(prefix="/plans", tags=["plans"])
@@ -17,7 +17,7 @@ def list_plans(
     actor: CurrentActor,
     db: DbSession,
     limit: int = Query(50, ge=1, le=queries.MAX_PAGE),
-    offset: int = Query(0, ge=0),
+    offset: Offset = 0,
 ) -> Page[PlanOut]:
     rows, total = queries.page(db, queries.plans(actor.team_id), limit=limit, offset=offset)
     return Page[PlanOut](
@@ -31,16 +31,16 @@ def create_plan(body: PlanCreate, actor: CurrentActor, db: DbSession) -> PlanOut
 
 
 @router.get("/{plan_id}", response_model=PlanOut)
-def get_plan(plan_id: int, actor: CurrentActor, db: DbSession) -> PlanOut:
+def get_plan(plan_id: PathId, actor: CurrentActor, db: DbSession) -> PlanOut:
     return PlanOut.model_validate(queries.plan(db, actor.team_id, plan_id))
 
 
 @router.patch("/{plan_id}", response_model=PlanOut)
-def update_plan(plan_id: int, body: PlanUpdate, actor: CurrentActor, db: DbSession) -> PlanOut:
+def update_plan(plan_id: PathId, body: PlanUpdate, actor: CurrentActor, db: DbSession) -> PlanOut:
     return PlanOut.model_validate(plans.update_plan(db, actor.team_id, plan_id, body))
 
 
 @router.delete("/{plan_id}", status_code=204)
-def delete_plan(plan_id: int, actor: CurrentActor, db: DbSession) -> None:
+def delete_plan(plan_id: PathId, actor: CurrentActor, db: DbSession) -> None:
     """Delete the plan and its phases; its athletes stay, without a plan."""
     plans.delete_plan(db, actor.team_id, plan_id)

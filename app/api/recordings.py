@@ -8,7 +8,7 @@ from fastapi import APIRouter, File, Form, Request, UploadFile
 
 from app import queries
 from app.auth import CurrentActor, DbSession
-from app.schemas import RecordingOut, RepOut, RepUpdate, UploadOut, load_in_kg
+from app.schemas import PathId, RecordingOut, RepOut, RepUpdate, UploadOut, load_in_kg
 from app.services import ingest
 
 router = APIRouter(tags=["recordings"])
@@ -16,7 +16,7 @@ router = APIRouter(tags=["recordings"])
 
 @router.post("/sessions/{session_id}/recordings", response_model=UploadOut, status_code=201)
 def upload_recording(
-    session_id: int,
+    session_id: PathId,
     request: Request,
     actor: CurrentActor,
     db: DbSession,
@@ -45,24 +45,24 @@ def upload_recording(
 
 
 @router.get("/sessions/{session_id}/recordings", response_model=list[RecordingOut])
-def list_recordings(session_id: int, actor: CurrentActor, db: DbSession) -> list[RecordingOut]:
+def list_recordings(session_id: PathId, actor: CurrentActor, db: DbSession) -> list[RecordingOut]:
     row = queries.session(db, actor.team_id, session_id)
     return [RecordingOut.model_validate(r) for r in queries.recordings_of_session(db, row.id)]
 
 
 @router.get("/recordings/{recording_id}", response_model=RecordingOut)
-def get_recording(recording_id: int, actor: CurrentActor, db: DbSession) -> RecordingOut:
+def get_recording(recording_id: PathId, actor: CurrentActor, db: DbSession) -> RecordingOut:
     return RecordingOut.model_validate(queries.recording(db, actor.team_id, recording_id))
 
 
 @router.delete("/recordings/{recording_id}", status_code=204)
-def delete_recording(recording_id: int, actor: CurrentActor, db: DbSession) -> None:
+def delete_recording(recording_id: PathId, actor: CurrentActor, db: DbSession) -> None:
     """Delete a recording and its reps; the session is re-fitted on what remains."""
     ingest.delete_recording(db, actor.team_id, recording_id)
 
 
 @router.patch("/reps/{rep_id}", response_model=RepOut)
-def update_rep(rep_id: int, body: RepUpdate, actor: CurrentActor, db: DbSession) -> RepOut:
+def update_rep(rep_id: PathId, body: RepUpdate, actor: CurrentActor, db: DbSession) -> RepOut:
     """Exclude a rep from the fit (it stays stored) or include it again."""
     rep = ingest.set_rep_excluded(
         db, actor.team_id, rep_id, excluded=body.excluded, refit=body.refit

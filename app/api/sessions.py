@@ -11,7 +11,10 @@ from app.schemas import (
     FitOut,
     FitResultOut,
     Interval,
+    Offset,
     Page,
+    PathId,
+    QueryId,
     SessionCreate,
     SessionOut,
     SessionUpdate,
@@ -25,9 +28,9 @@ router = APIRouter(prefix="/sessions", tags=["sessions"])
 def list_sessions(
     actor: CurrentActor,
     db: DbSession,
-    athlete_id: int | None = Query(None, description="only this athlete's sessions"),
+    athlete_id: QueryId = None,
     limit: int = Query(50, ge=1, le=queries.MAX_PAGE),
-    offset: int = Query(0, ge=0),
+    offset: Offset = 0,
 ) -> Page[SessionOut]:
     if athlete_id is not None:
         queries.athlete(db, actor.team_id, athlete_id)
@@ -44,20 +47,20 @@ def create_session(body: SessionCreate, actor: CurrentActor, db: DbSession) -> S
 
 
 @router.get("/{session_id}", response_model=SessionOut)
-def get_session(session_id: int, actor: CurrentActor, db: DbSession) -> SessionOut:
+def get_session(session_id: PathId, actor: CurrentActor, db: DbSession) -> SessionOut:
     return SessionOut.model_validate(queries.session(db, actor.team_id, session_id))
 
 
 @router.patch("/{session_id}", response_model=SessionOut)
 def update_session(
-    session_id: int, body: SessionUpdate, actor: CurrentActor, db: DbSession
+    session_id: PathId, body: SessionUpdate, actor: CurrentActor, db: DbSession
 ) -> SessionOut:
     """Change a session; a change of date, machine or knee angle re-fits it."""
     return SessionOut.model_validate(sessions.update_session(db, actor.team_id, session_id, body))
 
 
 @router.delete("/{session_id}", status_code=204)
-def delete_session(session_id: int, actor: CurrentActor, db: DbSession) -> None:
+def delete_session(session_id: PathId, actor: CurrentActor, db: DbSession) -> None:
     sessions.delete_session(db, actor.team_id, session_id)
 
 
@@ -87,12 +90,12 @@ def fit_out(state: fitting.FitState) -> FitOut:
 
 
 @router.get("/{session_id}/fit", response_model=FitOut)
-def get_fit(session_id: int, actor: CurrentActor, db: DbSession) -> FitOut:
+def get_fit(session_id: PathId, actor: CurrentActor, db: DbSession) -> FitOut:
     """The session's fit: its status, and the latest result once one is done."""
     return fit_out(fitting.fit_state(db, actor.team_id, session_id))
 
 
 @router.post("/{session_id}/fit", response_model=FitJobOut, status_code=202)
-def refit(session_id: int, actor: CurrentActor, db: DbSession) -> FitJobOut:
+def refit(session_id: PathId, actor: CurrentActor, db: DbSession) -> FitJobOut:
     """Fit the session again (e.g. after correcting the athlete's body mass)."""
     return FitJobOut.model_validate(fitting.refit(db, actor.team_id, session_id))

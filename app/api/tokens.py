@@ -6,7 +6,7 @@ from fastapi import APIRouter, Request
 
 from app import auth
 from app.auth import CurrentActor, DbSession
-from app.schemas import TokenCreated, TokenIn, TokenOut
+from app.schemas import PathId, TokenCreated, TokenIn, TokenOut
 
 router = APIRouter(prefix="/tokens", tags=["tokens"])
 
@@ -32,7 +32,7 @@ def create_token(
 
 
 @router.delete("/{token_id}", response_model=TokenOut)
-def revoke_token(token_id: int, actor: CurrentActor, db: DbSession) -> TokenOut:
+def revoke_token(token_id: PathId, actor: CurrentActor, db: DbSession) -> TokenOut:
     return TokenOut.model_validate(
         auth.revoke_api_token(db, team_id=actor.team_id, token_id=token_id)
     )
