@@ -108,6 +108,32 @@ def gap_uncertainty(a: np.ndarray, missing: np.ndarray, fs: float) -> np.ndarray
     return bound
 
 
+#: Speed [m/s] above which a dropped sample may hide a stop (the lock-out, within one sample).
+STOP_SPEED_M_S = 0.5
+#: Least closing error [m/s] put down to a hidden stop rather than to drift.
+HIDDEN_STOP_MIN_M_S = 0.1
+
+
+def stop_potential(
+    v_raw: np.ndarray, missing: np.ndarray, level: float, rise_samples: int = 25
+) -> np.ndarray:
+    """Velocity change [m/s] a dropped sample may hide because the stack may have stopped in it.
+
+    At the lock-out the stack stops within a millisecond, at the end of a push;
+    a sample dropped there hides the whole stop, up to the speed at the gap
+    (measured from ``level``, the velocity of the rest the integration starts
+    from). Only gaps at the end of a rise of at least :data:`STOP_SPEED_M_S`
+    within ``rise_samples`` count.
+    """
+    potential = np.zeros(v_raw.size)
+    for i in np.flatnonzero(missing):
+        speed = abs(v_raw[i] - level)
+        rise = v_raw[i] - float(np.min(v_raw[max(0, i - rise_samples) : i + 1]))
+        if speed >= STOP_SPEED_M_S and rise >= STOP_SPEED_M_S:
+            potential[i] = speed
+    return potential
+
+
 def confirm_rests(
     v_raw: np.ndarray,
     runs: list[tuple[int, int]],
@@ -115,6 +141,7 @@ def confirm_rests(
     walk_m_s: float = 0.0,
     anchor_samples: int = 50,
     gaps: np.ndarray | None = None,
+    missing: np.ndarray | None = None,
 ) -> list[tuple[int, int]]:
     """Keep the quiet runs where the stack is at rest, not moving at constant speed.
 
@@ -122,59 +149,93 @@ def confirm_rests(
     with the motion on the way (``SignalOptions.rest_velocity_*``, plus the
     noise's random walk, ``walk_m_s`` [m/s] per sample step, growing with the
     square root of the samples), integrated both forwards from the last rest
-    and backwards from the next quiet run of at least ``anchor_samples``. A
-    dropped sample at the sharp end of a push can make a moment of steady
-    lowering look still one way, hardly both ways; and what dropped samples on
-    a way may hide (``gaps``, see :func:`gap_uncertainty`) is allowed on it,
-    which leaves the decision to the other way.
+    and backwards from the next quiet run of at least ``anchor_samples``.
+
+    Dropped samples (``missing``) may hide velocity changes: what the
+    acceleration around them allows (``gaps``, see :func:`gap_uncertainty`)
+    is allowed on that way, and a way that only matches with a hidden stop
+    (:func:`stop_potential`) leaves the decision to the other way. A run is a
+    rest when one way matches plainly and neither fails.
     """
     if not runs:
         return []
-    hidden = np.concatenate(([0.0], np.cumsum(gaps if gaps is not None else np.zeros(v_raw.size))))
+    gaps = gaps if gaps is not None else np.zeros(v_raw.size)
+    missing = missing if missing is not None else np.zeros(v_raw.size, dtype=bool)
+    hidden = np.concatenate(([0.0], np.cumsum(gaps)))
     long_runs = [r for r in runs if r[1] - r[0] >= anchor_samples]
     rests = [runs[0]]
     for start, stop in runs[1:]:
         level = float(np.mean(v_raw[start:stop]))
         anchor = rests[-1][1] - 1
-        slack = hidden[start] - hidden[anchor]
-        forward = _arrival(v_raw[anchor:start], level, v_raw[anchor], opts, walk_m_s, slack)
+        ways = [
+            _arrival(
+                v_raw[anchor:start],
+                missing[anchor:start],
+                level,
+                v_raw[anchor],
+                opts,
+                walk_m_s,
+                hidden[start] - hidden[anchor],
+            )
+        ]
         later = [r for r in long_runs if r[0] >= stop]
-        backward = True
         if later:
             nxt = later[0]
             nxt_level = float(np.mean(v_raw[nxt[0] : nxt[1]]))
-            slack = hidden[nxt[0]] - hidden[stop]
-            backward = _arrival(v_raw[stop : nxt[0]], level, nxt_level, opts, walk_m_s, slack)
-        if forward and backward:
+            ways.append(
+                _arrival(
+                    v_raw[stop : nxt[0]],
+                    missing[stop : nxt[0]],
+                    level,
+                    nxt_level,
+                    opts,
+                    walk_m_s,
+                    hidden[nxt[0]] - hidden[stop],
+                )
+            )
+        if True in ways and False not in ways:
             rests.append((start, stop))
     return rests
 
 
 def _arrival(
     path: np.ndarray,
+    path_missing: np.ndarray,
     level: float,
     anchor_level: float,
     opts: SignalOptions,
     walk_m_s: float,
     slack_m_s: float,
-) -> bool:
-    """Whether a run at velocity ``level`` is at rest, seen from an anchor at ``anchor_level``."""
+) -> bool | None:
+    """Whether a run at velocity ``level`` is at rest, seen from an anchor at ``anchor_level``:
+    True, False, or None when only a stop hidden in a dropped sample would explain it."""
     reached = float(np.max(np.abs(path - anchor_level))) if path.size else 0.0
     allowed = opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached
     allowed += walk_m_s * np.sqrt(path.size) + slack_m_s
-    return abs(level - anchor_level) <= allowed
+    error = abs(level - anchor_level)
+    if error <= allowed:
+        return True
+    potential = stop_potential(path, path_missing, anchor_level)
+    if potential.size and error <= allowed + float(np.max(potential)) * 1.2:
+        return None
+    return False
 
 
 def zero_velocity_update(
-    v_raw: np.ndarray, rests: list[tuple[int, int]], gaps: np.ndarray | None = None
+    v_raw: np.ndarray,
+    rests: list[tuple[int, int]],
+    gaps: np.ndarray | None = None,
+    missing: np.ndarray | None = None,
 ) -> np.ndarray:
     """Velocity zero in rests; between two rests the velocity is brought back to zero.
 
     What dropped samples in between may hide (``gaps``) takes the closing
-    error first, as steps at those samples; the rest is drift, removed as a
-    linear ramp.
+    error first, as steps at those samples; a closing error of the size and
+    sign of a stop hidden in a dropped sample (:func:`stop_potential`) is a
+    step there; what is left is drift, removed as a linear ramp.
     """
     gaps = gaps if gaps is not None else np.zeros(v_raw.size)
+    missing = missing if missing is not None else np.zeros(v_raw.size, dtype=bool)
     v = np.zeros_like(v_raw)
     first_start = rests[0][0]
     v[:first_start] = v_raw[:first_start] - v_raw[first_start]
@@ -184,8 +245,19 @@ def zero_velocity_update(
         bounds = np.concatenate(([0.0], np.cumsum(gaps[a + 1 : b + 1])))
         stepped = float(np.clip(closing, -bounds[-1], bounds[-1]))
         steps = stepped * bounds / bounds[-1] if bounds[-1] > 0 else np.zeros_like(bounds)
+        left = closing - stepped
+        potential = stop_potential(v_raw[a : b + 1], missing[a : b + 1], v_raw[a])
+        g = int(np.argmax(potential)) if potential.size else 0
+        moving = v_raw[a + g] - v_raw[a]
+        if (
+            abs(left) > HIDDEN_STOP_MIN_M_S
+            and abs(left) <= 1.2 * potential[g]
+            and left * moving > 0
+        ):
+            steps = steps + np.where(np.arange(b - a + 1) >= g, left, 0.0)
+            left = 0.0
         ramp = np.linspace(0.0, 1.0, b - a + 1)
-        v[a : b + 1] = v_raw[a : b + 1] - v_raw[a] - steps - ramp * (closing - stepped)
+        v[a : b + 1] = v_raw[a : b + 1] - v_raw[a] - steps - ramp * left
     last = rests[-1][1] - 1
     v[last:] = v_raw[last:] - v_raw[last]
     for start, stop in rests:

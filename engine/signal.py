@@ -220,7 +220,9 @@ def analyze(recording: Recording, **options: float) -> Analysis:
     anchor = round(opts.anchor_rest_s * fs)
     v_raw, t_v = integrate_samples(a_up, t, fs)
     gaps = gap_uncertainty(a_up, missing, fs)
-    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps)
+    rests = confirm_rests(
+        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing
+    )
     if not rests:
         return replace(empty, message=NO_REST)
     # again with gravity and offset from the confirmed rests only
@@ -228,11 +230,13 @@ def analyze(recording: Recording, **options: float) -> Analysis:
     vertical, a_up = vertical_acceleration(acc, rest_samples, ~quiet, robust=False)
     v_raw, t_v = integrate_samples(a_up, t, fs)
     gaps = gap_uncertainty(a_up, missing, fs)
-    rests = confirm_rests(v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps)
+    rests = confirm_rests(
+        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing
+    )
     if not rests:
         return replace(empty, message=NO_REST)
     a_up = lowpass(a_up, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
-    v = zero_velocity_update(v_raw, rests, gaps)
+    v = zero_velocity_update(v_raw, rests, gaps, missing)
     if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
