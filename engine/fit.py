@@ -778,9 +778,8 @@ def _fit(
     u = u_all[:1]
     residuals = _residuals(setup, misfit, u, _FINE_DT_S)
     noise = noise_model(residuals, n_parameters)
-    robust = cluster_robust_thresholds(
-        _sensitivities(setup, misfit_all, u_all, (step_r, _SENSITIVITY_STEP_X)), residuals, noise
-    )
+    sensitivities = _sensitivities(setup, misfit_all, u_all, (step_r, _SENSITIVITY_STEP_X))
+    robust = cluster_robust_thresholds(sensitivities, residuals, noise)
     threshold_r, threshold_x = robust.thresholds
 
     # 5. intervals, measured from the minimum of the same (parabola-spline) surface

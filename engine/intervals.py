@@ -33,8 +33,8 @@ from scipy import stats
 CONFIDENCE = 0.95
 #: Bartlett bandwidth as a fraction of the shortest rep's sample count. Wide, because the
 #: velocity errors of an integrated, filtered phone signal stay correlated over much of a
-#: rep; with 0.25 the R and M* intervals of the calibration benchmark covered 95 % and 80 %,
-#: with 0.5 (this value) 100 % and 95 % (40 cases, engine.calibration).
+#: rep; with 0.25 the R and M* intervals of 40 synthetic test days (engine.calibration)
+#: covered 95 % and 80 %, with 0.5 (this value) 100 % and 90 %.
 BANDWIDTH_FRACTION = 0.5
 
 
