@@ -32,6 +32,7 @@ from pwdlib.hashers.argon2 import Argon2Hasher
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app import queries
 from app.config import Settings
 from app.models import ApiToken, Coach, LoginSession, Team, utcnow
 from app.services.errors import (
@@ -306,7 +307,7 @@ def list_api_tokens(db: Session, team_id: int) -> list[ApiToken]:
 
 
 def revoke_api_token(db: Session, *, team_id: int, token_id: int) -> ApiToken:
-    row = db.get(ApiToken, token_id)
+    row = db.get(ApiToken, token_id) if 1 <= token_id <= queries.MAX_DB_ID else None
     if row is None or row.team_id != team_id:
         raise NotFoundError(f"no API token {token_id} in your team")
     if row.revoked_at is None:

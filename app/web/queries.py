@@ -82,7 +82,8 @@ def session(db: Session, team_id: int, session_id: int, *, with_series: bool = F
         .where(TestSession.id == session_id, TestSession.team_id == team_id)
         .options(rep_load)
     )
-    return _one(db.scalar(query), "test session")
+    in_range = 1 <= session_id < 2**31  # a larger id names no row (and overflows SQLite)
+    return _one(db.scalar(query) if in_range else None, "test session")
 
 
 # --- the team -----------------------------------------------------------------

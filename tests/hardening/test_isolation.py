@@ -378,3 +378,20 @@ def test_coach_moved_to_another_team_sees_only_the_new_team(app, two_teams, reco
     checked = _check_cross_team(app, [browser], team_b.ids, team_a, recording)
     assert dump_database(app) == before
     assert checked > 0
+
+
+@pytest.mark.parametrize("huge", [2**31, 2**63, 2**70])
+def test_out_of_range_ids_name_no_row(app, two_teams, recordings, huge) -> None:
+    """An id past the database's integer range is refused like an unknown one, never a 500."""
+    team_a, _team_b = two_teams
+    ids = dict.fromkeys(team_a.ids, huge)
+    recording = recordings[sorted(recordings)[-1]]
+    for method, path in _id_routes(app):
+        route = f"{method} {path}"
+        for caller in _callers(team_a.team):
+            if not _is_api(path) and not caller.cookie:
+                continue
+            for url in _urls(path, ids | {"athlete_name": "x"}):
+                response = _request(caller, method, url, route, recording)
+                expected = {404, 422} if _is_api(path) else {404}
+                assert response.status_code in expected, (route, huge, response.text[:200])
