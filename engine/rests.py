@@ -142,6 +142,7 @@ def confirm_rests(
     anchor_samples: int = 50,
     gaps: np.ndarray | None = None,
     missing: np.ndarray | None = None,
+    rise_samples: int = 25,
 ) -> list[tuple[int, int]]:
     """Keep the quiet runs where the stack is at rest, not moving at constant speed.
 
@@ -155,7 +156,8 @@ def confirm_rests(
     acceleration around them allows (``gaps``, see :func:`gap_uncertainty`)
     is allowed on that way, and a way that only matches with a hidden stop
     (:func:`stop_potential`) leaves the decision to the other way. A run is a
-    rest when one way matches plainly and neither fails.
+    rest when neither way fails and one matches plainly or the run is long
+    (lowering the stack is never still that long).
     """
     if not runs:
         return []
@@ -173,9 +175,11 @@ def confirm_rests(
                 missing[anchor:start],
                 level,
                 v_raw[anchor],
+                v_raw[anchor],
                 opts,
                 walk_m_s,
                 hidden[start] - hidden[anchor],
+                rise_samples,
             )
         ]
         later = [r for r in long_runs if r[0] >= stop]
@@ -188,12 +192,15 @@ def confirm_rests(
                     missing[stop : nxt[0]],
                     level,
                     nxt_level,
+                    level,
                     opts,
                     walk_m_s,
                     hidden[nxt[0]] - hidden[stop],
+                    rise_samples,
                 )
             )
-        if True in ways and False not in ways:
+        plain = True in ways or stop - start >= anchor_samples  # long stretches are rests
+        if plain and False not in ways:
             rests.append((start, stop))
     return rests
 
@@ -203,19 +210,22 @@ def _arrival(
     path_missing: np.ndarray,
     level: float,
     anchor_level: float,
+    origin_level: float,
     opts: SignalOptions,
     walk_m_s: float,
     slack_m_s: float,
+    rise_samples: int,
 ) -> bool | None:
     """Whether a run at velocity ``level`` is at rest, seen from an anchor at ``anchor_level``:
-    True, False, or None when only a stop hidden in a dropped sample would explain it."""
+    True, False, or None when only a stop hidden in a dropped sample would explain it.
+    ``origin_level`` is the velocity of the rest at the path's start in time."""
     reached = float(np.max(np.abs(path - anchor_level))) if path.size else 0.0
     allowed = opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached
     allowed += walk_m_s * np.sqrt(path.size) + slack_m_s
     error = abs(level - anchor_level)
     if error <= allowed:
         return True
-    potential = stop_potential(path, path_missing, anchor_level)
+    potential = stop_potential(path, path_missing, origin_level, rise_samples)
     if potential.size and error <= allowed + float(np.max(potential)) * 1.2:
         return None
     return False
@@ -226,6 +236,7 @@ def zero_velocity_update(
     rests: list[tuple[int, int]],
     gaps: np.ndarray | None = None,
     missing: np.ndarray | None = None,
+    rise_samples: int = 25,
 ) -> np.ndarray:
     """Velocity zero in rests; between two rests the velocity is brought back to zero.
 
@@ -246,7 +257,7 @@ def zero_velocity_update(
         stepped = float(np.clip(closing, -bounds[-1], bounds[-1]))
         steps = stepped * bounds / bounds[-1] if bounds[-1] > 0 else np.zeros_like(bounds)
         left = closing - stepped
-        potential = stop_potential(v_raw[a : b + 1], missing[a : b + 1], v_raw[a])
+        potential = stop_potential(v_raw[a : b + 1], missing[a : b + 1], v_raw[a], rise_samples)
         g = int(np.argmax(potential)) if potential.size else 0
         moving = v_raw[a + g] - v_raw[a]
         if (

@@ -218,10 +218,11 @@ def analyze(recording: Recording, **options: float) -> Analysis:
     tolerance = still_tolerance(sigma, fs, opts)
     walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
     anchor = round(opts.anchor_rest_s * fs)
+    rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
     v_raw, t_v = integrate_samples(a_up, t, fs)
     gaps = gap_uncertainty(a_up, missing, fs)
     rests = confirm_rests(
-        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing
+        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing, rise
     )
     if not rests:
         return replace(empty, message=NO_REST)
@@ -231,12 +232,12 @@ def analyze(recording: Recording, **options: float) -> Analysis:
     v_raw, t_v = integrate_samples(a_up, t, fs)
     gaps = gap_uncertainty(a_up, missing, fs)
     rests = confirm_rests(
-        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing
+        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing, rise
     )
     if not rests:
         return replace(empty, message=NO_REST)
     a_up = lowpass(a_up, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
-    v = zero_velocity_update(v_raw, rests, gaps, missing)
+    v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical

@@ -212,3 +212,21 @@ def test_a_stop_within_one_sample_ends_the_rep_inside_that_interval(fs):
         errors.append(rep.end_s - (starts[0] + duration))
     assert abs(np.mean(errors)) < 0.2 / fs
     assert max(abs(e) for e in errors) < 0.6 / fs
+
+
+def test_a_sample_dropped_at_the_lock_out_does_not_break_the_set():
+    """The whole stop can fall into one dropped sample; the rests still anchor every rep."""
+
+    def ramp(t):
+        return 1.8 * t / 0.45
+
+    rec, starts = make_recording(ramp, 0.45, fs=100.0, n_reps=3, noise=0.03)
+    keep = np.ones(rec.t_s.size, dtype=bool)
+    for start in starts:  # drop the sample whose interval holds the stop
+        keep[int(np.argmin(np.abs(rec.t_s - (start + 0.45))))] = False
+    dropped = Recording("generic-csv", rec.t_s[keep], rec.acc_m_s2[keep], True, 100.0)
+    reps = analyze(dropped).reps
+    assert len(reps) == 3
+    for rep, start in zip(reps, starts, strict=True):
+        assert rep.start_s == pytest.approx(start, abs=0.02)
+        assert rep.peak_velocity_m_s == pytest.approx(1.8, rel=0.05)
