@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -141,13 +142,25 @@ def _finish(fig: go.Figure) -> Figure:
     return json.loads(fig.to_json())
 
 
+def _finite(value):
+    """The figure with every NaN or infinity replaced by None (a gap in plotly.js)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
 def to_json(figure: Figure) -> str:
     """Serialise a figure for a ``<script type="application/json">`` data block.
 
-    ``<``, ``>`` and ``&`` are escaped so that a name typed by a coach cannot
-    close the block.
+    Non-finite numbers become ``null`` (a gap in the line), since JSON has no
+    NaN; ``<``, ``>`` and ``&`` are escaped so that a name typed by a coach
+    cannot close the block.
     """
-    text = json.dumps(figure, separators=(",", ":"), allow_nan=False)
+    text = json.dumps(_finite(figure), separators=(",", ":"), allow_nan=False)
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 

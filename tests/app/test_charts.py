@@ -144,6 +144,6 @@ def test_to_json_cannot_close_a_script_block():
     assert json.loads(text)["data"][0]["text"] == ["</script><b>&"]
 
 
-def test_to_json_refuses_nan():
-    with pytest.raises(ValueError):
-        charts.to_json({"data": [{"y": [float("nan")]}]})
+def test_to_json_turns_non_finite_numbers_into_gaps():
+    text = charts.to_json({"data": [{"y": [1.0, float("nan"), float("inf")], "x": (0.5,)}]})
+    assert json.loads(text) == {"data": [{"y": [1.0, None, None], "x": [0.5]}]}

@@ -168,6 +168,13 @@ def _context(browser, server: Server, viewport: dict, requests: Requests):
     return context
 
 
+def _server_log_tail(server: Server) -> str:
+    log = server.data_dir / "serve.log"
+    if not log.is_file():
+        return ""
+    return "\nlast lines of the server's log:\n" + "\n".join(log.read_text().splitlines()[-40:])
+
+
 def _is_error(message) -> bool:
     # A form sent back with its errors in words answers 422 on purpose.
     return message.type == "error" and "status of 422" not in message.text
@@ -188,7 +195,7 @@ def page(browser, server, requests_seen):
     yield pg
     context.close()
     assert not requests_seen.off_host(), f"requests left 127.0.0.1: {requests_seen.off_host()}"
-    assert not errors, f"errors in the browser console: {errors}"
+    assert not errors, f"errors in the browser console: {errors}{_server_log_tail(server)}"
 
 
 @pytest.fixture()
