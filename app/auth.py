@@ -16,6 +16,7 @@ The helpers here are shared by the API (``app.api``) and the pages (``app.web``)
 from __future__ import annotations
 
 import datetime as dt
+import functools
 import hashlib
 import hmac
 import secrets
@@ -50,8 +51,12 @@ TOKEN_PREFIX = "lp_"
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 
 password_hasher = PasswordHash((Argon2Hasher(),))
-# Verified against when the e-mail is unknown, so a wrong e-mail costs as long as a wrong password.
-_DUMMY_HASH = password_hasher.hash(secrets.token_urlsafe(16))
+
+
+@functools.cache
+def _dummy_hash() -> str:
+    """Checked when the e-mail is unknown: a wrong e-mail costs what a wrong password does."""
+    return password_hasher.hash(secrets.token_urlsafe(16))
 
 
 # --- passwords and secrets -------------------------------------------------------------------
@@ -170,7 +175,7 @@ def login(
     limiter.check(client, email)
     coach = db.scalar(select(Coach).where(Coach.email == email))
     if coach is None:
-        verify_password(password, _DUMMY_HASH)
+        verify_password(password, _dummy_hash())
         raise NotAuthenticatedError("wrong e-mail or password", field="email")
     if not verify_password(password, coach.password_hash):
         raise NotAuthenticatedError("wrong e-mail or password", field="email")
