@@ -7,12 +7,16 @@ from fastapi import APIRouter, Request, Response
 from app import auth, queries
 from app.auth import CurrentActor, DbSession
 from app.models import Coach
-from app.schemas import CoachOut, LoginIn, LoginOut, MeOut
+from app.schemas import CoachOut, ErrorResponse, LoginIn, LoginOut, MeOut
 
 router = APIRouter(tags=["auth"])
 
 
-@router.post("/auth/login", response_model=LoginOut)
+@router.post(
+    "/auth/login",
+    response_model=LoginOut,
+    responses={429: {"model": ErrorResponse, "description": "too many attempts; see Retry-After"}},
+)
 def login(body: LoginIn, request: Request, response: Response, db: DbSession) -> LoginOut:
     """Open a browser session (cookie) and return its CSRF token for later writes."""
     settings = request.app.state.settings

@@ -8,13 +8,26 @@ from fastapi import APIRouter, File, Form, Request, UploadFile
 
 from app import queries
 from app.auth import CurrentActor, DbSession
-from app.schemas import PathId, RecordingOut, RepOut, RepUpdate, UploadOut, load_in_kg
+from app.schemas import (
+    ErrorResponse,
+    PathId,
+    RecordingOut,
+    RepOut,
+    RepUpdate,
+    UploadOut,
+    load_in_kg,
+)
 from app.services import ingest
 
 router = APIRouter(tags=["recordings"])
 
 
-@router.post("/sessions/{session_id}/recordings", response_model=UploadOut, status_code=201)
+@router.post(
+    "/sessions/{session_id}/recordings",
+    response_model=UploadOut,
+    status_code=201,
+    responses={413: {"model": ErrorResponse, "description": "the file is over the size limit"}},
+)
 def upload_recording(
     session_id: PathId,
     request: Request,

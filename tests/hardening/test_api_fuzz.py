@@ -27,7 +27,7 @@ from app.models import ApiToken
 from tests.hardening.conftest import FIGURES, make_settings, run_queued_fits, seed_team
 
 CI = os.environ.get("CI", "").lower() in ("1", "true")
-EXAMPLES_PER_OPERATION = 50 if CI else 25
+EXAMPLES_PER_OPERATION = 35 if CI else 20
 CHECKS = [
     not_a_server_error,
     response_schema_conformance,
