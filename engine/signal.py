@@ -190,17 +190,7 @@ def analyze(recording: Recording, **options: float) -> Analysis:
             f"the recording lasts {recording.duration_s:.2f} s, too short to hold a rep: "
             "start recording before the first rep and stop after the last"
         )
-    t_regular, period, ticks = regular_times(recording.t_s)
-    # on a regular clock the grid is the samples themselves: no interpolation of the sharp end
-    fs = min(1.0 / period, opts.max_rate_hz)
-    on_clock = ticks is not None and fs == 1.0 / period
-    n_grid = int(ticks[-1]) + 1 if on_clock else None
-    t, acc = resample(t_regular, recording.acc_m_s2, fs, n_grid)
-    missing = np.ones(t.size, dtype=bool)
-    if on_clock:
-        missing[ticks] = False
-    else:
-        missing[:] = False
+    t, acc, missing, fs = _clock_grid(recording, opts)
     quiet = quiet_mask(acc, fs, opts)
     runs = quiet_runs(quiet, round(opts.min_rest_s * fs))
     empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
@@ -213,35 +203,14 @@ def analyze(recording: Recording, **options: float) -> Analysis:
             message=f"no movement found: the recording holds only rest "
             f"({t[-1]:.1f} s); record while the set is performed",
         )
-    vertical, a_up = vertical_acceleration(acc, quiet_samples, ~quiet)
-    sigma = noise_level(acc, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
-    tolerance = still_tolerance(sigma, fs, opts)
-    walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
-    anchor = round(opts.anchor_rest_s * fs)
-    rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
-    v_raw, t_v = integrate_samples(a_up, t, fs)
-    gaps = gap_uncertainty(a_up, missing, fs)
-    rests = confirm_rests(
-        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing, rise
-    )
-    if not rests:
+    anchored = _anchored_velocity(t, acc, fs, quiet, runs, missing, opts)
+    if anchored is None:
         return replace(empty, message=NO_REST)
-    # again with gravity and offset from the confirmed rests only
-    rest_samples = np.concatenate([np.arange(a, b) for a, b in rests])
-    vertical, a_up = vertical_acceleration(acc, rest_samples, ~quiet, robust=False)
-    v_raw, t_v = integrate_samples(a_up, t, fs)
-    gaps = gap_uncertainty(a_up, missing, fs)
-    rests = confirm_rests(
-        v_raw, trim_rests(v_raw, runs, tolerance), opts, walk, anchor, gaps, missing, rise
-    )
-    if not rests:
-        return replace(empty, message=NO_REST)
-    a_up = lowpass(a_up, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
-    v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
+    t_v, v, a_up, vertical, rests = anchored
     if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
-    reps = segment_reps(t_v, v, np.interp(t_v, t, a_up), rests, opts)
+    reps = segment_reps(t_v, v, a_up, rests, opts)
     message = None
     if not reps:
         message = (
@@ -258,6 +227,60 @@ def analyze(recording: Recording, **options: float) -> Analysis:
         rests=tuple((float(t_v[a]), float(t_v[b - 1])) for a, b in rests),
         vertical=vertical,
     )
+
+
+def _clock_grid(
+    recording: Recording, opts: SignalOptions
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Uniform grid [s], acceleration on it [m/s²], dropped-sample mask, rate [Hz]."""
+    t_regular, period, ticks = regular_times(recording.t_s)
+    # on a regular clock the grid is the samples themselves: no interpolation of the sharp end
+    fs = min(1.0 / period, opts.max_rate_hz)
+    on_clock = ticks is not None and fs == 1.0 / period
+    t, acc = resample(t_regular, recording.acc_m_s2, fs, int(ticks[-1]) + 1 if on_clock else None)
+    missing = np.zeros(t.size, dtype=bool)
+    if on_clock:
+        missing[:] = True
+        missing[ticks] = False
+    return t, acc, missing, fs
+
+
+def _anchored_velocity(
+    t: np.ndarray,
+    acc: np.ndarray,
+    fs: float,
+    quiet: np.ndarray,
+    runs: list[tuple[int, int]],
+    missing: np.ndarray,
+    opts: SignalOptions,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]]] | None:
+    """Velocity anchored on the rests: (times [s], v [m/s], filtered a [m/s²] at those times,
+    vertical, rests), or None when no quiet stretch proves to be a rest.
+
+    Gravity and offset come first from all quiet stretches (median), then again
+    from the confirmed rests only (mean).
+    """
+    cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
+    sigma = noise_level(acc, fs, cutoff)
+    tolerance = still_tolerance(sigma, fs, opts)
+    walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
+    anchor = round(opts.anchor_rest_s * fs)
+    rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
+    samples = np.concatenate([np.arange(a, b) for a, b in runs])
+    robust = True
+    for _ in range(2):
+        vertical, a_up = vertical_acceleration(acc, samples, ~quiet, robust=robust)
+        v_raw, t_v = integrate_samples(a_up, t, fs)
+        gaps = gap_uncertainty(a_up, missing, fs)
+        trimmed = trim_rests(v_raw, runs, tolerance)
+        rests = confirm_rests(v_raw, trimmed, opts, walk, anchor, gaps, missing, rise)
+        if not rests:
+            return None
+        samples = np.concatenate([np.arange(a, b) for a, b in rests])
+        robust = False
+    v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
+    a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
+    return t_v, v, a_filtered, vertical, rests
 
 
 def _options(options: dict[str, float]) -> SignalOptions:
