@@ -1,0 +1,143 @@
+"""Concurrency: 20 uploads at once, and their 20 fits, against the embedded SQLite default,
+over a real ``legpress serve`` (web app and worker) on loopback. No "database is locked",
+nothing lost, every fit done."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import httpx
+import pytest
+from sqlalchemy import text
+
+from app import auth
+from app.db import Database
+from app.migrate import upgrade
+from tests.hardening.conftest import (
+    FIGURES,
+    make_settings,
+    service_env,
+    start_process,
+    stop_process,
+    wait_until,
+)
+
+CLIENTS = 20
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _seed_token(settings) -> str:
+    database = Database.from_settings(settings)
+    with database.write() as db:
+        team = auth.get_or_create_team(db, "Load")
+        _row, raw = auth.create_api_token(db, settings, team_id=team.id, name="load test")
+    database.dispose()
+    return raw
+
+
+@pytest.mark.slow
+def test_twenty_concurrent_uploads_and_fits_on_embedded_sqlite(tmp_path, recordings) -> None:
+    settings = make_settings(tmp_path)  # the embedded default: legpress.db + huey.db in data_dir
+    upgrade(settings.effective_database_url)
+    token = _seed_token(settings)
+    port = _free_port()
+    base = f"http://127.0.0.1:{port}"
+    log = tmp_path / "serve.log"
+    server = start_process(
+        ["serve", "--host", "127.0.0.1", "--port", str(port), "--workers", "2"],
+        service_env(settings),
+        log,
+    )
+    headers = {"Authorization": f"Bearer {token}"}
+    try:
+        client = httpx.Client(base_url=base, headers=headers, timeout=120)
+
+        def healthy() -> bool:
+            try:
+                return client.get("/healthz").status_code == 200
+            except httpx.TransportError:
+                assert server.poll() is None, log.read_text()
+                return False
+
+        wait_until(healthy, timeout=90, interval=0.3, what="legpress serve to answer")
+        machine = client.post("/api/v1/machines", json={"name": "Sled"}).json()["id"]
+        athlete = client.post(
+            "/api/v1/athletes",
+            json={
+                "name": "Ann",
+                "anthropometrics": {"measured_on": "2026-01-01", "body_mass_kg": 80},
+            },
+        ).json()["id"]
+        loads = sorted(recordings)
+        barrier = threading.Barrier(CLIENTS)
+        answers: dict[int, tuple[int, int, int]] = {}
+        errors: list[str] = []
+
+        def one_client(i: int) -> None:
+            try:
+                with httpx.Client(base_url=base, headers=headers, timeout=120) as own:
+                    barrier.wait(timeout=60)
+                    session = own.post(
+                        "/api/v1/sessions",
+                        json={
+                            "athlete_id": athlete,
+                            "machine_id": machine,
+                            "test_date": f"2026-03-{i + 1:02d}",
+                        },
+                    )
+                    load = loads[i % len(loads)]
+                    sid = session.json()["id"]
+                    up = own.post(
+                        f"/api/v1/sessions/{sid}/recordings",
+                        files={"file": (f"set{i}.csv", recordings[load])},
+                        data={"load_kg": str(load)},
+                    )
+                    answers[i] = (session.status_code, up.status_code, sid)
+                    if up.status_code != 201:
+                        errors.append(up.text[:300])
+            except Exception as exc:  # reported below with the others
+                errors.append(repr(exc))
+
+        threads = [threading.Thread(target=one_client, args=(i,)) for i in range(CLIENTS)]
+        started = time.monotonic()
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=180)
+        upload_s = time.monotonic() - started
+        assert errors == []
+        assert sorted(a[:2] for a in answers.values()) == [(201, 201)] * CLIENTS
+        sessions = [a[2] for a in answers.values()]
+
+        def all_fitted() -> bool:
+            states = [client.get(f"/api/v1/sessions/{sid}/fit").json() for sid in sessions]
+            failed = [s for s in states if s["status"] == "failed"]
+            assert failed == [], failed
+            return all(s["status"] == "done" and s["result"] for s in states)
+
+        wait_until(all_fitted, timeout=240, interval=1.0, what="all 20 fits to end done")
+        fits_s = time.monotonic() - started
+    finally:
+        stop_process(server)
+    output = log.read_text(errors="replace")
+    assert "database is locked" not in output.lower(), output[-3000:]
+    assert "Traceback" not in output, output[-3000:]
+    database = Database.from_settings(settings)
+    with database.read() as db:
+        counts = {
+            table: db.execute(text(f"SELECT count(*) FROM {table}")).scalar_one()
+            for table in ("test_sessions", "recordings", "fit_jobs", "fit_results")
+        }
+        done = db.execute(text("SELECT count(*) FROM fit_jobs WHERE status = 'done'")).scalar_one()
+    database.dispose()
+    assert counts == dict.fromkeys(counts, CLIENTS), counts
+    assert done == CLIENTS
+    FIGURES["concurrent uploads held (embedded SQLite, legpress serve)"] += CLIENTS
+    print(f"{CLIENTS} concurrent uploads in {upload_s:.1f} s; all fits done after {fits_s:.1f} s")
