@@ -50,6 +50,9 @@ class Settings(BaseSettings):
     max_zip_entries: int = 50
     max_zip_uncompressed_bytes: int = 50 * 1024 * 1024
 
+    # Web server processes (uvicorn workers); login rate limits are per process unless Redis is set
+    web_processes: int = 1
+
     # Worker
     worker_processes: int = 1
     job_stale_after_s: float = 60.0

@@ -322,6 +322,7 @@ def main() -> None:
     parser.add_argument("--clients", type=int, default=20)
     parser.add_argument("--duration", type=float, default=8.0, help="seconds of read load")
     parser.add_argument("--uploads", type=int, default=8)
+    parser.add_argument("--web-processes", type=int, default=1, help="legpress serve's")
     parser.add_argument("--full", action="store_true", help="200 athletes x 52 weeks, 20 s")
     args = parser.parse_args()
     if args.full:
@@ -348,7 +349,14 @@ def main() -> None:
         port = free_port()
         legpress = pathlib.Path(sys.executable).with_name("legpress")
         server = subprocess.Popen(
-            [str(legpress), "serve", "--port", str(port)],
+            [
+                str(legpress),
+                "serve",
+                "--port",
+                str(port),
+                "--web-processes",
+                str(args.web_processes),
+            ],
             env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,

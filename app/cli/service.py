@@ -53,7 +53,15 @@ def _migrate(settings) -> None:
     help="fit worker processes (default: LEGPRESS_WORKER_PROCESSES)",
 )
 @click.option("--no-worker", is_flag=True, help="run the web app only (workers run elsewhere)")
-def serve(host: str, port: int, workers: int | None, no_worker: bool) -> None:
+@click.option(
+    "--web-processes",
+    default=None,
+    type=click.IntRange(1, 64),
+    help="web server processes (default: LEGPRESS_WEB_PROCESSES)",
+)
+def serve(
+    host: str, port: int, workers: int | None, no_worker: bool, web_processes: int | None
+) -> None:
     """Migrate the database, then run the web app and a fit worker together."""
     import uvicorn
 
@@ -72,6 +80,7 @@ def serve(host: str, port: int, workers: int | None, no_worker: bool) -> None:
             log_level="warning",
             access_log=False,
             proxy_headers=True,
+            workers=web_processes or settings.web_processes,
         )
     finally:
         if worker is not None:
