@@ -77,9 +77,8 @@ def _parse_load(text: str, unit: str) -> float:
     return value * LB_TO_KG if unit == "lb" else value
 
 
-@router.post("/upload", response_class=HTMLResponse)
-async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Response:
-    data = await checked_form(request)
+def _read_upload_form(data) -> tuple[UploadForm, list[tuple[FileSlot, UploadFile]]]:
+    """The typed values (kept for a re-display) and the files chosen, each with its row."""
     form = UploadForm(
         athlete_id=str(data.get("athlete_id", "")),
         machine_id=str(data.get("machine_id", "")),
@@ -89,18 +88,49 @@ async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Re
         notes=str(data.get("notes", "")),
         session_id=str(data.get("session_id", "")),
     )
-    uploads: list[tuple[FileSlot, UploadFile | None]] = []
     loads = data.getlist("load")
     files = data.getlist("file")
+    chosen = []
     for i in range(max(len(loads), len(files), 1)):
         slot = FileSlot(i, load=str(loads[i]) if i < len(loads) else "")
-        upload = files[i] if i < len(files) and isinstance(files[i], UploadFile) else None
-        if upload is not None and not upload.filename:
-            upload = None
-        slot.filename = upload.filename if upload else ""
-        uploads.append((slot, upload))
-    form.files = [slot for slot, _ in uploads]
+        upload = files[i] if i < len(files) else None
+        if isinstance(upload, UploadFile) and upload.filename:
+            slot.filename = upload.filename
+            chosen.append((slot, upload))
+        form.files.append(slot)
+    return form, chosen
 
+
+async def _store_files(request, db, coach, session, form, chosen) -> int:
+    """Read and store each chosen file; a file that fails gets its error in words. Returns saved."""
+    saved = 0
+    for slot, upload in chosen:
+        try:
+            load_kg = _parse_load(slot.load, form.unit)
+        except ValueError as exc:
+            slot.error = f"{exc}; type the load lifted in this file"
+            continue
+        try:
+            recording = ingest.add_recording(
+                db,
+                request.app.state.settings,
+                coach.team_id,
+                session.id,
+                upload.filename or "recording",
+                await upload.read(),
+                load_kg,
+            )
+        except ServiceError as exc:
+            slot.error = exc.message
+            continue
+        saved += 1
+        slot.saved = f"{len(recording.reps)} reps found ({recording.format})"
+    return saved
+
+
+@router.post("/upload", response_class=HTMLResponse)
+async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Response:
+    form, chosen = _read_upload_form(await checked_form(request))
     session = None
     created_here = not form.session_id
     try:
@@ -111,45 +141,22 @@ async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Re
         form.errors[exc.field or "form"] = exc.message
     except ValueError as exc:
         form.errors["form"] = str(exc)
-
-    chosen = [(slot, up) for slot, up in uploads if up is not None]
     if not chosen and not form.errors:
         form.errors["file"] = "choose at least one recording (CSV or zip export)"
+
     saved = 0
     if session is not None and not form.errors:
-        for slot, upload in chosen:
-            try:
-                load_kg = _parse_load(slot.load, form.unit)
-            except ValueError as exc:
-                slot.error = f"{exc}; type the load lifted in this file"
-                continue
-            content = await upload.read()
-            try:
-                recording = ingest.add_recording(
-                    db,
-                    request.app.state.settings,
-                    coach.team_id,
-                    session.id,
-                    upload.filename or "recording",
-                    content,
-                    load_kg,
-                )
-            except ServiceError as exc:
-                slot.error = exc.message
-                continue
-            saved += 1
-            slot.saved = f"{len(recording.reps)} reps found ({recording.format})"
+        saved = await _store_files(request, db, coach, session, form, chosen)
         form.session_id = str(session.id)
-    if form.errors or any(slot.error for slot in form.files):
-        if saved:
-            db.commit()  # keep what was read; the form offers the failed files again
-        elif created_here:
-            db.rollback()  # nothing was read: no empty test session is left behind
-            form.session_id = ""
-        for i in range(len(form.files), FILE_SLOTS):
-            form.files.append(FileSlot(i))
-        return _form_page(request, db, coach, form, status_code=422)
-    return RedirectResponse(f"/sessions/{session.id}", status_code=303)
+    if not form.errors and not any(slot.error for slot in form.files):
+        return RedirectResponse(f"/sessions/{session.id}", status_code=303)
+    if saved:
+        db.commit()  # keep what was read; the form offers the failed files again
+    elif created_here:
+        db.rollback()  # nothing was read: no empty test session is left behind
+        form.session_id = ""
+    form.files += [FileSlot(i) for i in range(len(form.files), FILE_SLOTS)]
+    return _form_page(request, db, coach, form, status_code=422)
 
 
 @router.get("/sessions/{session_id}", response_class=HTMLResponse)
