@@ -193,3 +193,16 @@ def test_logout_ends_the_session(world):
         csrf = login(c, ours["coach"])
         c.post("/logout", data={"csrf_token": csrf})
         assert c.get("/", follow_redirects=False).status_code == 303
+
+
+def test_no_template_has_an_inline_script_or_handler():
+    """The CSP allows scripts from 'self' only: every script is a file or a JSON data block."""
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[2] / "templates"
+    for path in root.rglob("*.html"):
+        text = path.read_text()
+        for tag in re.findall(r"<script\b[^>]*>", text):
+            assert "src=" in tag or 'type="application/json"' in tag, (path.name, tag)
+        assert not re.search(r"\son[a-z]+\s*=", text), path.name
+        assert "javascript:" not in text, path.name
