@@ -54,6 +54,8 @@ FORMATS: tuple[str, ...] = (
 MIN_SAMPLES = 20
 #: Plausible sampling rates [Hz] of a phone accelerometer export.
 MIN_RATE_HZ, MAX_RATE_HZ = 5.0, 5000.0
+#: Longest recording read [s] (a set lasts a minute or two).
+MAX_DURATION_S = 3600.0
 #: Largest uncompressed zip member read [bytes] (protects against zip bombs).
 MAX_MEMBER_BYTES = 200_000_000
 
@@ -327,6 +329,11 @@ def _finish(name: str, raw: readers.RawSeries, metadata: dict[str, str]) -> Reco
             "record the whole set"
         )
     t = t - t[0]
+    if t[-1] > MAX_DURATION_S:
+        raise RecordingError(
+            f"the recording spans {t[-1] / 3600:.3g} h, far longer than a set: "
+            "is the time column in seconds? Upload the recording of one set"
+        )
     rate = 1.0 / float(np.median(np.diff(t)))
     if not MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
         raise RecordingError(

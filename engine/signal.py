@@ -148,6 +148,8 @@ NO_REST = (
     "no moment of rest found: keep the stack still for a second before the first rep "
     "and between reps"
 )
+#: A recording's time span may hold at most this many times its samples' worth of ticks.
+MAX_GRID_FACTOR = 4
 #: Shortest recording analysed [s].
 MIN_DURATION_S = 1.0
 
@@ -236,6 +238,11 @@ def _clock_grid(
     t_regular, period, ticks = regular_times(recording.t_s)
     # on a regular clock the grid is the samples themselves: no interpolation of the sharp end
     fs = min(1.0 / period, opts.max_rate_hz)
+    if t_regular[-1] * fs > MAX_GRID_FACTOR * recording.n_samples + 1000:
+        raise RecordingError(
+            "the recording is mostly gaps (samples missing for most of its time span): "
+            "record again, keeping the app in the foreground"
+        )
     on_clock = ticks is not None and fs == 1.0 / period
     t, acc = resample(t_regular, recording.acc_m_s2, fs, int(ticks[-1]) + 1 if on_clock else None)
     missing = np.zeros(t.size, dtype=bool)

@@ -54,6 +54,8 @@ def rows(n: int, *, start: float = 0.0, step: float = 0.01) -> str:
         (("t (h),ax (g),ay (g),az (g)\n" + rows(40)).encode(), "time unit"),
         (("t,ax (m/s^2),ay (m/s^2),az (m/s^2)\n" + rows(40, step=10.0)).encode(), "seconds"),
         (b"PK\x03\x04" + bytes(100), "zip"),
+        ((HEADER + "\n" + rows(40) + "\n1e9,0.1,0.2,9.8\n").encode(), "far longer than a set"),
+        ((HEADER + "\n" + rows(40) + "\n" + rows(40, start=500.0)).encode(), "mostly gaps"),
     ],
 )
 def test_bad_files_raise_one_clear_error(data, needle):
