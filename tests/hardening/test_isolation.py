@@ -8,6 +8,7 @@ until it is filled in here, so no route escapes the check.
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass
 
@@ -380,13 +381,12 @@ def test_coach_moved_to_another_team_sees_only_the_new_team(app, two_teams, reco
     assert checked > 0
 
 
-@pytest.mark.parametrize("huge", [2**31, 2**63, 2**70])
-def test_out_of_range_ids_name_no_row(app, two_teams, recordings, huge) -> None:
+def test_out_of_range_ids_name_no_row(app, two_teams, recordings) -> None:
     """An id past the database's integer range is refused like an unknown one, never a 500."""
     team_a, _team_b = two_teams
-    ids = dict.fromkeys(team_a.ids, huge)
     recording = recordings[sorted(recordings)[-1]]
-    for method, path in _id_routes(app):
+    for huge, (method, path) in itertools.product((2**31, 2**63, 2**70), _id_routes(app)):
+        ids = dict.fromkeys(team_a.ids, huge)
         route = f"{method} {path}"
         for caller in _callers(team_a.team):
             if not _is_api(path) and not caller.cookie:
