@@ -185,3 +185,17 @@ def test_openapi_and_docs_are_served(app, team_a) -> None:
     assert "/api/v1/sessions/{session_id}/recordings" in spec["paths"]
     assert "/api/v1/athletes/{athlete_id}/progress" in spec["paths"]
     assert team_a.api.get("/docs").status_code == 200
+
+
+def test_api_docs_load_nothing_from_outside_the_app(app, team_a) -> None:
+    import re
+
+    for page in ("/docs", "/redoc"):
+        response = team_a.api.get(page)
+        assert response.status_code == 200
+        sources = re.findall(r'(?:src|href)="([^"]+)"', response.text)
+        assert sources, page
+        assert [s for s in sources if "://" in s] == [], page
+        for source in sources:
+            assert team_a.api.get(source).status_code == 200, source
+        assert "cdn." not in response.headers["content-security-policy"]
