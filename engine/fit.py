@@ -651,13 +651,15 @@ def _exclusion_sentence(excluded: Sequence[ExcludedRep]) -> str:
     return f"{n} rep{'s' if n > 1 else ''} left out: {'; '.join(parts)}."
 
 
-def _misfit_outliers(result: FitResult, already: int) -> list[int]:
-    """Indices (among the fitted reps) whose misfit stands far out from the others'."""
+def _misfit_outliers(result: FitResult) -> list[int]:
+    """Indices (among the fitted reps) whose misfit stands far out from the others' (at least
+    two reps are kept)."""
     rms = np.array(result.rms_residual_per_rep_m_s)
     if rms.size < 3:
         return []
     limit = max(OUTLIER_RMS_FACTOR * float(np.median(rms)), OUTLIER_MIN_RMS_M_S)
-    return [i for i in np.flatnonzero(rms > limit) if already + 1 < rms.size]
+    outliers = [int(i) for i in np.flatnonzero(rms > limit)]
+    return outliers if rms.size - len(outliers) >= 2 else []
 
 
 # ----------------------------------------------------------------------------- main
@@ -711,7 +713,7 @@ def fit_lifts(
         )
     args = (body_mass_kg, limb_length_m, moment_arm_ratio, machine)
     result = _fit([lifts[i] for i in keep], *args, excluded)
-    outliers = _misfit_outliers(result, len(excluded))
+    outliers = _misfit_outliers(result)
     if outliers:
         excluded = excluded + [
             ExcludedRep(
