@@ -168,3 +168,68 @@ def test_fuzzed_uploads_never_500_and_leave_nothing_half_written(
     FIGURES["upload fuzz cases run"] += cases
     print(f"upload fuzz: {cases} cases, answers {dict(sorted(outcomes.items()))}")
     assert outcomes.get(201, 0) > 0, "no fuzzed upload was accepted: the fuzzing is too blind"
+
+
+PAGE_EXAMPLES = {"hardening-ci": 300, "hardening-dev": 60}
+
+
+@pytest.mark.slow
+def test_fuzzed_page_uploads_never_500_and_keep_only_whole_files(
+    app, real_fixtures, recordings
+) -> None:
+    """The upload page (several files per form, cookie and CSRF): a 303 or a 422 page, never a
+    500; every recording it keeps is one of the files sent, byte for byte, with its reps."""
+    from sqlalchemy import select
+
+    from app.models import Rep
+
+    team = make_team(app, "PageFuzz")
+    api = team.api
+    machine = api.post("/api/v1/machines", json={"name": "Sled"}).json()["id"]
+    athlete = api.post(
+        "/api/v1/athletes",
+        json={"name": "Bo", "anthropometrics": {"measured_on": "2026-01-01", "body_mass_kg": 80}},
+    ).json()["id"]
+    sid = api.post(
+        "/api/v1/sessions",
+        json={"athlete_id": athlete, "machine_id": machine, "test_date": "2026-01-12"},
+    ).json()["id"]
+    app.state.db.on_fit_jobs = lambda ids: None
+    bases = _real_bases(real_fixtures, recordings[sorted(recordings)[0]])
+    outcomes: dict[int, int] = {}
+    profile = hsettings.get_profile(FUZZ_PROFILE)
+
+    @hsettings(profile, max_examples=PAGE_EXAMPLES[FUZZ_PROFILE])
+    @given(
+        files=st.lists(st.tuples(_payloads(bases), _NAMES, _LOADS), min_size=1, max_size=3),
+        unit=st.sampled_from(["kg", "lb", "stone", ""]),
+    )
+    def one_form(files, unit) -> None:
+        with app.state.db.read() as db:
+            known = set(db.scalars(select(Recording.id)))
+        before = table_counts(app)
+        response = team.browser.post(
+            "/upload",
+            data={"csrf_token": team.csrf, "session_id": str(sid), "unit": unit}
+            | {"load": [load for _d, _n, load in files]},
+            files=[("file", (name or "x.csv", data)) for data, name, _l in files],
+            follow_redirects=False,
+        )
+        outcomes[response.status_code] = outcomes.get(response.status_code, 0) + 1
+        assert response.status_code in (303, 409, 413, 422), response.text[:500]
+        sent = {data for data, _n, _l in files}
+        with app.state.db.read() as db:
+            new = [r for r in db.scalars(select(Recording)) if r.id not in known]
+            for rec in new:
+                assert rec.content in sent and rec.session_id == sid
+                n_reps = len(db.scalars(select(Rep).where(Rep.recording_id == rec.id)).all())
+                assert n_reps == len(rec.reps)
+        if not new:
+            assert table_counts(app) == before, "a refused form left rows behind"
+        if response.status_code == 303:
+            assert new, "the page said saved but kept nothing"
+
+    one_form()
+    cases = sum(outcomes.values())
+    FIGURES["upload fuzz cases run (upload page)"] += cases
+    print(f"page upload fuzz: {cases} forms, answers {dict(sorted(outcomes.items()))}")
