@@ -126,9 +126,12 @@ def stop_potential(
     within ``rise_samples`` count.
     """
     potential = np.zeros(v_raw.size)
-    for i in np.flatnonzero(missing):
-        speed = abs(v_raw[i] - level)
-        rise = v_raw[i] - float(np.min(v_raw[max(0, i - rise_samples) : i + 1]))
+    for i in np.flatnonzero(missing[1:]) + 1:
+        entering = v_raw[i - 1]  # the speed the stack enters the gap with
+        speed = abs(entering - level)
+        rise = abs(
+            entering - v_raw[max(0, i - rise_samples)]
+        )  # either sign: the axis may be flipped
         if speed >= STOP_SPEED_M_S and rise >= STOP_SPEED_M_S:
             potential[i] = speed
     return potential

@@ -214,17 +214,20 @@ def test_a_stop_within_one_sample_ends_the_rep_inside_that_interval(fs):
     assert max(abs(e) for e in errors) < 0.6 / fs
 
 
-def test_a_sample_dropped_at_the_lock_out_does_not_break_the_set():
+@pytest.mark.parametrize("gravity", [True, False])
+def test_a_sample_dropped_at_the_lock_out_does_not_break_the_set(gravity):
     """The whole stop can fall into one dropped sample; the rests still anchor every rep."""
 
     def ramp(t):
         return 1.8 * t / 0.45
 
-    rec, starts = make_recording(ramp, 0.45, fs=100.0, n_reps=3, noise=0.03)
+    rec, starts = make_recording(
+        ramp, 0.45, fs=100.0, n_reps=3, noise=0.03, gravity=gravity, up=(0.2, -0.3, -0.9)
+    )
     keep = np.ones(rec.t_s.size, dtype=bool)
     for start in starts:  # drop the sample whose interval holds the stop
         keep[int(np.argmin(np.abs(rec.t_s - (start + 0.45))))] = False
-    dropped = Recording("generic-csv", rec.t_s[keep], rec.acc_m_s2[keep], True, 100.0)
+    dropped = Recording("generic-csv", rec.t_s[keep], rec.acc_m_s2[keep], gravity, 100.0)
     reps = analyze(dropped).reps
     assert len(reps) == 3
     for rep, start in zip(reps, starts, strict=True):
