@@ -7,8 +7,9 @@ timestamp jitter, dropped samples, touchdown ringing), are written in every
 export format, read back and analysed. Printed per format: rep count exact
 (% of recordings), median |peak velocity error| (%), median |mean concentric
 velocity error| (m/s), median |time-to-peak error| (s). The baseline in the
-same run is the same pipeline with a single zero-velocity anchor (the first
-rest): plain integration with drift left in.
+same run is the same pipeline without zero-velocity updates between reps:
+velocity zero only in the first and last rest, the drift removed as one ramp
+over the whole recording (what plain integration with a detrend gives).
 
     .venv/bin/python benchmarks/signal_accuracy.py          # ~1-2 min
     .venv/bin/python benchmarks/signal_accuracy.py --full   # 10x the sets
@@ -83,7 +84,7 @@ def random_set(rng: np.random.Generator) -> SyntheticSet:
     )
 
 
-def score(tally: Tally, synthetic: SyntheticSet, data: bytes, **options: float) -> None:
+def score(tally: Tally, synthetic: SyntheticSet, data: bytes, **options: float | bool) -> None:
     tally.recordings += 1
     try:
         analysis = analyze(read_recording(data), **options)
@@ -111,7 +112,7 @@ def line(label: str, t: Tally) -> str:
 
     count = 100.0 * t.exact / max(t.recordings, 1)
     return (
-        f"{label:<28} {t.recordings:>4} {count:>8.1f} {med(t.peak_pct):>9.2f} "
+        f"{label:<31} {t.recordings:>4} {count:>8.1f} {med(t.peak_pct):>9.2f} "
         f"{med(t.mean_m_s):>9.4f} {med(t.ttp_s):>9.4f} {t.failures:>5}"
     )
 
@@ -136,7 +137,12 @@ def main() -> None:
             score(tallies[f"  at {rate}"], synthetic, data)
             score(tallies["all formats"], synthetic, data)
         baseline = write_recording(synthetic, "generic-csv")
-        score(tallies["baseline (no ZUPT)"], synthetic, baseline, rest_velocity_abs_m_s=-1.0)
+        score(
+            tallies["baseline (no ZUPT between reps)"],
+            synthetic,
+            baseline,
+            anchor_between_reps=False,
+        )
     elapsed = time.perf_counter() - started
     print(f"signal accuracy: {n_sets} synthetic sets x {len(VARIANTS)} formats, seed {args.seed}")
     print(
@@ -145,10 +151,10 @@ def main() -> None:
     )
     heads = ("recs", "count %", "peak %", "mean m/s", "ttp s", "fail")
     widths = (4, 8, 9, 9, 9, 5)
-    print(f"{'format':<28} " + " ".join(f"{h:>{w}}" for h, w in zip(heads, widths, strict=True)))
+    print(f"{'format':<31} " + " ".join(f"{h:>{w}}" for h, w in zip(heads, widths, strict=True)))
     order = [*VARIANTS, "all formats"]
     order += sorted(k for k in tallies if k.startswith("  at"))
-    order += ["baseline (no ZUPT)"]
+    order += ["baseline (no ZUPT between reps)"]
     for key in order:
         print(line(key, tallies[key]))
     print(f"elapsed {elapsed:.1f} s")

@@ -160,13 +160,13 @@ def analyze_bytes(
     filename: str | None = None,
     format: str | None = None,
     units: str | None = None,
-    **options: float,
+    **options: float | bool,
 ) -> Analysis:
     """Read an export (see :func:`engine.recordings.read_recording`) and :func:`analyze` it."""
     return analyze(read_recording(data, filename=filename, format=format, units=units), **options)
 
 
-def analyze(recording: Recording, **options: float) -> Analysis:
+def analyze(recording: Recording, **options: float | bool) -> Analysis:
     """Find the concentric phases of a recording and measure each.
 
     Parameters
@@ -281,6 +281,8 @@ def _anchored_velocity(
         gaps = gap_uncertainty(a_up, missing, fs)
         trimmed = trim_rests(v_raw, runs, tolerance)
         rests = confirm_rests(v_raw, trimmed, opts, walk, anchor, gaps, missing, rise)
+        if not opts.anchor_between_reps:
+            rests = sorted({trimmed[0], trimmed[-1]}) if trimmed else []
         if not rests:
             return None
         samples = np.concatenate([np.arange(a, b) for a, b in rests])
@@ -290,7 +292,7 @@ def _anchored_velocity(
     return t_v, v, a_filtered, vertical, rests
 
 
-def _options(options: dict[str, float]) -> SignalOptions:
+def _options(options: dict[str, float | bool]) -> SignalOptions:
     unknown = set(options) - set(SignalOptions.__dataclass_fields__)
     if unknown:
         raise RecordingError(f"unknown analysis option(s): {', '.join(sorted(unknown))}")

@@ -32,6 +32,10 @@ class SignalOptions:
         plus the noise's 3-sigma drift over ``still_window_s`` [s] (see :func:`trim_rests`).
     anchor_rest_s : float
         Shortest quiet stretch [s] from which a rest before it is checked backwards.
+    anchor_between_reps : bool
+        Use the rests between reps as zero-velocity anchors (True); False keeps
+        only the first and the last quiet stretch, a plain drift ramp over the
+        whole recording (the benchmark's baseline).
     min_rest_s : float
         Shortest quiet stretch [s] taken as a possible rest.
     rest_velocity_ratio, rest_velocity_abs_m_s : float
@@ -53,6 +57,7 @@ class SignalOptions:
     still_velocity_m_s: float = 0.01
     still_window_s: float = 0.5
     anchor_rest_s: float = 0.6
+    anchor_between_reps: bool = True
     min_rest_s: float = 0.15
     rest_velocity_ratio: float = 0.2
     rest_velocity_abs_m_s: float = 0.04
