@@ -84,6 +84,23 @@ class FloatArray(types.TypeDecorator[np.ndarray]):
         return np.frombuffer(value, dtype="<f8").copy()
 
 
+class Float32Array(types.TypeDecorator[np.ndarray]):
+    """A 1-D array stored as little-endian float32 bytes (4 bytes a sample; display series)."""
+
+    impl = LargeBinary
+    cache_ok = True
+
+    def process_bind_param(self, value: Any, dialect: Any) -> bytes | None:
+        if value is None:
+            return None
+        return np.ascontiguousarray(value, dtype="<f4").tobytes()
+
+    def process_result_value(self, value: bytes | None, dialect: Any) -> np.ndarray | None:
+        if value is None:
+            return None
+        return np.frombuffer(value, dtype="<f4").astype(np.float64)
+
+
 class Base(DeclarativeBase):
     metadata = MetaData(naming_convention=NAMING_CONVENTION)
 
@@ -323,6 +340,10 @@ class Recording(Base):
     # Summary of the included reps (kept up to date by ingest and rep exclusion).
     mean_velocity_m_s: Mapped[float | None] = mapped_column(Float)
     rep_count: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    # The engine's whole reconstructed velocity trace, thinned for display (see
+    # app.services.ingest.display_trace); None for rows ingested before migration 0003.
+    trace_t_s: Mapped[np.ndarray | None] = mapped_column(Float32Array, deferred=True)
+    trace_v_m_s: Mapped[np.ndarray | None] = mapped_column(Float32Array, deferred=True)
     created_at: Mapped[dt.datetime] = _created()
 
     session: Mapped[TestSession] = relationship(back_populates="recordings")

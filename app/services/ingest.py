@@ -15,6 +15,7 @@ import zipfile
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from sqlalchemy.orm import Session
 
 from app import queries
@@ -26,6 +27,42 @@ from engine.errors import RecordingError
 
 ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
 MAX_ZIP_RATIO = 200  # an honest CSV compresses ~5-20x; a zip bomb far more
+#: Highest rate of the stored display trace [Hz]: a rep lasts ~0.5-1.5 s, so 50 Hz still
+#: draws its curve smoothly while an hour's recording stays under 1.5 MB.
+TRACE_MAX_RATE_HZ = 50.0
+
+
+def display_trace(
+    t_s: np.ndarray, v_m_s: np.ndarray, max_rate_hz: float = TRACE_MAX_RATE_HZ
+) -> tuple[np.ndarray, np.ndarray]:
+    """The engine's whole velocity trace thinned to at most ``max_rate_hz`` for display.
+
+    Keeps every k-th sample of the (already low-pass filtered) analysis grid, with
+    k the smallest integer bringing the rate to ``max_rate_hz`` or below, and
+    always the last sample so the trace spans the whole recording.
+
+    Parameters
+    ----------
+    t_s, v_m_s : numpy.ndarray
+        The analysis' time [s] and velocity [m/s] series, same length.
+    max_rate_hz : float
+        Highest rate kept [Hz].
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The thinned time [s] and velocity [m/s].
+    """
+    t = np.asarray(t_s, dtype=float)
+    v = np.asarray(v_m_s, dtype=float)
+    if t.size < 2:
+        return t.copy(), v.copy()
+    step_s = float(np.median(np.diff(t)))
+    stride = max(1, int(np.ceil(1.0 / (step_s * max_rate_hz) - 1e-9))) if step_s > 0 else 1
+    keep = np.arange(0, t.size, stride)
+    if keep[-1] != t.size - 1:
+        keep = np.append(keep, t.size - 1)
+    return t[keep], v[keep]
 
 
 def describe_size(n_bytes: float) -> str:
@@ -164,6 +201,7 @@ def ingest_recording(
         load_kg=float(load_kg),
         message=analysis.message or "",
     )
+    recording.trace_t_s, recording.trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
     recording.reps = [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]
     db.add(recording)
     db.flush()
@@ -249,6 +287,7 @@ def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Record
             analysis = analyze_bytes(rec.content, filename=rec.original_filename, format=rec.format)
         except RecordingError as exc:
             raise InvalidError(f"recording {rec.id}: {exc}", field="file") from None
+        rec.trace_t_s, rec.trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
         rec.reps.clear()
         db.flush()
         rec.reps.extend(

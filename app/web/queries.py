@@ -74,13 +74,18 @@ def sessions_of_athlete(db: Session, team_id: int, athlete_id: int) -> list[Test
 
 def session(db: Session, team_id: int, session_id: int, *, with_series: bool = False):
     """A test session with its recordings and reps (and the reps' velocity series if asked)."""
-    rep_load = selectinload(TestSession.recordings).selectinload(Recording.reps)
+    recordings = selectinload(TestSession.recordings)
+    rep_load = recordings.selectinload(Recording.reps)
+    options = [rep_load]
     if with_series:
-        rep_load = rep_load.options(undefer(Rep.t_s), undefer(Rep.v_m_s))
+        options = [
+            recordings.options(undefer(Recording.trace_t_s), undefer(Recording.trace_v_m_s)),
+            rep_load.options(undefer(Rep.t_s), undefer(Rep.v_m_s)),
+        ]
     query = (
         select(TestSession)
         .where(TestSession.id == session_id, TestSession.team_id == team_id)
-        .options(rep_load)
+        .options(*options)
     )
     in_range = 1 <= session_id < 2**31  # a larger id names no row (and overflows SQLite)
     return _one(db.scalar(query) if in_range else None, "test session")

@@ -200,10 +200,10 @@ def recording_figure(recording) -> dict:
         charts.RepSpan(rep.index + 1, rep.start_s, rep.end_s, rep.peak_velocity_m_s, rep.excluded)
         for rep in recording.reps
     ]
-    trace_t = getattr(recording, "trace_t_s", None)
-    trace_v = getattr(recording, "trace_v_m_s", None)
+    trace_t, trace_v = recording.trace_t_s, recording.trace_v_m_s
     if trace_t is not None and trace_v is not None and len(trace_t):
-        return charts.velocity_trace(_series(trace_t), _series(trace_v), spans)
+        # float32 storage: milliseconds and 0.1 mm/s are all it holds, and keep the page small
+        return charts.velocity_trace(_series(trace_t, 3), _series(trace_v, 4), spans)
     t: list[float | None] = []
     v: list[float | None] = []
     for rep in recording.reps:
@@ -213,8 +213,14 @@ def recording_figure(recording) -> dict:
     return charts.velocity_trace(t[:-1], v[:-1], spans)
 
 
-def _series(value: Any) -> list[float]:
-    return [float(x) for x in value] if value is not None else []
+def _series(value: Any, digits: int | None = None) -> list[float]:
+    if value is None:
+        return []
+    return (
+        [round(float(x), digits) for x in value]
+        if digits is not None
+        else [float(x) for x in value]
+    )
 
 
 def fit_curves(session: TestSession, result: FitResult | None) -> list[charts.Curve]:
