@@ -1,7 +1,9 @@
 """Browser tests: the real app (``legpress serve``) driven by Debian's Chromium through Playwright.
 
 The server runs as a subprocess on a free port against a temporary data
-directory (SQLite database and queue) seeded with ``legpress demo``. Every
+directory (SQLite database and queue) seeded with ``legpress demo --athletes N``
+(``LEGPRESS_E2E_ATHLETES``, default 4: a quarter of the demo's seeding time;
+12 seeds the whole demo team, as the screenshots in the README show). Every
 request the browser makes is recorded; a test fails if one leaves 127.0.0.1.
 Skipped, saying so, where ``/usr/bin/chromium`` is missing (``.ci/run`` installs it).
 """
@@ -22,6 +24,8 @@ import urllib.request
 
 import pytest
 
+from app.demo import LOAD_FRACTIONS, TEST_WEEKS
+
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 LEGPRESS = pathlib.Path(sys.executable).with_name("legpress")
@@ -39,6 +43,8 @@ CHROMIUM_ARGS = [
 DESKTOP = {"width": 1280, "height": 900}
 PHONE = {"width": 375, "height": 740}
 DEMO_TIMEOUT_S = 600
+#: Demo athletes seeded (at least 2: the upload tests pick the first and the second).
+E2E_ATHLETES = int(os.environ.get("LEGPRESS_E2E_ATHLETES", "4"))
 START_TIMEOUT_S = 60
 
 
@@ -76,20 +82,23 @@ def _wait_healthy(url: str, process: subprocess.Popen, log: pathlib.Path) -> Non
 
 
 class Server:
-    def __init__(self, url: str, email: str, password: str, data_dir: pathlib.Path) -> None:
+    def __init__(
+        self, url: str, email: str, password: str, data_dir: pathlib.Path, athletes: int
+    ) -> None:
         self.url = url
         self.email = email
         self.password = password
         self.data_dir = data_dir
+        self.athletes = athletes  # the demo team's athletes, each with fitted test days
 
 
 @pytest.fixture(scope="session")
 def server(tmp_path_factory) -> Server:
     running = os.environ.get("LEGPRESS_E2E_URL")
     if running:  # development: a server already running on a demo database
-        from app.demo import DEMO_EMAIL, DEMO_PASSWORD
+        from app.demo import DEMO_EMAIL, DEMO_PASSWORD, ROSTER
 
-        yield Server(running.rstrip("/"), DEMO_EMAIL, DEMO_PASSWORD, pathlib.Path("."))
+        yield Server(running.rstrip("/"), DEMO_EMAIL, DEMO_PASSWORD, pathlib.Path("."), len(ROSTER))
         return
     data_dir = tmp_path_factory.mktemp("e2e-data")
     env = os.environ | {
@@ -102,7 +111,7 @@ def server(tmp_path_factory) -> Server:
     env.pop("LEGPRESS_DATABASE_URL", None)
     env.pop("LEGPRESS_REDIS_URL", None)
     demo = subprocess.run(
-        [str(LEGPRESS), "demo"],
+        [str(LEGPRESS), "demo", "--athletes", str(E2E_ATHLETES)],
         env=env,
         cwd=data_dir,
         capture_output=True,
@@ -112,6 +121,9 @@ def server(tmp_path_factory) -> Server:
     assert demo.returncode == 0, demo.stderr
     found = re.search(r"log in as (\S+) with password (\S+)", demo.stdout + demo.stderr)
     assert found, f"legpress demo did not say how to log in:\n{demo.stdout}"
+    days = E2E_ATHLETES * len(TEST_WEEKS)
+    seeded = f"{days * len(LOAD_FRACTIONS)} recordings added, {days} sessions fitted"
+    assert f"{E2E_ATHLETES} athletes" in demo.stdout and seeded in demo.stdout, demo.stdout
     port = _free_port()
     log = data_dir / "serve.log"
     with log.open("wb") as out:
@@ -126,7 +138,7 @@ def server(tmp_path_factory) -> Server:
     url = f"http://127.0.0.1:{port}"
     try:
         _wait_healthy(url, process, log)
-        yield Server(url, found.group(1), found.group(2), data_dir)
+        yield Server(url, found.group(1), found.group(2), data_dir, E2E_ATHLETES)
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(process.pid, signal.SIGTERM)

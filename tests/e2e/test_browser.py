@@ -39,7 +39,7 @@ def test_upload_see_reps_wait_for_the_fit_and_see_the_result(page, server, recor
     page.goto("/login")
     shoot(page, "login")
     log_in(page, server)
-    assert page.locator("table tbody tr").count() >= 12
+    assert page.locator("table tbody tr").count() == server.athletes  # each demo athlete
     shoot(page, "team-home")
 
     page.goto("/upload")
@@ -140,7 +140,7 @@ def test_progress_report_and_team_map_are_drawn(page, server):
     counts = charts_drawn(page)
     assert counts[0] == 4  # three model curves and the athletes
     athletes = page.locator("#plot-map").evaluate("el => el.data[3].x.length")
-    assert athletes >= 12
+    assert athletes == server.athletes  # each on their latest fitted test
     shoot(page, "team-map")
 
 
