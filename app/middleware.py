@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import json
 from typing import Any
 
@@ -59,11 +60,34 @@ class SecurityHeaders:
         await self.app(scope, receive, send_with_headers)
 
 
+# The page a browser gets for a body over the limit (the app's error page, minus the
+# header, which needs the session this middleware never reads).
+TOO_LARGE_PAGE = """<!doctype html>
+<html lang="en">
+<head>
+  <meta charset="utf-8">
+  <meta name="viewport" content="width=device-width, initial-scale=1">
+  <title>Too large · legpress</title>
+  <link rel="stylesheet" href="/static/css/app.css">
+</head>
+<body>
+<main id="main">
+<h1>Too large</h1>
+<p class="flash error" role="alert">{message}.</p>
+<p class="actions"><a class="button" href="/upload">Back to the upload form</a>
+<a class="button secondary" href="/">Back to the team</a></p>
+</main>
+</body>
+</html>
+"""
+
+
 class BodySizeLimit:
     """Answer 413 (with the limit in words) to a request body larger than ``max_bytes``.
 
     Checks ``Content-Length`` first, then counts streamed bytes, so a chunked
-    upload cannot get around it.
+    upload cannot get around it. The API (``/api/``) gets its JSON error shape;
+    a page gets a small HTML page saying the same in words.
     """
 
     def __init__(self, app: ASGIApp, *, max_bytes: int, limit_text: str) -> None:
@@ -76,8 +100,9 @@ class BodySizeLimit:
             await self.app(scope, receive, send)
             return
         declared = dict(scope.get("headers", [])).get(b"content-length")
+        is_api = scope.get("path", "").startswith("/api/")
         if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
-            await self._reject(send)
+            await self._reject(send, is_api)
             return
         received = 0
         started = False
@@ -101,23 +126,31 @@ class BodySizeLimit:
             await self.app(scope, limited_receive, tracking_send)
         except _TooLarge:
             if not started:
-                await self._reject(send)
+                await self._reject(send, is_api)
 
-    async def _reject(self, send: Send) -> None:
-        body: dict[str, Any] = {
-            "error": {
-                "code": "payload_too_large",
-                "message": f"the upload is too large; the limit is {self.limit_text}",
-                "field": "file",
+    async def _reject(self, send: Send, is_api: bool) -> None:
+        if is_api:
+            body: dict[str, Any] = {
+                "error": {
+                    "code": "payload_too_large",
+                    "message": f"the upload is too large; the limit is {self.limit_text}",
+                    "field": "file",
+                }
             }
-        }
-        data = json.dumps(body).encode()
+            data, content_type = json.dumps(body).encode(), b"application/json"
+        else:
+            message = (
+                f"The files sent together are too large: the limit is {self.limit_text}. "
+                "Send fewer files at once, trim the recording to the set, or export it as a zip"
+            )
+            page = TOO_LARGE_PAGE.format(message=html.escape(message))
+            data, content_type = page.encode(), b"text/html; charset=utf-8"
         await send(
             {
                 "type": "http.response.start",
                 "status": 413,
                 "headers": [
-                    (b"content-type", b"application/json"),
+                    (b"content-type", content_type),
                     (b"content-length", str(len(data)).encode()),
                     (b"connection", b"close"),
                 ],

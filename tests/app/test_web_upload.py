@@ -162,3 +162,44 @@ def test_removing_a_recording_keeps_the_others_and_another_sessions_answer_404(w
     with application.state.db.read() as db:
         assert [rec.id for rec in db.get(TestSession, first).recordings] == recs[1:]
         assert db.get(TestSession, first).fit_status == "queued"
+
+
+def test_a_page_request_over_the_size_limit_gets_a_page_in_words(tmp_path, recordings):
+    settings = Settings(
+        env="test",
+        data_dir=tmp_path,
+        cookie_secure=False,
+        login_rate_limit="1000/minute",
+        max_upload_bytes=200_000,
+    )
+    application = make_app(settings)
+    with application.state.db.write() as db:
+        ours = seed(db, "Falcons", "coach@falcons.test")
+    big = b"t,x\n" + b"0,0\n" * 400_000  # 1.6 MB, over the limit with the form around it
+    with TestClient(application, base_url="http://127.0.0.1") as client:
+        csrf = login(client, ours["coach"])
+        files = [("file", ("whole-day.csv", big, "text/csv"))]
+        r = client.post("/upload", data=_form(ours, csrf, load="90"), files=files)
+        assert r.status_code == 413
+        assert r.headers["content-type"].startswith("text/html")
+        assert "<h1>Too large</h1>" in r.text and "the limit is 200 kB" in r.text
+        assert 'href="/upload"' in r.text and "<script" not in r.text
+        # streamed without a Content-Length: counted as it arrives, the same page
+        chunks = (big[i : i + 65536] for i in range(0, len(big), 65536))
+        streamed = client.post(
+            "/upload", content=chunks, headers={"content-type": "multipart/form-data; boundary=x"}
+        )
+        assert streamed.status_code == 413 and "the limit is 200 kB" in streamed.text
+        assert streamed.headers["content-type"].startswith("text/html")
+        # the API keeps its JSON error shape
+        api = client.post(
+            f"/api/v1/sessions/{ours['sessions'][0]}/recordings",
+            files={"file": ("whole-day.csv", big, "text/csv")},
+            data={"load_kg": "90"},
+            headers={"X-CSRF-Token": csrf},
+        )
+        assert api.status_code == 413
+        assert api.json()["error"]["code"] == "payload_too_large"
+        assert "200 kB" in api.json()["error"]["message"]
+    with application.state.db.read() as db:
+        assert db.query(Recording).filter_by(original_filename="whole-day.csv").count() == 0
