@@ -24,6 +24,8 @@ from sqlalchemy import text
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.api import build_router
+from app.api_docs import OFFLINE_ASSETS
+from app.api_docs import router as docs_router
 from app.auth import LoginRateLimiter
 from app.config import Settings, get_settings
 from app.db import Database
@@ -55,9 +57,12 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
         yield
         database.dispose()
 
-    # Swagger UI and ReDoc from the installed fastapi-offline package, not a CDN:
-    # the app must work with no internet at all.
+    # Swagger UI and ReDoc from the installed fastapi-offline package, not a CDN (the app
+    # must work with no internet at all); the pages themselves are app.api_docs'.
     app = FastAPIOffline(
+        docs_url=None,
+        redoc_url=None,
+        static_url=OFFLINE_ASSETS,
         title="legpress",
         version="1",
         summary="Fast-twitch fraction R and strength M* from leg-press recordings",
@@ -69,6 +74,7 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
 
     _install_error_handlers(app)
     app.include_router(build_router())
+    app.include_router(docs_router)
 
     @app.get("/healthz", include_in_schema=False)
     def healthz() -> dict[str, str]:

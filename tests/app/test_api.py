@@ -190,10 +190,11 @@ def test_openapi_and_docs_are_served(app, team_a) -> None:
 def test_api_docs_load_nothing_from_outside_the_app(app, team_a) -> None:
     import re
 
-    for page in ("/docs", "/redoc"):
+    assert team_a.api.get("/redoc").status_code == 404
+    for page in ("/docs",):
         response = team_a.api.get(page)
         assert response.status_code == 200
-        sources = re.findall(r'(?:src|href)="([^"]+)"', response.text)
+        sources = re.findall(r"""(?:src|href)=["']([^"']+)["']""", response.text)
         assert sources, page
         assert [s for s in sources if "://" in s] == [], page
         for source in sources:

@@ -35,8 +35,6 @@ PUBLIC = {
     ("GET", "/vendor/plotly.min.js"),
     ("GET", "/openapi.json"),
     ("GET", "/docs"),
-    ("GET", "/docs/oauth2-redirect"),
-    ("GET", "/redoc"),
 }
 
 #: Routes without an id of a row: they act on the caller's own team only. Reads are checked for

@@ -12,7 +12,6 @@ from pydantic import ValidationError
 
 from app.config import DEFAULT_SECRET_KEY, Settings
 from app.main import create_app
-from app.middleware import DOCS_PATHS
 from tests.app.conftest import PASSWORD
 from tests.hardening.conftest import (
     FIGURES,
@@ -86,8 +85,6 @@ def test_security_headers_on_every_response_and_no_inline_script(app, seeded) ->
             assert headers["x-frame-options"] == "DENY"
             assert csp["object-src"] == ["'none'"]
             checked += 1
-            if url.startswith(DOCS_PATHS):
-                continue  # FastAPI's Swagger UI / ReDoc pages: their own CSP (see report)
             assert "'unsafe-inline'" not in csp["script-src"], url
             assert "'unsafe-eval'" not in csp["script-src"], url
             assert all(s.startswith("'") for s in csp["script-src"]), url  # no other host

@@ -1,0 +1,10 @@
+"""The API documentation page draws in a real browser under the app's strict CSP, offline."""
+
+from __future__ import annotations
+
+
+def test_swagger_ui_lists_the_api_operations(page) -> None:
+    page.goto("/docs")
+    page.wait_for_selector(".swagger-ui .opblock", timeout=20_000)
+    assert page.locator(".swagger-ui .opblock").count() >= 30
+    assert "legpress" in page.locator(".swagger-ui .info").inner_text()
