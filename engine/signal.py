@@ -24,8 +24,11 @@ acceleration along the vertical. The steps of :func:`analyze`:
    (:mod:`engine.rests`); the gravity estimate is then redone from the rests;
 6. concentric phases are the upward excursions whose peak, displacement and
    duration pass thresholds (this ignores the eccentric lowering, the pauses
-   and the touchdown ringing); each starts and ends where the velocity
-   crosses a threshold, extrapolated to zero along the velocity's slope.
+   and the touchdown ringing), at most one per excursion, so that they never
+   overlap; each starts and ends where the velocity crosses a threshold,
+   extrapolated to zero along the velocity's slope;
+7. segments a leg press cannot make (longer than its stroke, or outside the
+   rests that anchor the velocity) are set aside, and the message says so.
 
 Per rep it reports the quantities of the thesis (section 4, figures 5-6 and
 10-15: peak velocity and time to peak; MODEL.md "Outputs"), plus mean
@@ -63,9 +66,12 @@ __all__ = [
     "SignalOptions",
     "analyze",
     "analyze_bytes",
+    "find_segments",
+    "implausible",
     "integrate_samples",
     "regular_times",
     "segment_reps",
+    "sort_segments",
     "vertical_acceleration",
 ]
 
@@ -212,9 +218,9 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
-    reps = segment_reps(t_v, v, a_up, rests, opts)
-    message = None
-    if not reps:
+    reps, aside = sort_segments(t_v, v, a_up, rests, opts)
+    message = _set_aside_message(reps, aside, opts)
+    if not reps and not aside:
         message = (
             "movement found but no lift: no upward push reached "
             f"{opts.min_peak_velocity_m_s} m/s over {opts.min_displacement_m * 100:.0f} cm"
@@ -228,6 +234,48 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         v_m_s=v,
         rests=tuple((float(t_v[a]), float(t_v[b - 1])) for a, b in rests),
         vertical=vertical,
+    )
+
+
+#: How each reason of :func:`implausible` reads in a message, given the segments and options.
+SET_ASIDE_REASONS = {
+    "travel": lambda aside, opts: (
+        f"travelled {_span([rep.displacement_m for rep in aside])} m upwards, further than a "
+        f"leg press's stroke of at most {opts.max_displacement_m:.2f} m"
+    ),
+    "unanchored": lambda aside, opts: (
+        f"came over {opts.max_unanchored_s:.0f} s before the first or after the last moment "
+        "of rest, where no rest anchors their velocity"
+    ),
+}
+
+
+def _span(values: list[float]) -> str:
+    low, high = f"{min(values):.2f}", f"{max(values):.2f}"
+    return low if low == high else f"{low}-{high}"
+
+
+def _set_aside_message(
+    reps: list[Rep], aside: list[tuple[Rep, str]], opts: SignalOptions
+) -> str | None:
+    """What a coach should know about the segments that are not reps (None: there are none)."""
+    if not aside:
+        return None
+    why = "; ".join(
+        f"{len(these)} {describe(these, opts)}"
+        for reason, describe in SET_ASIDE_REASONS.items()
+        if (these := [rep for rep, why in aside if why == reason])
+    )
+    if not reps:
+        return (
+            f"this does not look like a leg-press set: none of its {len(aside)} upward "
+            f"movement(s) is one a leg press makes ({why}). Upload the recording of the set, "
+            "made with the phone lying on the weight stack's top plate and the stack still "
+            "for a second before the first rep and after the last"
+        )
+    return (
+        f"{len(reps)} rep(s) kept, {len(aside)} upward movement(s) set aside ({why}): check "
+        "that the phone lay still on the top plate for the whole set"
     )
 
 
@@ -365,25 +413,63 @@ def segment_reps(
     rests: list[tuple[int, int]],
     opts: SignalOptions = DEFAULT_OPTIONS,
 ) -> list[Rep]:
-    """Concentric phases of the velocity trace, one :class:`Rep` each."""
+    """Concentric phases of the velocity trace, one :class:`Rep` each, in time order.
+
+    The segments of :func:`find_segments` that a leg press can make
+    (:func:`implausible`, with the ``rests`` as index ranges into ``t``).
+    """
+    return sort_segments(t, v, a, rests, opts)[0]
+
+
+def sort_segments(
+    t: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    rests: list[tuple[int, int]],
+    opts: SignalOptions = DEFAULT_OPTIONS,
+) -> tuple[list[Rep], list[tuple[Rep, str]]]:
+    """The reps, and the segments set aside with why (see :func:`implausible`)."""
+    rests_s = [(float(t[start]), float(t[stop - 1])) for start, stop in rests]
+    reps, aside = [], []
+    for rep in find_segments(t, v, a, opts):
+        why = implausible(rep, rests_s, opts)
+        if why is None:
+            reps.append(rep)
+        else:
+            aside.append((rep, why))
+    return reps, aside
+
+
+def find_segments(
+    t: np.ndarray, v: np.ndarray, a: np.ndarray, opts: SignalOptions = DEFAULT_OPTIONS
+) -> list[Rep]:
+    """Every upward excursion that passes the rep thresholds, measured as a :class:`Rep`.
+
+    A concentric phase starts and ends with the stack still or moving down:
+    between two reps the stack is lowered (v < 0) or rests (v = 0 after the
+    zero-velocity update). So each upward excursion (a run of v > 0) gives at
+    most one rep, around its highest peak; smaller peaks in the same
+    excursion are part of that movement, not reps of their own. The rep's
+    boundaries stay inside the excursion (:func:`_crossing_time`), so the
+    segments of one recording never overlap: each ends at or before the next
+    one starts. Not checked here: whether a leg press could have made them
+    (:func:`implausible`).
+    """
     height = opts.min_peak_velocity_m_s
     peaks, _ = sps.find_peaks(v, height=height, prominence=height)
-    taken = np.zeros(v.size, dtype=bool)
-    intervals: dict[tuple[int, int], int] = {}
-    for peak in peaks[np.argsort(-v[peaks])]:  # highest first: it sets the rep's boundaries
-        if taken[peak]:
-            continue
-        threshold = opts.onset_fraction * v[peak]
-        lo = peak
-        while lo > 0 and v[lo - 1] >= threshold and not taken[lo - 1]:
-            lo -= 1
-        hi = peak
-        while hi < v.size - 1 and v[hi + 1] >= threshold and not taken[hi + 1]:
-            hi += 1
-        taken[lo : hi + 1] = True
-        intervals[(lo, hi)] = peak
+    excursion = np.cumsum(np.diff((v > 0).astype(np.int8), prepend=0) == 1)
+    highest: dict[int, int] = {}
+    for peak in peaks:
+        run = int(excursion[peak])
+        if run not in highest or v[peak] > v[highest[run]]:
+            highest[run] = int(peak)
     reps = []
-    for (lo, hi), peak in sorted(intervals.items()):
+    for peak in sorted(highest.values()):
+        threshold = opts.onset_fraction * v[peak]
+        below = np.flatnonzero(v[:peak] < threshold)
+        lo = int(below[-1]) + 1 if below.size else 0
+        above = np.flatnonzero(v[peak:] < threshold)
+        hi = peak + int(above[0]) - 1 if above.size else v.size - 1
         rep = _measure(t, v, a, lo, hi, peak, opts)
         if (
             rep is not None
@@ -392,6 +478,44 @@ def segment_reps(
         ):
             reps.append(rep)
     return reps
+
+
+def implausible(
+    rep: Rep, rests_s: list[tuple[float, float]], opts: SignalOptions = DEFAULT_OPTIONS
+) -> str | None:
+    """Why a leg press cannot have made this segment: "travel", "unanchored", or None.
+
+    - "travel": the stack travels with the hip, 2L(1 - cos φ₀) from the start
+      angle φ₀ to full extension (MODEL.md, figure 4), and no machine travels
+      further than about 0.8 m; a longer upward travel
+      (``SignalOptions.max_displacement_m``, :data:`engine.signal_options.MAX_STROKE_M`)
+      is some other movement (a jump, the phone carried about) or drift.
+    - "unanchored": a set starts and ends with the stack at rest, so every
+      rep lies between two rests whose zero velocity anchors it (section 5
+      of :func:`analyze`). Beyond the first or the last rest the velocity is
+      integrated without a second anchor and its drift is unknown; a rep
+      that starts as the stack leaves the last rest has ended within
+      ``SignalOptions.max_unanchored_s`` (:data:`engine.signal_options.MAX_UNANCHORED_S`),
+      anything later rides on drift no rest can correct (the phone moving
+      about after the set, or a recording without rests).
+
+    Parameters
+    ----------
+    rep : Rep
+        A segment from :func:`find_segments`.
+    rests_s : list of (float, float)
+        The rests' start and end [s], in time order.
+    opts : SignalOptions
+        The limits.
+    """
+    if rep.displacement_m > opts.max_displacement_m:
+        return "travel"
+    if not rests_s:
+        return "unanchored"
+    first, last = rests_s[0][0], rests_s[-1][1]
+    if rep.start_s < first - opts.max_unanchored_s or rep.end_s > last + opts.max_unanchored_s:
+        return "unanchored"
+    return None
 
 
 def _measure(

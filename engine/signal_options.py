@@ -4,6 +4,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: Longest stack travel [m] a leg press makes in one concentric phase. The stack moves with
+#: the hip, 2L(1 - cos φ₀) from the start angle φ₀ to full extension (MODEL.md, figure 4):
+#: 0.41 m for L = 0.48 m (table 1) and θ₀ = 70 deg, 2L = 0.96 m from a fully bent knee
+#: (φ₀ = π/2, a knee folded shut, which no athlete reaches: at the knee's deepest flexion,
+#: about 30 deg inner angle, it is 0.71 m); commercial machines travel up to about 0.8 m.
+#: 0.9 m is that plus about 10 % for integration error.
+MAX_STROKE_M = 0.9
+#: Longest time [s] a rep may reach beyond the first or the last rest (its velocity there has
+#: only one zero-velocity anchor). A rep starting as the stack leaves a rest has ended by then:
+#: the benchmark's concentric phases (40-95 % of 1RM) last 0.3-1.4 s, grinding reps near
+#: failure up to about 3 s. Beyond it an offset error of 0.05 m/s² has drifted 0.15 m/s.
+MAX_UNANCHORED_S = 3.0
+
 
 @dataclass(frozen=True)
 class SignalOptions:
@@ -45,6 +58,12 @@ class SignalOptions:
         Smallest concentric phase counted as a rep.
     onset_fraction : float
         Rep boundaries are found where v crosses this fraction of the rep's peak.
+    max_displacement_m : float
+        Longest upward travel [m] of a rep, :data:`MAX_STROKE_M`; a longer one is
+        set aside as not a leg press (see :func:`engine.signal.implausible`).
+    max_unanchored_s : float
+        Longest time [s] a rep may reach before the first or after the last rest,
+        :data:`MAX_UNANCHORED_S`; a later one is set aside.
     """
 
     max_rate_hz: float = 500.0
@@ -65,6 +84,8 @@ class SignalOptions:
     min_displacement_m: float = 0.04
     min_duration_s: float = 0.15
     onset_fraction: float = 0.1
+    max_displacement_m: float = MAX_STROKE_M
+    max_unanchored_s: float = MAX_UNANCHORED_S
 
 
 DEFAULT_OPTIONS = SignalOptions()

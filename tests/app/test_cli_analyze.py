@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import pathlib
 import subprocess
@@ -60,13 +61,16 @@ def test_rest_only_recording_exits_0_with_message(real_fixtures):
     assert "rest" in payload["message"]
 
 
-def test_table_output(real_fixtures):
+def test_jumping_is_not_a_set_and_the_table_says_why(real_fixtures):
+    """A person jumping gave 36 overlapping "reps" with metres of travel; now none, in words."""
     result = run(real_fixtures / "phyphox-ios-without-g-jumping.csv")
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
-    assert lines[0].startswith("phyphox-ios-without-g-jumping.csv: phyphox-csv")
-    assert "peak v [m/s]" in lines[1]
-    assert len(lines) > 3
+    assert lines[0] == "phyphox-ios-without-g-jumping.csv: phyphox-csv, 99.8 Hz, 0 rep(s)"
+    assert lines[1].startswith("this does not look like a leg-press set")
+    assert "upload the recording of the set" in lines[1].lower()
+    payload = json.loads(run(real_fixtures / "phyphox-ios-without-g-jumping.csv", "--json").stdout)
+    assert payload["reps"] == [] and payload["message"] == lines[1]
 
 
 @pytest.mark.parametrize(
@@ -128,3 +132,11 @@ def test_synthetic_set_reps_match_the_truth(tmp_path):
     for rep, truth in zip(payload["reps"], s.reps, strict=True):
         assert abs(rep["start_s"] - truth.start_s) < 0.03
         assert abs(rep["peak_velocity_m_s"] / truth.peak_velocity_m_s - 1) < 0.03
+    for rep, after in itertools.pairwise(payload["reps"]):
+        assert rep["end_s"] <= after["start_s"]
+    table = run(path, "--format", "phyphox-csv").stdout.splitlines()
+    assert table[0].startswith("set.csv: phyphox-csv, ") and table[0].endswith(" Hz, 4 rep(s)")
+    assert "peak v [m/s]" in table[1] and len(table) == 2 + 4
+    assert (
+        table[2].split()[0] == "1" and float(table[2].split()[1]) == payload["reps"][0]["start_s"]
+    )

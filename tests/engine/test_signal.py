@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+import re
 
 import numpy as np
 import pytest
 
 from engine.errors import RecordingError
 from engine.recordings import Recording
-from engine.signal import analyze, regular_times
+from engine.signal import analyze, analyze_bytes, find_segments, regular_times
+from engine.signal_options import MAX_STROKE_M, MAX_UNANCHORED_S
 
 G = 9.81
 FINE = 1e-4
@@ -34,12 +37,14 @@ def make_recording(
     seed: int = 0,
 ) -> tuple[Recording, list[float]]:
     """Rest, then n_reps x (concentric, eccentric raised-cosine lowering, rest); a sensor that
-    reports the mean acceleration over each sample interval."""
+    reports the mean acceleration over each sample interval. ``concentric`` may also be a
+    list of (velocity function, duration) pairs, one per rep."""
     rng = np.random.default_rng(seed)
     pieces, starts, now = [np.zeros(int(rest / FINE))], [], rest
-    for _ in range(n_reps):
-        t = np.arange(0.0, duration, FINE)
-        v = concentric(t)
+    phases = concentric if isinstance(concentric, list) else [(concentric, duration)] * n_reps
+    for velocity, length in phases:
+        t = np.arange(0.0, length, FINE)
+        v = velocity(t)
         displacement = np.trapezoid(v, t)
         te = np.arange(0.0, eccentric, FINE)
         lowering = -displacement / eccentric * (1 - np.cos(2 * np.pi * te / eccentric))
@@ -233,3 +238,101 @@ def test_a_sample_dropped_at_the_lock_out_does_not_break_the_set(gravity):
     for rep, start in zip(reps, starts, strict=True):
         assert rep.start_s == pytest.approx(start, abs=0.02)
         assert rep.peak_velocity_m_s == pytest.approx(1.8, rel=0.05)
+
+
+# --- what a leg press cannot make --------------------------------------------------------
+
+
+def _no_overlap(reps) -> bool:
+    return all(a.end_s <= b.start_s for a, b in itertools.pairwise(reps))
+
+
+def test_the_real_jumping_file_is_not_taken_for_a_set(real_fixtures):
+    """A person jumping (phyphox, gravity removed): 36 "reps" before, some overlapping, with
+    metres of travel. Now none of its movements passes for a rep, and the message says why."""
+    data = (real_fixtures / "phyphox-ios-without-g-jumping.csv").read_bytes()
+    result = analyze_bytes(data)
+    assert _no_overlap(result.reps)
+    assert all(rep.displacement_m <= MAX_STROKE_M for rep in result.reps)
+    if not result.reps:
+        assert result.message.startswith("this does not look like a leg-press set")
+        assert "stroke" in result.message and "Upload the recording of the set" in result.message
+    else:
+        assert "set aside" in result.message
+
+
+def test_no_real_recording_gives_overlapping_segments(real_fixtures):
+    paths = sorted(real_fixtures.glob("*.csv")) + sorted(real_fixtures.glob("*.zip"))
+    analysed = 0
+    for path in paths:
+        try:
+            result = analyze_bytes(path.read_bytes(), filename=path.name)
+        except RecordingError:
+            continue  # e.g. the metadata file: not a recording
+        analysed += 1
+        segments = find_segments(result.t_s, result.v_m_s, np.zeros_like(result.v_m_s))
+        assert _no_overlap(segments), path.name
+        assert _no_overlap(result.reps), path.name
+        assert all(rep.displacement_m <= MAX_STROKE_M for rep in result.reps), path.name
+    assert analysed >= 5
+
+
+def test_a_movement_longer_than_the_stroke_is_set_aside_and_the_reps_kept():
+    rep = (half_sine(0.8, 0.8), 0.8)  # 0.41 m, the model's stroke from 70 deg
+    jump = (half_sine(2.4, 0.9), 0.9)  # 1.38 m upwards: no leg press travels that far
+    rec, starts = make_recording([rep, jump, rep, rep], 0.0, noise=0.03)
+    result = analyze(rec)
+    assert [r.start_s for r in result.reps] == pytest.approx(
+        [starts[0], starts[2], starts[3]], abs=0.01
+    )
+    assert all(r.peak_velocity_m_s == pytest.approx(0.8, rel=0.02) for r in result.reps)
+    assert result.message.startswith("3 rep(s) kept, 1 upward movement(s) set aside")
+    assert re.search(r"travelled 1\.3[78] m upwards", result.message) and "stroke" in result.message
+    # the stroke is an option: a machine with a short stroke refuses all of them
+    short = analyze(rec, max_displacement_m=0.3)
+    assert short.reps == ()
+    assert short.message.startswith("this does not look like a leg-press set")
+    assert "at most 0.30 m" in short.message
+
+
+def _oscillation(n_cycles: int, *, rest_after: bool, fs: float = 100.0) -> Recording:
+    """1.5 s of rest, then touch-and-go reps (v = 0.6 sin(2 pi t / 1.6), 0.31 m up and down)."""
+    rest, period = 1.5, 1.6
+    t = np.arange(0.0, rest + n_cycles * period + (1.5 if rest_after else -0.4), FINE)
+    moving = (t > rest) & (t < rest + n_cycles * period)
+    v = np.where(moving, 0.6 * np.sin(2 * np.pi * (t - rest) / period), 0.0)
+    t_s = np.arange(0.0, t[-1] - 1.0 / fs, 1.0 / fs)
+    a = (np.interp(t_s + 0.5 / fs, t, v) - np.interp(t_s - 0.5 / fs, t, v)) * fs
+    noise = np.random.default_rng(5).normal(0.0, 0.03, (t_s.size, 3))
+    return Recording("generic-csv", t_s, np.outer(a + G, [0.0, 0.0, 1.0]) + noise, True, fs)
+
+
+def test_reps_need_a_rest_on_both_sides_or_one_close_by():
+    """Touch-and-go reps between a rest before and after the set are all reps; without the rest
+    after, only those within max_unanchored_s of the rest before: later the velocity drifts
+    with nothing to anchor it."""
+    bracketed = analyze(_oscillation(8, rest_after=True))
+    assert len(bracketed.reps) == 8 and bracketed.message is None
+    assert all(r.displacement_m == pytest.approx(0.306, abs=0.01) for r in bracketed.reps)
+    assert _no_overlap(bracketed.reps)
+    open_ended = analyze(_oscillation(8, rest_after=False))
+    assert len(open_ended.reps) == 2
+    assert all(r.end_s <= open_ended.rests[-1][1] + MAX_UNANCHORED_S for r in open_ended.reps)
+    assert open_ended.message.startswith("2 rep(s) kept, 6 upward movement(s) set aside")
+    assert "moment of rest" in open_ended.message
+
+
+def test_one_upward_movement_is_at_most_one_rep():
+    """A push that slows almost to a stop and speeds up again, without the stack coming down,
+    is one concentric phase: never two reps that share time."""
+
+    def two_humps(t):
+        return np.where(
+            t < 0.5, 0.9 * np.sin(np.pi * t / 0.5), 0.02 + 0.3 * np.sin(np.pi * (t - 0.5) / 0.4)
+        )
+
+    rec, starts = make_recording(two_humps, 0.9, n_reps=2, noise=0.02)
+    reps = analyze(rec).reps
+    assert len(reps) == 2
+    assert [r.start_s for r in reps] == pytest.approx(starts, abs=0.01)
+    assert _no_overlap(reps)
