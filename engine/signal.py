@@ -449,7 +449,10 @@ def find_segments(
     between two reps the stack is lowered (v < 0) or rests (v = 0 after the
     zero-velocity update). So each upward excursion (a run of v > 0) gives at
     most one rep, around its highest peak; smaller peaks in the same
-    excursion are part of that movement, not reps of their own. The rep's
+    excursion are part of that movement, not reps of their own (the rep is
+    measured where the velocity stays above ``onset_fraction`` of the
+    highest peak, so a slower second push after a near-stop is left out of
+    its travel). The rep's
     boundaries stay inside the excursion (:func:`_crossing_time`), so the
     segments of one recording never overlap: each ends at or before the next
     one starts. Not checked here: whether a leg press could have made them
