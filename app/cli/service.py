@@ -45,7 +45,13 @@ def _migrate(settings) -> None:
 
 @click.command()
 @click.option("--host", default="127.0.0.1", show_default=True, help="address to listen on")
-@click.option("--port", default=8000, show_default=True, type=int, help="port to listen on")
+@click.option(
+    "--port",
+    default=8000,
+    show_default=True,
+    type=click.IntRange(1, 65535),
+    help="port to listen on",
+)
 @click.option(
     "--workers",
     default=None,

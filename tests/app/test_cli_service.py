@@ -115,6 +115,12 @@ def test_accounts_tokens_backup_restore(tmp_path: pathlib.Path) -> None:
     assert bad.returncode == 2 and "not a" in bad.stderr
 
 
+def test_a_port_out_of_range_is_refused_in_one_line(tmp_path: pathlib.Path) -> None:
+    result = _run(_env(tmp_path), "serve", "--port", "8121212")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.count("\n") == 1 and "--port" in result.stderr, result.stderr
+
+
 def test_production_without_a_secret_refuses_to_start(tmp_path: pathlib.Path) -> None:
     result = _run(_env(tmp_path, LEGPRESS_ENV="production"), "serve", "--port", "1")
     assert result.returncode == 2
