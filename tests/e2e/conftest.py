@@ -18,6 +18,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.parse
 import urllib.request
@@ -29,7 +30,12 @@ from app.demo import LOAD_FRACTIONS, TEST_WEEKS
 CHROMIUM = pathlib.Path("/usr/bin/chromium")
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 LEGPRESS = pathlib.Path(sys.executable).with_name("legpress")
-SCREENSHOTS = ROOT / "docs" / "screenshots"
+# The README's screenshots are retaken only on request (LEGPRESS_SCREENSHOTS_DIR=docs/screenshots),
+# so an ordinary test run leaves the checkout as it was.
+SCREENSHOTS = pathlib.Path(
+    os.environ.get("LEGPRESS_SCREENSHOTS_DIR")
+    or pathlib.Path(tempfile.gettempdir()) / "legpress-screenshots"
+)
 CHROMIUM_ARGS = [
     "--headless",
     "--no-sandbox",
@@ -228,7 +234,7 @@ def log_in(pg, server: Server) -> None:
 
 
 def shoot(pg, name: str, *, full_page: bool = True) -> pathlib.Path:
-    """Save a screenshot of the page as ``docs/screenshots/<name>.png``."""
+    """Save a screenshot of the page as ``<SCREENSHOTS>/<name>.png``."""
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     path = SCREENSHOTS / f"{name}.png"
     pg.screenshot(path=str(path), full_page=full_page)
