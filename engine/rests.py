@@ -58,7 +58,10 @@ def trim_rests(
     A heavy rep starts with so little acceleration that the first tenths of a
     second look quiet; integrating from the run's middle shows the velocity
     leaving zero. Each run keeps the stretch around its middle where the
-    integrated velocity stays within ``tolerance`` [m/s] of the middle's.
+    integrated velocity stays within ``tolerance`` [m/s] of the middle's. A run
+    whose middle itself moves by more than twice that (a pause at the top running
+    into a slow lowering, all quiet) is split around its middle and each side is
+    trimmed alike.
     """
     trimmed = []
     for start, stop in runs:
@@ -67,6 +70,10 @@ def trim_rests(
             start + length // 3,
             max(start + 2 * length // 3, start + length // 3 + 1),
         )
+        if np.ptp(v_raw[core_lo:core_hi]) > 2.0 * tolerance and length >= 6:
+            # the middle itself moves (a pause running into a slow lowering): try each side
+            trimmed += trim_rests(v_raw, [(start, core_lo), (core_hi, stop)], tolerance)
+            continue
         level = float(np.mean(v_raw[core_lo:core_hi]))
         off = np.abs(v_raw[start:stop] - level) > tolerance
         after = np.flatnonzero(off[core_hi - start :])

@@ -11,6 +11,7 @@ import pytest
 
 from engine.errors import RecordingError
 from engine.recordings import Recording
+from engine.rests import trim_rests
 from engine.signal import analyze, analyze_bytes, find_segments, regular_times
 from engine.signal_options import MAX_STROKE_M, MAX_UNANCHORED_S
 
@@ -336,3 +337,17 @@ def test_one_upward_movement_is_at_most_one_rep():
     assert len(reps) == 2
     assert [r.start_s for r in reps] == pytest.approx(starts, abs=0.01)
     assert _no_overlap(reps)
+
+
+def test_a_pause_running_into_a_slow_lowering_keeps_only_the_pause():
+    """A pause at the top followed by a lowering too gentle for the accelerometer is one quiet
+    run whose middle already moves (benchmark seed 2026, set 20: the stretch was taken for a
+    rest, the next rest was then refused and a rep travelled 1.04 m). The pause alone is kept."""
+    fs, tolerance = 50.0, 0.05
+    pause, lowering = 33, 57  # samples
+    v = np.concatenate([np.zeros(pause), -0.6 / fs * np.arange(1, lowering + 1)])
+    v += np.random.default_rng(1).normal(0.0, 0.005, v.size)
+    kept = trim_rests(v, [(0, v.size)], tolerance)
+    assert kept
+    assert all(np.ptp(v[a:b]) <= 2 * tolerance for a, b in kept)
+    assert any(a < 5 and b >= pause - 5 for a, b in kept)  # the pause itself
