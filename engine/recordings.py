@@ -226,7 +226,8 @@ def _read_zip(data: bytes, *, format: str | None, units: str | None) -> Recordin
     try:
         archive = zipfile.ZipFile(io.BytesIO(data))
         names = archive.namelist()
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
+    # NotImplementedError: a directory entry of a zip version Python cannot read.
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError) as exc:
         raise RecordingError(f"the zip archive is damaged ({exc}): export it again") from None
     base = {name.rsplit("/", 1)[-1].lower(): name for name in names}
     with archive:

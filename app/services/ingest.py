@@ -113,7 +113,8 @@ def check_zip(settings: Settings, data: bytes) -> None:
     """Check a zip's directory (entries, sizes, names) without extracting anything."""
     try:
         infos = zipfile.ZipFile(io.BytesIO(data)).infolist()
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+    # NotImplementedError: a directory entry of a zip version Python cannot read.
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError):
         raise InvalidError("the zip archive is damaged: export it again", field="file") from None
     if len(infos) > settings.max_zip_entries:
         raise InvalidError(

@@ -142,3 +142,15 @@ def test_upload_checks(tmp_path, database_url, recordings) -> None:
         stored = db.scalars(select(Recording)).one()
         assert stored.content == data  # verbatim
     application.state.db.dispose()
+
+
+def test_upload_of_a_zip_python_cannot_read_is_a_clear_422(app, team_a) -> None:
+    # Found by the upload fuzzer: zipfile raises NotImplementedError for such a directory.
+    from tests.engine.test_recordings import _zip_needing_version
+
+    sid = seed_session(team_a.api)["session_id"]
+    response = upload(team_a.api, sid, _zip_needing_version(64), 100, name="export.zip")
+    assert response.status_code == 422, response.text
+    error = response.json()["error"]
+    assert error["field"] == "file" and "zip" in error["message"]
+    assert _recording_count(app) == 0

@@ -219,3 +219,21 @@ def test_formats_list_is_complete():
         "sensorlog-ios",
         "generic-csv",
     }
+
+
+def _zip_needing_version(version: int) -> bytes:
+    """A phyphox-like zip whose central directory asks for zip ``version`` (x10) to extract."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        archive.writestr("Raw Data.csv", '"Time (s)","Acceleration x (m/s^2)"\n0,1\n')
+    data = bytearray(buffer.getvalue())
+    central = data.index(b"PK\x01\x02")
+    data[central + 6 : central + 8] = version.to_bytes(2, "little")  # version needed to extract
+    return bytes(data)
+
+
+def test_zip_of_an_unreadable_zip_version_is_a_recording_error():
+    # Found by the upload fuzzer: zipfile raises NotImplementedError for such a directory.
+    with pytest.raises(RecordingError) as err:
+        read_recording(_zip_needing_version(64), filename="export.zip")
+    assert "zip" in str(err.value) and "export it again" in str(err.value)
