@@ -21,6 +21,8 @@ EXAMPLES = int(os.environ.get("LEGPRESS_HYPOTHESIS_EXAMPLES", "200"))
 PROPERTY = settings(
     max_examples=EXAMPLES,
     deadline=None,
+    # CI's examples are fixed (a green main stays green); developers' runs stay random.
+    derandomize=os.environ.get("CI", "").lower() in ("1", "true"),
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 #: Bytes kept of each real export for the mutation test (a few hundred rows).

@@ -37,13 +37,15 @@ from tests.app.conftest import (  # noqa: F401 - fixtures re-exported for this p
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 LEGPRESS = ROOT / ".venv" / "bin" / "legpress"
 
-# Hypothesis profiles: CI (CI=true) runs >= 1,000 examples, a developer's run fewer.
+# Hypothesis profiles: CI (CI=true) runs >= 1,000 examples, a developer's run fewer. CI's
+# examples are derived from the test itself (derandomize), so a green main stays green and a
+# failure reproduces; developers' runs stay random and keep looking for new cases.
 settings.register_profile(
     "hardening-ci",
     max_examples=1000,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-    derandomize=False,
+    derandomize=True,
 )
 settings.register_profile(
     "hardening-dev",
