@@ -75,6 +75,7 @@ def serve(
     _check_port_free(host, port)
     _migrate(settings)
     worker = None if no_worker else _spawn_worker(workers)
+    _exit_on_sigterm()
     click.echo(f"legpress: serving on http://{host}:{port}  (API docs: http://{host}:{port}/docs)")
     click.echo(f"legpress: database {_redacted(settings.effective_database_url)}", err=True)
     try:
@@ -106,10 +107,31 @@ def _check_port_free(host: str, port: int) -> None:
             ) from None
 
 
+def _exit_on_sigterm() -> None:
+    """Turn SIGTERM (docker stop, systemd, kill) into SystemExit, so ``finally`` stops the worker.
+
+    uvicorn catches SIGTERM, shuts down, then raises the signal again under the handler it
+    found; the default handler would end this process on the spot and orphan the worker.
+    """
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+
+
 def _spawn_worker(workers: int | None) -> subprocess.Popen[bytes]:
     args = ["worker"] + ([f"--workers={workers}"] if workers else [])
     code = f"from app.cli import main; main({args!r})"
-    return subprocess.Popen([sys.executable, "-c", code], env=os.environ.copy())
+    return subprocess.Popen(
+        [sys.executable, "-c", code],
+        env=os.environ.copy(),
+        preexec_fn=_die_with_parent if sys.platform == "linux" else None,
+    )
+
+
+def _die_with_parent() -> None:
+    """In the worker, before exec: get SIGTERM if ``serve`` dies, even by SIGKILL (Linux)."""
+    import ctypes
+
+    pr_set_pdeathsig = 1
+    ctypes.CDLL(None).prctl(pr_set_pdeathsig, signal.SIGTERM)
 
 
 def _stop(process: subprocess.Popen[bytes]) -> None:

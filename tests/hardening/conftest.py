@@ -11,6 +11,7 @@ import contextlib
 import os
 import pathlib
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -213,6 +214,12 @@ def start_process(args: list[str], env: dict[str, str], log: pathlib.Path) -> su
             start_new_session=True,
             cwd=settings_dir(env),
         )
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def settings_dir(env: dict[str, str]) -> str:

@@ -4,7 +4,6 @@ nothing lost, every fit done."""
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 
@@ -17,6 +16,7 @@ from app.db import Database
 from app.migrate import upgrade
 from tests.hardening.conftest import (
     FIGURES,
+    free_port,
     make_settings,
     service_env,
     start_process,
@@ -25,12 +25,6 @@ from tests.hardening.conftest import (
 )
 
 CLIENTS = 20
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _seed_token(settings) -> str:
@@ -47,7 +41,7 @@ def test_twenty_concurrent_uploads_and_fits_on_embedded_sqlite(tmp_path, recordi
     settings = make_settings(tmp_path)  # the embedded default: legpress.db + huey.db in data_dir
     upgrade(settings.effective_database_url)
     token = _seed_token(settings)
-    port = _free_port()
+    port = free_port()
     base = f"http://127.0.0.1:{port}"
     log = tmp_path / "serve.log"
     server = start_process(

@@ -24,6 +24,7 @@ from app.migrate import upgrade
 from tests.hardening.conftest import (
     FIGURES,
     children,
+    free_port,
     kill_group,
     make_settings,
     make_team,
@@ -251,3 +252,35 @@ def test_postgres_restart_during_work_loses_no_job(tmp_path, recordings, postgre
         jobs.dispose()
     print(f"PostgreSQL restarted under {len(rows)} jobs: all done once")
     FIGURES["PostgreSQL restarts survived"] += 1
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = pathlib.Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_stopping_serve_stops_its_worker(tmp_path, stop: signal.Signals) -> None:
+    """docker stop and systemd send SIGTERM, an OOM kill is SIGKILL: no orphaned worker."""
+    settings = make_settings(tmp_path)
+    upgrade(settings.effective_database_url)
+    server = start_process(
+        ["serve", "--port", str(free_port())], service_env(settings), tmp_path / "serve.log"
+    )
+    workers: list[int] = []
+    try:
+        workers = wait_until(lambda: children(server.pid), 60, what="serve's worker")
+        wait_until(lambda: "serving on" in (tmp_path / "serve.log").read_text(), 60)
+        os.kill(server.pid, stop)  # serve alone, not its process group
+        server.wait(timeout=40)
+        wait_until(
+            lambda: not any(_alive(w) for w in workers), 40, what=f"worker {workers} to stop"
+        )
+    finally:
+        kill_group(server)
+        for pid in filter(_alive, workers):
+            os.kill(pid, signal.SIGKILL)
+    FIGURES["serve stops (SIGTERM, SIGKILL) without an orphaned worker"] += 1
