@@ -20,9 +20,9 @@ import functools
 import hashlib
 import hmac
 import secrets
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Request, Response
 from limits import parse
@@ -32,6 +32,7 @@ from pwdlib import PasswordHash
 from pwdlib.hashers.argon2 import Argon2Hasher
 from sqlalchemy import select
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app import queries
 from app.config import Settings
@@ -49,6 +50,7 @@ CSRF_HEADER = "X-CSRF-Token"
 CSRF_FORM_FIELD = "csrf_token"
 TOKEN_PREFIX = "lp_"
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+T = TypeVar("T")
 
 password_hasher = PasswordHash((Argon2Hasher(),))
 
@@ -343,21 +345,43 @@ class Actor:
         return self.role == "owner" or self.token_id is not None
 
 
-def get_db(request: Request) -> Iterator[Session]:
-    """One transaction per request: reads for safe methods, an immediate write otherwise."""
+def reads_inline(request: Request) -> bool:
+    """Whether this request's database work may run on the event loop itself.
+
+    A read (safe method) of the embedded SQLite database never waits on a lock (WAL) and
+    answers from the page cache in well under a millisecond, so handing it to a worker
+    thread costs more than it saves: every row SQLite steps releases and retakes the GIL,
+    and under concurrent load those handoffs halved the throughput
+    (``benchmarks/api_load.py``). Writes (``BEGIN IMMEDIATE`` may wait for the lock) and
+    PostgreSQL (a network round trip) go to a thread.
+    """
+    return request.app.state.db.is_sqlite and request.method in SAFE_METHODS
+
+
+async def run_db(request: Request, function: Callable[..., T], *args: Any) -> T:
+    """Call ``function(*args)`` (database work) inline or in a worker thread, as fits."""
+    if reads_inline(request):
+        return function(*args)
+    return await run_in_threadpool(function, *args)
+
+
+async def get_db(request: Request) -> AsyncIterator[Session]:
+    """One transaction per request: reads for safe methods, an immediate write otherwise.
+
+    Opening a session does no I/O, so it happens here on the event loop; ending it does,
+    so it goes through :func:`run_db`.
+    """
     write = request.method not in SAFE_METHODS
     session = request.app.state.db.session(write=write)
     try:
         yield session
         if write:
-            session.commit()
-        else:
-            session.rollback()
+            await run_in_threadpool(session.commit)
     except BaseException:
-        session.rollback()
+        await run_db(request, session.rollback)
         raise
     finally:
-        session.close()
+        await run_db(request, session.close)
 
 
 DbSession = Annotated[Session, Depends(get_db, scope="function")]
@@ -369,8 +393,13 @@ def current_coach(request: Request, db: DbSession) -> Coach | None:
     return coach_for_session_token(db, request.app.state.settings, token) if token else None
 
 
-def get_actor(request: Request, db: DbSession) -> Actor:
-    """The caller, from a bearer token or a session cookie (with CSRF on writes); else 401.
+async def get_actor(request: Request, db: DbSession) -> Actor:
+    """The caller, from a bearer token or a session cookie (with CSRF on writes); else 401."""
+    return await run_db(request, _authenticate, request, db)
+
+
+def _authenticate(request: Request, db: Session) -> Actor:
+    """The work of :func:`get_actor`, which runs it inline or in a thread (:func:`run_db`).
 
     API writes with a cookie carry the CSRF token in the ``X-CSRF-Token`` header
     (HTML forms use :func:`verify_csrf`, which also reads the form field).

@@ -23,9 +23,12 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.config import Settings
 
 IMMEDIATE = "legpress_immediate"
-# More connections than the web server's worker threads (anyio's 40): a request thread must
-# never wait for a connection held by a request that waits for a thread.
-POOL = {"pool_size": 10, "max_overflow": 50}
+# A request holds its connection from its first query to its end, across thread hops, so the
+# pool must cover the requests in flight, not only the worker threads: a request waiting for
+# a connection must never wait on one held by a request that waits for a thread. Kept
+# connections cover 20 concurrent clients; SQLite connections made and dropped beyond those
+# start with a cold page cache.
+POOL = {"pool_size": 20, "max_overflow": 40}
 #: ``Session.info`` key: ids of fit jobs to enqueue once the transaction commits.
 PENDING_FIT_JOBS = "legpress_fit_jobs_to_enqueue"
 

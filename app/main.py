@@ -7,6 +7,7 @@ headers and an upload cap on everything.
 
 from __future__ import annotations
 
+import gc
 import importlib.util
 import logging
 import pathlib
@@ -26,7 +27,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from app.api import build_router
 from app.api_docs import OFFLINE_ASSETS
 from app.api_docs import router as docs_router
-from app.auth import LoginRateLimiter
+from app.auth import LoginRateLimiter, run_db
 from app.config import Settings, get_settings
 from app.db import Database
 from app.middleware import BodySizeLimit, SecurityHeaders
@@ -54,6 +55,11 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        # What startup built (routes, models, the engine's modules) lives as long as the
+        # process: frozen out of the collector, a full collection no longer walks it and
+        # stalls a request for tens of milliseconds (benchmarks/api_load.py's p99).
+        gc.collect()
+        gc.freeze()
         yield
         database.dispose()
 
@@ -77,9 +83,8 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
     app.include_router(docs_router)
 
     @app.get("/healthz", include_in_schema=False)
-    def healthz() -> dict[str, str]:
-        with database.read() as db:
-            db.execute(text("SELECT 1"))
+    async def healthz(request: Request) -> dict[str, str]:
+        await run_db(request, _ping, database)
         return {"status": "ok"}
 
     if importlib.util.find_spec("app.web.routes") is not None:
@@ -96,6 +101,11 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
     )
     app.add_middleware(SecurityHeaders, hsts=settings.env == "production")
     return app
+
+
+def _ping(database: Database) -> None:
+    with database.read() as db:
+        db.execute(text("SELECT 1"))
 
 
 def _enqueuer(settings: Settings) -> Any:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import datetime as dt
 from typing import Any, TypeVar
 
-from sqlalchemy import Select, func, select
+from sqlalchemy import Row, Select, bindparam, func, select
 from sqlalchemy.orm import Session, aliased, undefer
 
 from app.models import (
@@ -185,50 +185,86 @@ def progress_sessions(db: Session, team_id: int, athlete_id: int) -> list[TestSe
     return list(db.scalars(query))
 
 
-def progress_rows(db: Session, athlete_id: int) -> list[Any]:
+# The two reads team tools poll (progress, overview) run statements built once, at import,
+# on the session's connection (Core rows, no ORM loading): building a select with aliases
+# in Python costs more than SQLite takes to run it.
+
+_ATHLETE_HEADER = select(Athlete.id, Athlete.name, Athlete.plan_id).where(
+    Athlete.id == bindparam("athlete_id"), Athlete.team_id == bindparam("team_id")
+)
+
+
+def athlete_header(db: Session, team_id: int, athlete_id: int) -> Row[Any]:
+    """An athlete's id, name and plan id (no ORM object, no anthropometrics)."""
+    row = (
+        db.connection()
+        .execute(_ATHLETE_HEADER, {"athlete_id": athlete_id, "team_id": team_id})
+        .first()
+        if 1 <= athlete_id <= MAX_DB_ID
+        else None
+    )
+    if row is None:
+        raise NotFoundError(f"no athlete {athlete_id} in your team")
+    return row
+
+
+_TEAM_NAME = select(Team.name).where(Team.id == bindparam("team_id"))
+
+
+def team_name(db: Session, team_id: int) -> str:
+    name = db.connection().execute(_TEAM_NAME, {"team_id": team_id}).scalar()
+    if name is None:
+        raise NotFoundError(f"no team {team_id}")
+    return name
+
+
+_PROGRESS_ROWS = (
+    select(
+        TestSession.id,
+        TestSession.test_date,
+        TestSession.fit_status,
+        TestSession.fit_r,
+        TestSession.fit_r_low,
+        TestSession.fit_r_high,
+        TestSession.fit_m_star_kg,
+        TestSession.fit_m_star_low_kg,
+        TestSession.fit_m_star_high_kg,
+        TestSession.e1rm_kg,
+        TestSession.body_mass_kg,
+    )
+    # By athlete only, so SQLite walks the (athlete_id, test_date) index; the caller has
+    # checked the athlete is in the team (athlete_header).
+    .where(TestSession.athlete_id == bindparam("athlete_id"))
+    .order_by(TestSession.test_date, TestSession.id)
+)
+
+
+def progress_rows(db: Session, athlete_id: int) -> list[Row[Any]]:
     """An athlete's sessions, oldest first: the summary columns only."""
-    query = (
-        select(
-            TestSession.id,
-            TestSession.test_date,
-            TestSession.fit_status,
-            TestSession.fit_r,
-            TestSession.fit_r_low,
-            TestSession.fit_r_high,
-            TestSession.fit_m_star_kg,
-            TestSession.fit_m_star_low_kg,
-            TestSession.fit_m_star_high_kg,
-            TestSession.e1rm_kg,
-            TestSession.body_mass_kg,
-        )
-        # By athlete only, so SQLite walks the (athlete_id, test_date) index; the caller has
-        # checked the athlete is in the team (queries.athlete).
-        .where(TestSession.athlete_id == athlete_id)
-        .order_by(TestSession.test_date, TestSession.id)
+    return list(db.connection().execute(_PROGRESS_ROWS, {"athlete_id": athlete_id}))
+
+
+_REPS = func.sum(Recording.rep_count)
+_VELOCITY_BY_LOAD = (
+    select(
+        Recording.session_id,
+        Recording.load_kg,
+        func.sum(Recording.mean_velocity_m_s * Recording.rep_count) / _REPS,
+        _REPS,
     )
-    return list(db.execute(query))
+    .join(TestSession, TestSession.id == Recording.session_id)
+    .where(TestSession.athlete_id == bindparam("athlete_id"), Recording.rep_count > 0)
+    .group_by(Recording.session_id, Recording.load_kg)
+    .order_by(Recording.session_id, Recording.load_kg)
+)
 
 
-def velocity_by_load(db: Session, athlete_id: int) -> list[tuple[int, float, float, int]]:
+def velocity_by_load(db: Session, athlete_id: int) -> list[Row[Any]]:
     """(session id, load, mean concentric velocity of the included reps, their number)."""
-    reps = func.sum(Recording.rep_count)
-    query = (
-        select(
-            Recording.session_id,
-            Recording.load_kg,
-            func.sum(Recording.mean_velocity_m_s * Recording.rep_count) / reps,
-            reps,
-        )
-        .join(TestSession, TestSession.id == Recording.session_id)
-        .where(TestSession.athlete_id == athlete_id, Recording.rep_count > 0)
-        .group_by(Recording.session_id, Recording.load_kg)
-        .order_by(Recording.session_id, Recording.load_kg)
-    )
-    return [(s, float(load), float(v), int(n)) for s, load, v, n in db.execute(query)]
+    return list(db.connection().execute(_VELOCITY_BY_LOAD, {"athlete_id": athlete_id}))
 
 
-def overview_rows(db: Session, team_id: int) -> list[Any]:
-    """Each athlete with their latest and previous fitted sessions' summaries (one query)."""
+def _overview_statement() -> Select[Any]:
     latest, previous = aliased(TestSession), aliased(TestSession)
     current_mass = (
         select(Anthropometrics.body_mass_kg)
@@ -237,7 +273,7 @@ def overview_rows(db: Session, team_id: int) -> list[Any]:
         .limit(1)
         .scalar_subquery()
     )
-    query = (
+    return (
         select(
             Athlete.id.label("athlete_id"),
             Athlete.name,
@@ -260,10 +296,17 @@ def overview_rows(db: Session, team_id: int) -> list[Any]:
         )
         .outerjoin(latest, latest.id == Athlete.latest_session_id)
         .outerjoin(previous, previous.id == Athlete.previous_session_id)
-        .where(Athlete.team_id == team_id)
+        .where(Athlete.team_id == bindparam("team_id"))
         .order_by(Athlete.name, Athlete.id)
     )
-    return list(db.execute(query))
+
+
+_OVERVIEW = _overview_statement()
+
+
+def overview_rows(db: Session, team_id: int) -> list[Row[Any]]:
+    """Each athlete with their latest and previous fitted sessions' summaries (one query)."""
+    return list(db.connection().execute(_OVERVIEW, {"team_id": team_id}))
 
 
 def export_reps(db: Session, team_id: int, athlete_id: int | None = None) -> Any:

@@ -7,6 +7,12 @@ loopback with concurrent clients for a bounded time and prints p50/p95 of
 (with ``GET /healthz`` in the same run as the floor), then the
 upload-to-fit-done time of a 3-rep recording.
 
+The load comes from ``wrk`` (Debian package ``wrk``) when it is installed: a C load
+generator that costs the two cores little, so the figures are the server's. Without
+it (or with ``--client python``) an asyncio httpx client in this process drives the
+load; on a 2-core machine that client takes about as much CPU as the server, so its
+latencies measure the pair.
+
 Goals (issue 5): p95 <= 100 ms for both reads; upload to fit done <= 3 s p95.
 
     python benchmarks/api_load.py            # modest default: 40 athletes x 52 weeks, 8 s
@@ -22,6 +28,7 @@ import os
 import pathlib
 import random
 import secrets
+import shutil
 import socket
 import statistics
 import subprocess
@@ -242,6 +249,103 @@ async def drive(
     return timings
 
 
+# wrk's Lua hooks: random athlete ids for progress, and each run's counts and percentiles
+# printed in one parseable line (wrk itself prints p50/p75/p90/p99, not p95).
+WRK_SCRIPT = """
+local athletes = 0
+function init(args)
+  athletes = tonumber(args[1]) or 0
+  math.randomseed(tonumber(args[2]) or 1)
+end
+function request()
+  if athletes > 0 then
+    return wrk.format("GET", "/api/v1/athletes/" .. math.random(1, athletes) .. "/progress")
+  end
+  return wrk.format("GET")
+end
+function done(summary, latency, requests)
+  local e = summary.errors
+  io.write(string.format("LEGPRESS %d %d %d %.3f %.3f %.3f\\n", summary.requests,
+    e.status, e.connect + e.read + e.write + e.timeout,
+    latency:percentile(50) / 1000, latency:percentile(95) / 1000, latency.max / 1000))
+end
+"""
+
+
+def drive_wrk(
+    base: str, token: str, athletes: int, clients: int, duration_s: float
+) -> dict[str, dict[str, float]]:
+    """Run one wrk per route at once: half the clients on progress, a quarter each on the others.
+
+    The same 2:1:1 mix as the Python client; each wrk keeps its connections busy
+    (closed loop), so the 20 clients are 20 requests in flight at all times.
+    """
+    split = {"progress": clients // 2, "overview": clients // 4}
+    split["healthz"] = clients - sum(split.values())
+    paths = {"progress": "/", "overview": "/api/v1/team/overview", "healthz": "/healthz"}
+    with tempfile.NamedTemporaryFile("w", suffix=".lua", delete=False) as script:
+        script.write(WRK_SCRIPT)
+    try:
+        runs = {
+            name: subprocess.Popen(
+                [
+                    "wrk",
+                    "--threads",
+                    "1",
+                    "--connections",
+                    str(n),
+                    "--duration",
+                    f"{duration_s:.0f}s",
+                    "--timeout",
+                    "30s",
+                    "--header",
+                    f"Authorization: Bearer {token}",
+                    "--script",
+                    script.name,
+                    base + paths[name],
+                    "--",
+                    str(athletes if name == "progress" else 0),
+                    str(k + 1),
+                ],
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+            for k, (name, n) in enumerate(split.items())
+        }
+        out = {}
+        for name, run in runs.items():
+            stdout, _ = run.communicate(timeout=duration_s + 60)
+            line = next((ln for ln in stdout.splitlines() if ln.startswith("LEGPRESS ")), None)
+            if run.returncode != 0 or line is None:
+                raise SystemExit(f"wrk on {name} failed:\n{stdout}")
+            n, bad_status, socket_errors, p50, p95, worst = line.split()[1:]
+            out[name] = {
+                "n": int(n),
+                "errors": int(bad_status) + int(socket_errors),
+                "p50": float(p50),
+                "p95": float(p95),
+                "max": float(worst),
+                "clients": split[name],
+            }
+        return out
+    finally:
+        os.unlink(script.name)
+
+
+def summarize(timings: dict[str, list[float]]) -> dict[str, dict[str, float]]:
+    """The Python client's latencies in wrk's terms."""
+    return {
+        name: {
+            "n": len(values),
+            "errors": 0,
+            "p50": percentile(values, 50),
+            "p95": percentile(values, 95),
+            "max": max(values, default=float("nan")),
+        }
+        for name, values in timings.items()
+    }
+
+
 def load_average() -> str:
     return "/".join(f"{x:.1f}" for x in os.getloadavg())
 
@@ -322,7 +426,13 @@ def main() -> None:
     parser.add_argument("--clients", type=int, default=20)
     parser.add_argument("--duration", type=float, default=8.0, help="seconds of read load")
     parser.add_argument("--uploads", type=int, default=8)
-    parser.add_argument("--web-processes", type=int, default=1, help="legpress serve's")
+    parser.add_argument("--web-processes", type=int, default=None, help="legpress serve's")
+    parser.add_argument(
+        "--client",
+        choices=("wrk", "python"),
+        default="wrk",
+        help="load generator (default wrk, the Python client when wrk is missing)",
+    )
     parser.add_argument("--full", action="store_true", help="200 athletes x 52 weeks, 20 s")
     args = parser.parse_args()
     if args.full:
@@ -349,14 +459,8 @@ def main() -> None:
         port = free_port()
         legpress = pathlib.Path(sys.executable).with_name("legpress")
         server = subprocess.Popen(
-            [
-                str(legpress),
-                "serve",
-                "--port",
-                str(port),
-                "--web-processes",
-                str(args.web_processes),
-            ],
+            [str(legpress), "serve", "--port", str(port)]
+            + (["--web-processes", str(args.web_processes)] if args.web_processes else []),
             env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -383,25 +487,36 @@ def main() -> None:
                     f"  {name:38s} n={len(values):5d}  p50 {percentile(values, 50):7.1f} ms"
                     f"  p95 {percentile(values, 95):7.1f} ms"
                 )
-            timings = asyncio.run(drive(base, token, args.athletes, args.clients, args.duration))
+            client = args.client
+            if client == "wrk" and shutil.which("wrk") is None:
+                print("wrk is not installed (apt-get install wrk): the Python client drives")
+                client = "python"
+            if client == "wrk":
+                stats = drive_wrk(base, token, args.athletes, args.clients, args.duration)
+                source = "wrk (C, one thread per route)"
+            else:
+                stats = summarize(
+                    asyncio.run(drive(base, token, args.athletes, args.clients, args.duration))
+                )
+                source = "asyncio httpx client in this process"
             print(
                 f"read load: {args.clients} concurrent clients for {args.duration:.0f} s "
-                f"over loopback, load average {load_average()} on {os.cpu_count()} cores"
+                f"over loopback from {source}, load average {load_average()} "
+                f"on {os.cpu_count()} cores"
             )
-            total = sum(len(v) for v in timings.values())
-            print(f"  {total} requests, {total / args.duration:.0f} req/s")
+            total = sum(v["n"] for v in stats.values())
+            errors = sum(v["errors"] for v in stats.values())
+            print(f"  {total} requests, {total / args.duration:.0f} req/s, {errors} errors")
             for name, label in (
                 ("healthz", "GET /healthz (baseline)"),
                 ("progress", "GET /api/v1/athletes/{id}/progress"),
                 ("overview", "GET /api/v1/team/overview"),
             ):
-                values = timings[name]
+                v = stats[name]
+                goal = "   (goal p95 <= 100 ms)" if name != "healthz" else ""
                 print(
-                    f"  {label:38s} n={len(values):5d}  p50 {percentile(values, 50):7.1f} ms"
-                    f"  p95 {percentile(values, 95):7.1f} ms   (goal p95 <= 100 ms)"
-                    if name != "healthz"
-                    else f"  {label:38s} n={len(values):5d}  p50 {percentile(values, 50):7.1f} ms"
-                    f"  p95 {percentile(values, 95):7.1f} ms"
+                    f"  {label:38s} n={v['n']:6d}  p50 {v['p50']:7.1f} ms"
+                    f"  p95 {v['p95']:7.1f} ms  max {v['max']:7.1f} ms{goal}"
                 )
             done = upload_to_fit_done(base, token, args.uploads)
             print(

@@ -2,24 +2,21 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request, Response
 
 from app import queries
-from app.auth import CurrentActor, DbSession
+from app.api.responses import json_response
+from app.auth import CurrentActor, DbSession, run_db
 from app.schemas import (
     AnthropometricsIn,
     AnthropometricsOut,
     AthleteCreate,
     AthleteOut,
     AthleteUpdate,
-    Interval,
-    LoadVelocity,
     Offset,
     Page,
     PathId,
-    PlanOut,
     ProgressOut,
-    ProgressPoint,
 )
 from app.services import athletes, progress
 
@@ -79,26 +76,10 @@ def delete_anthropometrics(
 
 
 @router.get("/{athlete_id}/progress", response_model=ProgressOut)
-def get_progress(athlete_id: PathId, actor: CurrentActor, db: DbSession) -> ProgressOut:
+async def get_progress(
+    athlete_id: PathId, request: Request, actor: CurrentActor, db: DbSession
+) -> Response:
     """R and M* with their intervals per test day, the e1RM and mean velocity per load."""
-    found = progress.athlete_progress(db, actor.team_id, athlete_id)
-    return ProgressOut(
-        athlete_id=found.athlete.id,
-        name=found.athlete.name,
-        plan=PlanOut.model_validate(found.plan) if found.plan else None,
-        points=[
-            ProgressPoint(
-                session_id=p.session_id,
-                test_date=p.test_date,
-                fit_status=p.fit_status,  # type: ignore[arg-type]
-                r=Interval(**p.r.__dict__),
-                m_star_kg=Interval(**p.m_star_kg.__dict__),
-                e1rm_kg=p.e1rm_kg,
-                body_mass_kg=p.body_mass_kg,
-                mean_velocity_by_load=[
-                    LoadVelocity(**lv.__dict__) for lv in p.mean_velocity_by_load
-                ],
-            )
-            for p in found.points
-        ],
-    )
+    # async, so a bounded read of the embedded database runs inline (app.auth.run_db).
+    found = await run_db(request, progress.athlete_progress, db, actor.team_id, athlete_id)
+    return json_response(found)

@@ -2,125 +2,106 @@
 
 Both read only precomputed summaries (the session's latest fit and rep means,
 written by the fit task and by ingest), so they stay fast with a season of data.
+Team tools poll these two, so rows go straight into plain dicts and the response
+schema validates the whole tree once, in pydantic's core, instead of one Python
+object per interval.
 """
 
 from __future__ import annotations
 
-import datetime as dt
-from dataclasses import dataclass, field
+from typing import Any
 
 from sqlalchemy.orm import Session
 
 from app import queries
-from app.models import Athlete, TrainingPlan
+from app.schemas import OverviewOut, PlanOut, ProgressOut
 
 
-@dataclass(frozen=True)
-class Estimate:
-    value: float | None
-    low: float | None
-    high: float | None
-
-
-@dataclass(frozen=True)
-class LoadVelocity:
-    load_kg: float
-    mean_velocity_m_s: float
-    reps: int
-
-
-@dataclass(frozen=True)
-class ProgressPoint:
-    session_id: int
-    test_date: dt.date
-    fit_status: str | None
-    r: Estimate
-    m_star_kg: Estimate
-    e1rm_kg: float | None
-    body_mass_kg: float | None
-    mean_velocity_by_load: list[LoadVelocity] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class Progress:
-    athlete: Athlete
-    plan: TrainingPlan | None
-    points: list[ProgressPoint]
-
-
-def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
+def athlete_progress(db: Session, team_id: int, athlete_id: int) -> ProgressOut:
     """R, M* (with intervals), e1RM and mean concentric velocity per load, per test day."""
-    athlete = queries.athlete(db, team_id, athlete_id)
-    by_session: dict[int, list[LoadVelocity]] = {}
-    for session_id, load, velocity, n in queries.velocity_by_load(db, athlete.id):
-        by_session.setdefault(session_id, []).append(LoadVelocity(load, velocity, n))
-    points = [
-        ProgressPoint(
-            session_id=row.id,
-            test_date=row.test_date,
-            fit_status=row.fit_status,
-            r=Estimate(row.fit_r, row.fit_r_low, row.fit_r_high),
-            m_star_kg=Estimate(row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg),
-            e1rm_kg=row.e1rm_kg,
-            body_mass_kg=row.body_mass_kg,
-            mean_velocity_by_load=by_session.get(row.id, []),
+    athlete = queries.athlete_header(db, team_id, athlete_id)
+    by_session: dict[int, list[dict[str, Any]]] = {}
+    for session_id, load, velocity, reps in queries.velocity_by_load(db, athlete.id):
+        by_session.setdefault(session_id, []).append(
+            {"load_kg": load, "mean_velocity_m_s": velocity, "reps": reps}
         )
+    points = [
+        {
+            "session_id": row.id,
+            "test_date": row.test_date,
+            "fit_status": row.fit_status,
+            "r": _interval(row.fit_r, row.fit_r_low, row.fit_r_high),
+            "m_star_kg": _interval(
+                row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg
+            ),
+            "e1rm_kg": row.e1rm_kg,
+            "body_mass_kg": row.body_mass_kg,
+            "mean_velocity_by_load": by_session.get(row.id, []),
+        }
         for row in queries.progress_rows(db, athlete.id)
     ]
     plan = queries.plan(db, team_id, athlete.plan_id) if athlete.plan_id else None
-    return Progress(athlete=athlete, plan=plan, points=points)
+    return ProgressOut.model_validate(
+        {
+            "athlete_id": athlete.id,
+            "name": athlete.name,
+            "plan": PlanOut.model_validate(plan) if plan is not None else None,
+            "points": points,
+        }
+    )
 
 
-@dataclass(frozen=True)
-class AthleteOverview:
-    athlete_id: int
-    name: str
-    tests: int
-    last_test_date: dt.date | None
-    body_mass_kg: float | None
-    r: Estimate
-    m_star_kg: Estimate
-    m_star_per_kg: float | None
-    e1rm_kg: float | None
-    previous_test_date: dt.date | None
-    r_change: float | None
-    m_star_change_kg: float | None
-    mean_peak_velocity_m_s: float | None
-    mean_time_to_peak_s: float | None
-
-
-@dataclass(frozen=True)
-class TeamOverview:
-    team_id: int
-    team_name: str
-    athletes: list[AthleteOverview]
-
-
-def team_overview(db: Session, team_id: int) -> TeamOverview:
+def team_overview(db: Session, team_id: int) -> OverviewOut:
     """Every athlete with their latest fitted test and the change since the one before."""
-    team = queries.team(db, team_id)
-    entries = []
-    for row in queries.overview_rows(db, team_id):
-        body_mass = row.body_mass_kg or row.current_body_mass_kg
-        entries.append(
-            AthleteOverview(
-                athlete_id=row.athlete_id,
-                name=row.name,
-                tests=row.test_count,
-                last_test_date=row.last_test_date,
-                body_mass_kg=body_mass,
-                r=Estimate(row.r, row.r_low, row.r_high),
-                m_star_kg=Estimate(row.m_star_kg, row.m_star_low_kg, row.m_star_high_kg),
-                m_star_per_kg=row.m_star_kg / body_mass if row.m_star_kg and body_mass else None,
-                e1rm_kg=row.e1rm_kg,
-                previous_test_date=row.previous_test_date,
-                r_change=_change(row.r, row.previous_r),
-                m_star_change_kg=_change(row.m_star_kg, row.previous_m_star_kg),
-                mean_peak_velocity_m_s=row.mean_peak_velocity_m_s,
-                mean_time_to_peak_s=row.mean_time_to_peak_s,
-            )
+    team_name = queries.team_name(db, team_id)
+    athletes = []
+    # Unpacked by position: 200 rows by column name cost more than the query.
+    for (
+        athlete_id,
+        name,
+        tests,
+        current_body_mass,
+        last_test_date,
+        test_body_mass,
+        r,
+        r_low,
+        r_high,
+        m_star,
+        m_star_low,
+        m_star_high,
+        e1rm,
+        mean_peak_velocity,
+        mean_time_to_peak,
+        previous_test_date,
+        previous_r,
+        previous_m_star,
+    ) in queries.overview_rows(db, team_id):
+        body_mass = test_body_mass or current_body_mass
+        athletes.append(
+            {
+                "athlete_id": athlete_id,
+                "name": name,
+                "tests": tests,
+                "last_test_date": last_test_date,
+                "body_mass_kg": body_mass,
+                "r": {"value": r, "low": r_low, "high": r_high},
+                "m_star_kg": {"value": m_star, "low": m_star_low, "high": m_star_high},
+                "m_star_per_kg": m_star / body_mass if m_star and body_mass else None,
+                "e1rm_kg": e1rm,
+                "previous_test_date": previous_test_date,
+                "r_change": _change(r, previous_r),
+                "m_star_change_kg": _change(m_star, previous_m_star),
+                "mean_peak_velocity_m_s": mean_peak_velocity,
+                "mean_time_to_peak_s": mean_time_to_peak,
+            }
         )
-    return TeamOverview(team_id=team.id, team_name=team.name, athletes=entries)
+    return OverviewOut.model_validate(
+        {"team_id": team_id, "team_name": team_name, "athletes": athletes}
+    )
+
+
+def _interval(value: float | None, low: float | None, high: float | None) -> dict[str, Any]:
+    return {"value": value, "low": low, "high": high}
 
 
 def _change(now: float | None, before: float | None) -> float | None:

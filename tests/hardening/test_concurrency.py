@@ -135,3 +135,66 @@ def test_twenty_concurrent_uploads_and_fits_on_embedded_sqlite(tmp_path, recordi
     assert done == CLIENTS
     FIGURES["concurrent uploads held (embedded SQLite, legpress serve)"] += CLIENTS
     print(f"{CLIENTS} concurrent uploads in {upload_s:.1f} s; all fits done after {fits_s:.1f} s")
+
+
+def test_a_write_waiting_for_the_sqlite_lock_holds_up_no_read(tmp_path) -> None:
+    """Reads of the embedded database run on the event loop (app.auth.run_db); a write must
+    not: while one waits for the write lock, every read still answers at once."""
+    import sqlite3
+
+    settings = make_settings(tmp_path)
+    upgrade(settings.effective_database_url)
+    token = _seed_token(settings)
+    port = free_port()
+    server = start_process(
+        ["serve", "--port", str(port), "--no-worker"],
+        service_env(settings, sqlite_busy_timeout_ms=20_000),
+        tmp_path / "serve.log",
+    )
+    client = httpx.Client(
+        base_url=f"http://127.0.0.1:{port}",
+        headers={"Authorization": f"Bearer {token}"},
+        timeout=30,
+    )
+    lock = sqlite3.connect(settings.data_dir / "legpress.db", isolation_level=None)
+    try:
+        wait_until(lambda: _answers(client, "/healthz"), 60, what="the server")
+        made = client.post("/api/v1/athletes", json=ATHLETE | {"name": "Reader"})
+        assert made.status_code == 201, made.text
+        athlete = made.json()
+        lock.execute("BEGIN IMMEDIATE")  # another writer holds the lock
+        writes: list[httpx.Response] = []
+
+        def write() -> None:
+            with httpx.Client(base_url=client.base_url, headers=client.headers, timeout=30) as c:
+                writes.append(c.post("/api/v1/athletes", json=ATHLETE))
+
+        writer = threading.Thread(target=write)
+        writer.start()
+        time.sleep(0.5)  # the POST is in, waiting on BEGIN IMMEDIATE
+        for path in (
+            "/healthz",
+            "/api/v1/team/overview",
+            f"/api/v1/athletes/{athlete['id']}/progress",
+        ):
+            started = time.monotonic()
+            assert client.get(path).status_code == 200
+            assert time.monotonic() - started < 2, f"{path} waited behind the write"
+        assert writer.is_alive() and not writes
+        lock.execute("COMMIT")
+        writer.join(timeout=30)
+        assert writes and writes[0].status_code == 201, writes
+    finally:
+        lock.close()
+        client.close()
+        stop_process(server)
+
+
+ATHLETE = {"name": "Writer", "anthropometrics": {"body_mass_kg": 80}}
+
+
+def _answers(client: httpx.Client, path: str) -> bool:
+    try:
+        return client.get(path).status_code == 200
+    except httpx.TransportError:
+        return False
