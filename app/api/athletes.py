@@ -82,4 +82,4 @@ async def get_progress(
     """R and M* with their intervals per test day, the e1RM and mean velocity per load."""
     # async, so a bounded read of the embedded database runs inline (app.auth.run_db).
     found = await run_db(request, progress.athlete_progress, db, actor.team_id, athlete_id)
-    return json_response(found)
+    return json_response(found, request)

@@ -2,15 +2,37 @@
 
 from __future__ import annotations
 
-from fastapi import Response
+import hashlib
+
+from fastapi import Request, Response
 from pydantic import BaseModel
 
+# Stored by the caller only, and checked with the server every time before reuse.
+REVALIDATE = "private, no-cache"
 
-def json_response(model: BaseModel, status_code: int = 200) -> Response:
+
+def json_response(model: BaseModel, request: Request) -> Response:
     """``model`` as JSON, serialized once by pydantic's core.
 
     Returning a model lets FastAPI validate it again against ``response_model`` (in a
     further thread hop for a sync route); the hot reads skip that. The route keeps its
     ``response_model`` for the OpenAPI schema.
+
+    The answer carries an ``ETag`` (a hash of the body) and a request
+    whose ``If-None-Match`` names it gets ``304 Not Modified`` with no body: a team tool
+    polling the overview downloads it only when something changed.
     """
-    return Response(model.model_dump_json(), status_code=status_code, media_type="application/json")
+    body = model.model_dump_json().encode()
+    etag = f'"{hashlib.blake2b(body, digest_size=16).hexdigest()}"'
+    headers = {"ETag": etag, "Cache-Control": REVALIDATE}
+    if _matches(request.headers.get("if-none-match"), etag):
+        return Response(status_code=304, headers=headers)
+    return Response(body, media_type="application/json", headers=headers)
+
+
+def _matches(if_none_match: str | None, etag: str) -> bool:
+    """RFC 9110 13.1.2: weak comparison against each listed tag, or ``*``."""
+    if not if_none_match:
+        return False
+    tags = {tag.strip().removeprefix("W/") for tag in if_none_match.split(",")}
+    return "*" in tags or etag in tags

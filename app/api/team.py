@@ -16,4 +16,4 @@ router = APIRouter(prefix="/team", tags=["team"])
 async def overview(request: Request, actor: CurrentActor, db: DbSession) -> Response:
     """Every athlete's latest R and M* (with intervals), the change since the test before."""
     # async, so a bounded read of the embedded database runs inline (app.auth.run_db).
-    return json_response(await run_db(request, progress.team_overview, db, actor.team_id))
+    return json_response(await run_db(request, progress.team_overview, db, actor.team_id), request)

@@ -200,3 +200,25 @@ def test_api_docs_load_nothing_from_outside_the_app(app, team_a) -> None:
         for source in sources:
             assert team_a.api.get(source).status_code == 200, source
         assert "cdn." not in response.headers["content-security-policy"]
+
+
+def test_progress_and_overview_answer_304_until_something_changes(app, team_a) -> None:
+    api = team_a.api
+    ids = seed_session(api)
+    for path in (f"/api/v1/athletes/{ids['athlete_id']}/progress", "/api/v1/team/overview"):
+        first = api.get(path)
+        etag = first.headers["etag"]
+        assert first.status_code == 200 and first.headers["cache-control"] == "private, no-cache"
+        again = api.get(path, headers={"If-None-Match": etag})
+        assert again.status_code == 304 and again.content == b""
+        assert again.headers["etag"] == etag
+        listed = api.get(path, headers={"If-None-Match": f'"other", W/{etag}'})
+        assert listed.status_code == 304  # a list, and a weak tag, match too
+        assert api.get(path, headers={"If-None-Match": '"other"'}).status_code == 200
+    # A change answers the old tag with the new data.
+    before = api.get("/api/v1/team/overview").headers["etag"]
+    renamed = api.patch(f"/api/v1/athletes/{ids['athlete_id']}", json={"name": "Renamed"})
+    assert renamed.status_code == 200, renamed.text
+    changed = api.get("/api/v1/team/overview", headers={"If-None-Match": before})
+    assert changed.status_code == 200 and changed.headers["etag"] != before
+    assert changed.json()["athletes"][0]["name"] == "Renamed"
