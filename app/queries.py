@@ -10,7 +10,7 @@ import datetime as dt
 from typing import Any, TypeVar
 
 from sqlalchemy import Row, Select, bindparam, func, select
-from sqlalchemy.orm import Session, aliased, undefer
+from sqlalchemy.orm import Session, aliased, selectinload, undefer
 
 from app.models import (
     Anthropometrics,
@@ -183,6 +183,51 @@ def progress_sessions(db: Session, team_id: int, athlete_id: int) -> list[TestSe
         .order_by(TestSession.test_date, TestSession.id)
     )
     return list(db.scalars(query))
+
+
+def session_with_reps(
+    db: Session, team_id: int, session_id: int, *, with_series: bool = False
+) -> TestSession:
+    """A test session with its recordings and reps (and the velocity series if asked)."""
+    recordings = selectinload(TestSession.recordings)
+    rep_load = recordings.selectinload(Recording.reps)
+    options = [rep_load]
+    if with_series:
+        options = [
+            recordings.options(undefer(Recording.trace_t_s), undefer(Recording.trace_v_m_s)),
+            rep_load.options(undefer(Rep.t_s), undefer(Rep.v_m_s)),
+        ]
+    query = (
+        select(TestSession)
+        .where(TestSession.id == session_id, TestSession.team_id == team_id)
+        .options(*options)
+    )
+    row = db.scalar(query) if 1 <= session_id <= MAX_DB_ID else None
+    if row is None:
+        raise NotFoundError(f"no test session {session_id} in your team")
+    return row
+
+
+def summary_sessions(db: Session, team_id: int, athletes_: list[Athlete]) -> dict[int, TestSession]:
+    """The latest and previous fitted sessions of ``athletes_`` (their kept summary ids), by id.
+
+    Two rows per athlete however long the season, instead of every session of the team.
+    """
+    ids = [i for a in athletes_ for i in (a.latest_session_id, a.previous_session_id) if i]
+    if not ids:
+        return {}
+    query = select(TestSession).where(TestSession.team_id == team_id, TestSession.id.in_(ids))
+    return {row.id: row for row in db.scalars(query)}
+
+
+def last_test_dates(db: Session, team_id: int) -> dict[int, dt.date]:
+    """Each athlete's latest test day, fitted or not."""
+    query = (
+        select(TestSession.athlete_id, func.max(TestSession.test_date))
+        .where(TestSession.team_id == team_id)
+        .group_by(TestSession.athlete_id)
+    )
+    return {athlete_id: day for athlete_id, day in db.execute(query)}
 
 
 # The two reads team tools poll (progress, overview) run statements built once, at import,

@@ -1,8 +1,7 @@
 """Read models of the pages, every query scoped to the caller's team.
 
-The service's queries (:mod:`app.queries`) where they fit, plus the few the
-pages alone need (a session with its reps' series, the team's two latest
-fitted days per athlete). Each takes an open SQLAlchemy session and a
+The service's queries (:mod:`app.queries`), composed into what the pages show
+(the team's two latest fitted days per athlete). Each takes an open SQLAlchemy session and a
 ``team_id`` and returns model rows or small dataclasses. An id of another
 team is treated exactly like a missing id
 (:class:`app.services.errors.NotFoundError`), so a page never shows whether
@@ -12,30 +11,18 @@ it exists.
 from __future__ import annotations
 
 import datetime as dt
-from collections import defaultdict
 from dataclasses import dataclass
 
-from sqlalchemy import select
-from sqlalchemy.orm import Session, selectinload, undefer
+from sqlalchemy.orm import Session
 
 from app import queries as service_queries
 from app.models import (
     Anthropometrics,
     Athlete,
     Machine,
-    Recording,
-    Rep,
     TestSession,
     TrainingPlan,
 )
-from app.services.errors import NotFoundError
-
-
-def _one(row, what: str):
-    if row is None:
-        raise NotFoundError(f"no such {what} in your team")
-    return row
-
 
 # --- the service's queries, used as they are -----------------------------------------
 
@@ -72,23 +59,7 @@ def sessions_of_athlete(db: Session, team_id: int, athlete_id: int) -> list[Test
     return service_queries.progress_sessions(db, team_id, athlete_id)
 
 
-def session(db: Session, team_id: int, session_id: int, *, with_series: bool = False):
-    """A test session with its recordings and reps (and the reps' velocity series if asked)."""
-    recordings = selectinload(TestSession.recordings)
-    rep_load = recordings.selectinload(Recording.reps)
-    options = [rep_load]
-    if with_series:
-        options = [
-            recordings.options(undefer(Recording.trace_t_s), undefer(Recording.trace_v_m_s)),
-            rep_load.options(undefer(Rep.t_s), undefer(Rep.v_m_s)),
-        ]
-    query = (
-        select(TestSession)
-        .where(TestSession.id == session_id, TestSession.team_id == team_id)
-        .options(*options)
-    )
-    in_range = 1 <= session_id < 2**31  # a larger id names no row (and overflows SQLite)
-    return _one(db.scalar(query) if in_range else None, "test session")
+session = service_queries.session_with_reps
 
 
 # --- the team -----------------------------------------------------------------
@@ -106,22 +77,15 @@ class AthleteSummary:
 
 
 def team_summaries(db: Session, team_id: int) -> list[AthleteSummary]:
-    """Every athlete of the team with their two latest fitted sessions (two queries in all)."""
+    """Every athlete of the team with their two latest fitted sessions (three queries in all,
+    whatever the length of the season: the athletes keep those sessions' ids)."""
     people = athletes(db, team_id)
-    query = (
-        select(TestSession)
-        .where(TestSession.team_id == team_id)
-        .order_by(TestSession.athlete_id, TestSession.test_date, TestSession.id)
-    )
-    by_athlete: dict[int, list[TestSession]] = defaultdict(list)
-    for s in db.scalars(query):
-        by_athlete[s.athlete_id].append(s)
+    sessions = service_queries.summary_sessions(db, team_id, people)
+    last_days = service_queries.last_test_dates(db, team_id)
     out = []
     for a in people:
-        all_days = by_athlete.get(a.id, [])
-        fitted = [s for s in all_days if s.fit_r is not None and s.fit_m_star_kg is not None]
-        latest = fitted[-1] if fitted else None
-        previous = fitted[-2] if len(fitted) > 1 else None
+        latest = sessions.get(a.latest_session_id) if a.latest_session_id else None
+        previous = sessions.get(a.previous_session_id) if a.previous_session_id else None
         measures = latest_anthropometrics(a)
         mass = latest.body_mass_kg if latest and latest.body_mass_kg else None
         if mass is None and measures is not None:
@@ -131,7 +95,7 @@ def team_summaries(db: Session, team_id: int) -> list[AthleteSummary]:
                 athlete=a,
                 latest=latest,
                 previous=previous,
-                last_test_date=all_days[-1].test_date if all_days else None,
+                last_test_date=last_days.get(a.id),
                 body_mass_kg=mass,
             )
         )

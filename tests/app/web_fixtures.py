@@ -20,6 +20,7 @@ from app.models import (
     TestSession,
     TrainingPlan,
 )
+from app.services.summaries import refresh_athletes
 
 PASSWORD = "correct horse battery"
 
@@ -151,6 +152,8 @@ def seed(db, name: str, email: str, *, r_values=(0.45, 0.55)) -> dict:
         )
         sessions.append(s)
     db.flush()
+    # Rows written directly: keep the athletes' summary as the services do.
+    refresh_athletes(db, team_id=team.id)
     return {
         "team": team.id,
         "coach": coach.email,
