@@ -257,8 +257,8 @@ def set_rep_excluded(
         db.flush()
         session_row = rep.recording.session
         refresh_summaries(db, session_row)
-        if refit and session_row.rep_count:
-            fitting.request_fit(db, session_row)
+        if refit:
+            fitting.fit_or_clear(db, session_row)
     return rep
 
 
@@ -269,8 +269,7 @@ def delete_recording(db: Session, team_id: int, recording_id: int) -> None:
     db.delete(rec)
     db.flush()
     refresh_summaries(db, session_row)
-    if session_row.rep_count:
-        fitting.request_fit(db, session_row)
+    fitting.fit_or_clear(db, session_row)
 
 
 def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Recording]:
@@ -296,6 +295,5 @@ def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Record
         )
     db.flush()
     refresh_summaries(db, session_row)
-    if session_row.rep_count:
-        fitting.request_fit(db, session_row)
+    fitting.fit_or_clear(db, session_row)
     return recordings

@@ -96,7 +96,7 @@ def request_refit(db: Session, team_id: int, session_id: int) -> None:
 
 
 def fit_status(session: TestSession, job: FitJob | None) -> str:
-    """ "queued", "running", "done", "failed" or "none" (no recording yet)."""
-    if job is not None:
-        return job.status
-    return session.fit_status or "none"
+    """ "queued", "running", "done", "failed" or "none" (nothing to fit yet, or any more)."""
+    if session.fit_status is None:  # never fitted, or cleared (fitting.fit_or_clear)
+        return "none"
+    return job.status if job is not None else session.fit_status

@@ -222,3 +222,59 @@ def test_progress_and_overview_answer_304_until_something_changes(app, team_a) -
     changed = api.get("/api/v1/team/overview", headers={"If-None-Match": before})
     assert changed.status_code == 200 and changed.headers["etag"] != before
     assert changed.json()["athletes"][0]["name"] == "Renamed"
+
+
+def test_a_session_left_without_reps_shows_no_estimate(app, team_a, recordings) -> None:
+    """Deleting the last recording, or excluding every rep, must not leave the old fit showing."""
+    api = team_a.api
+    ids = seed_session(api)
+    sid, aid = ids["session_id"], ids["athlete_id"]
+    load = sorted(recordings)[1]
+    recording = upload(api, sid, recordings[load], load).json()["recording"]
+    assert _run_pending_fits(app) == ["done"]
+    assert api.get(f"/api/v1/sessions/{sid}/fit").json()["status"] == "done"
+
+    for rep in recording["reps"]:
+        assert api.patch(f"/api/v1/reps/{rep['id']}", json={"excluded": True}).status_code == 200
+    _assert_no_estimate(api, sid, aid)
+    assert _run_pending_fits(app) == []  # nothing left to fit, nothing queued
+
+    # Included again: fitted again; then the recording goes and the estimate with it.
+    for rep in recording["reps"]:
+        assert api.patch(f"/api/v1/reps/{rep['id']}", json={"excluded": False}).status_code == 200
+    assert _run_pending_fits(app) == ["done"]
+    assert api.get(f"/api/v1/sessions/{sid}/fit").json()["result"]["r"]["value"] is not None
+    assert api.delete(f"/api/v1/recordings/{recording['id']}").status_code == 204
+    _assert_no_estimate(api, sid, aid)
+    with app.state.db.read() as db:  # the results computed stay stored, as history
+        assert db.scalar(select(func.count(FitResult.id))) == 2
+
+
+def _assert_no_estimate(api, session_id: int, athlete_id: int) -> None:
+    fit = api.get(f"/api/v1/sessions/{session_id}/fit").json()
+    assert fit["status"] is None and fit["result"] is None, fit
+    (point,) = api.get(f"/api/v1/athletes/{athlete_id}/progress").json()["points"]
+    assert point["fit_status"] is None and point["r"]["value"] is None
+    assert point["m_star_kg"]["value"] is None and point["e1rm_kg"] is None
+    (row,) = api.get("/api/v1/team/overview").json()["athletes"]
+    assert row["r"]["value"] is None and row["m_star_kg"]["value"] is None
+
+
+def test_a_fit_finishing_after_its_reps_went_leaves_no_estimate(app, team_a, recordings) -> None:
+    """The worker's steps, with the coach deleting the recording while the fit computes."""
+    from app.services import fitting
+
+    api = team_a.api
+    ids = seed_session(api)
+    load = sorted(recordings)[1]
+    recording = upload(api, ids["session_id"], recordings[load], load).json()["recording"]
+    database, settings = app.state.db, app.state.settings
+    with database.read() as db:
+        (job_id,) = db.scalars(select(FitJob.id).where(FitJob.status == "queued"))
+    assert fitting._claim(database, settings, job_id, "worker-1")
+    with database.read() as db:
+        inputs = fitting._gather_inputs(db, job_id)
+    outcome = fitting._compute(inputs)
+    assert api.delete(f"/api/v1/recordings/{recording['id']}").status_code == 204
+    assert fitting._store(database, job_id, "worker-1", inputs, outcome)
+    _assert_no_estimate(api, ids["session_id"], ids["athlete_id"])

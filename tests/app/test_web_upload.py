@@ -203,3 +203,22 @@ def test_a_page_request_over_the_size_limit_gets_a_page_in_words(tmp_path, recor
         assert "200 kB" in api.json()["error"]["message"]
     with application.state.db.read() as db:
         assert db.query(Recording).filter_by(original_filename="whole-day.csv").count() == 0
+
+
+def test_excluding_every_rep_leaves_the_session_without_an_estimate(world):
+    application, client, ours = world
+    session_id = ours["sessions"][0]
+    assert "Fast-twitch fraction R" in client.get(f"/sessions/{session_id}").text
+    with application.state.db.read() as db:
+        reps = [rep.id for rec in db.get(TestSession, session_id).recordings for rep in rec.reps]
+    for rep_id in reps:
+        r = client.post(
+            f"/sessions/{session_id}/reps/{rep_id}",
+            data={"csrf_token": client.csrf, "excluded": "1"},
+            follow_redirects=False,
+        )
+        assert r.status_code == 303
+    page = client.get(f"/sessions/{session_id}").text
+    assert 'data-status="none"' in page and "No rep left to fit" in page
+    assert "Fast-twitch fraction R" not in page  # the old estimate is gone
+    assert client.get(f"/sessions/{session_id}/fit.json").json()["status"] == "none"
