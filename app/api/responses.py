@@ -7,9 +7,6 @@ import hashlib
 from fastapi import Request, Response
 from pydantic import BaseModel
 
-# Stored by the caller only, and checked with the server every time before reuse.
-REVALIDATE = "private, no-cache"
-
 
 def json_response(model: BaseModel, request: Request) -> Response:
     """``model`` as JSON, serialized once by pydantic's core.
@@ -20,11 +17,12 @@ def json_response(model: BaseModel, request: Request) -> Response:
 
     The answer carries an ``ETag`` (a hash of the body) and a request
     whose ``If-None-Match`` names it gets ``304 Not Modified`` with no body: a team tool
-    polling the overview downloads it only when something changed.
+    polling the overview downloads it only when something changed. ``Cache-Control:
+    no-store`` stays (athletes' data is kept out of HTTP caches); the tool keeps its copy.
     """
     body = model.model_dump_json().encode()
     etag = f'"{hashlib.blake2b(body, digest_size=16).hexdigest()}"'
-    headers = {"ETag": etag, "Cache-Control": REVALIDATE}
+    headers = {"ETag": etag}
     if _matches(request.headers.get("if-none-match"), etag):
         return Response(status_code=304, headers=headers)
     return Response(body, media_type="application/json", headers=headers)

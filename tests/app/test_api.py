@@ -208,7 +208,7 @@ def test_progress_and_overview_answer_304_until_something_changes(app, team_a) -
     for path in (f"/api/v1/athletes/{ids['athlete_id']}/progress", "/api/v1/team/overview"):
         first = api.get(path)
         etag = first.headers["etag"]
-        assert first.status_code == 200 and first.headers["cache-control"] == "private, no-cache"
+        assert first.status_code == 200 and first.headers["cache-control"] == "no-store"
         again = api.get(path, headers={"If-None-Match": etag})
         assert again.status_code == 304 and again.content == b""
         assert again.headers["etag"] == etag
