@@ -131,15 +131,20 @@ def test_missing_choices_are_named(world, recordings):
     assert r.status_code == 422 and "choose at least one recording" in r.text
 
 
-def test_rep_exclusion_marks_the_rep_and_asks_for_a_fit(world):
-    _, client, ours = world
-    session_id = ours["sessions"][0]
+def _exclude(client, session_id: int, rep_id: int) -> None:
+    """Exclude a rep through the session page's form."""
     r = client.post(
-        f"/sessions/{session_id}/reps/{ours['rep']}",
+        f"/sessions/{session_id}/reps/{rep_id}",
         data={"csrf_token": client.csrf, "excluded": "1"},
         follow_redirects=False,
     )
     assert r.status_code == 303
+
+
+def test_rep_exclusion_marks_the_rep_and_asks_for_a_fit(world):
+    _, client, ours = world
+    session_id = ours["sessions"][0]
+    _exclude(client, session_id, ours["rep"])
     page = client.get(f"/sessions/{session_id}").text
     assert "1 (excluded)" in page and 'data-status="queued"' in page
 
@@ -212,12 +217,7 @@ def test_excluding_every_rep_leaves_the_session_without_an_estimate(world):
     with application.state.db.read() as db:
         reps = [rep.id for rec in db.get(TestSession, session_id).recordings for rep in rec.reps]
     for rep_id in reps:
-        r = client.post(
-            f"/sessions/{session_id}/reps/{rep_id}",
-            data={"csrf_token": client.csrf, "excluded": "1"},
-            follow_redirects=False,
-        )
-        assert r.status_code == 303
+        _exclude(client, session_id, rep_id)
     page = client.get(f"/sessions/{session_id}").text
     assert 'data-status="none"' in page and "No rep left to fit" in page
     assert "Fast-twitch fraction R" not in page  # the old estimate is gone
