@@ -33,6 +33,7 @@ from app.db import Database
 from app.middleware import BodySizeLimit, SecurityHeaders
 from app.services.errors import ServiceError
 from app.services.ingest import describe_size
+from app.worker import fit_enqueuer
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +52,7 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
     if database is None:
         database = Database.from_settings(settings)
     if database.on_fit_jobs is None:
-        database.on_fit_jobs = _enqueuer(settings)
+        database.on_fit_jobs = fit_enqueuer(settings)
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
@@ -106,15 +107,6 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
 def _ping(database: Database) -> None:
     with database.read() as db:
         db.execute(text("SELECT 1"))
-
-
-def _enqueuer(settings: Settings) -> Any:
-    def enqueue(job_ids: list[int]) -> None:
-        from app.worker import get_queue
-
-        get_queue(settings).enqueue_fits(job_ids)
-
-    return enqueue
 
 
 def _is_api(request: Request) -> bool:

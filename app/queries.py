@@ -230,6 +230,28 @@ def last_test_dates(db: Session, team_id: int) -> dict[int, dt.date]:
     return {athlete_id: day for athlete_id, day in db.execute(query)}
 
 
+def sessions_with_recordings(db: Session, team_id: int | None = None) -> list[tuple[int, int]]:
+    """(session id, team id) of every session holding a recording (of one team, or all)."""
+    query = (
+        select(TestSession.id, TestSession.team_id)
+        .where(TestSession.id.in_(select(Recording.session_id)))
+        .order_by(TestSession.id)
+    )
+    if team_id is not None:
+        query = query.where(TestSession.team_id == team_id)
+    return [(row.id, row.team_id) for row in db.execute(query)]
+
+
+def stored_rep_count(db: Session, session_id: int) -> int:
+    """Every rep stored for the session, excluded ones too."""
+    query = (
+        select(func.count(Rep.id))
+        .join(Recording, Recording.id == Rep.recording_id)
+        .where(Recording.session_id == session_id)
+    )
+    return int(db.scalar(query) or 0)
+
+
 # The two reads team tools poll (progress, overview) run statements built once, at import,
 # on the session's connection (Core rows, no ORM loading): building a select with aliases
 # in Python costs more than SQLite takes to run it.

@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import os
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,6 +54,15 @@ def make_huey(settings: Settings) -> Huey:
     path = settings.huey_sqlite_path
     path.parent.mkdir(parents=True, exist_ok=True)
     return SqliteHuey(settings.huey_name, filename=str(path), results=False, timeout=30)
+
+
+def fit_enqueuer(settings: Settings) -> Callable[[list[int]], None]:
+    """What a :class:`~app.db.Database` calls with the fit jobs a transaction committed."""
+
+    def enqueue(job_ids: list[int]) -> None:
+        get_queue(settings).enqueue_fits(job_ids)
+
+    return enqueue
 
 
 def get_queue(settings: Settings) -> Queue:

@@ -63,6 +63,16 @@ def list_recordings(session_id: PathId, actor: CurrentActor, db: DbSession) -> l
     return [RecordingOut.model_validate(r) for r in queries.recordings_of_session(db, row.id)]
 
 
+@router.post("/sessions/{session_id}/reprocess", response_model=list[RecordingOut])
+def reprocess_session(session_id: PathId, actor: CurrentActor, db: DbSession) -> list[RecordingOut]:
+    """Find the reps again in the session's stored files with the current analysis, and re-fit.
+
+    A rep excluded before stays excluded where the same rep is found again.
+    """
+    recordings = ingest.reprocess_session(db, actor.team_id, session_id)
+    return [RecordingOut.model_validate(r) for r in recordings]
+
+
 @router.get("/recordings/{recording_id}", response_model=RecordingOut)
 def get_recording(recording_id: PathId, actor: CurrentActor, db: DbSession) -> RecordingOut:
     return RecordingOut.model_validate(queries.recording(db, actor.team_id, recording_id))

@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "create-coach": "app.cli.service:create_coach",
     "create-token": "app.cli.service:create_token",
     "demo": "app.cli.service:demo",
+    "reprocess": "app.cli.service:reprocess",
     "backup": "app.cli.service:backup",
     "restore": "app.cli.service:restore",
 }

@@ -264,6 +264,43 @@ def demo(fit: bool, athletes: int) -> None:
 
 
 @click.command()
+@click.option("--team", "team_name", default=None, help="one team only (default: every team)")
+def reprocess(team_name: str | None) -> None:
+    """Find the reps again in every stored recording with this version's analysis; re-fit.
+
+    The fits go on the queue: a running `legpress serve` or `legpress worker` does them.
+    """
+    from sqlalchemy import select
+
+    from app.db import Database
+    from app.models import Team
+    from app.services.reprocessing import reprocess_recordings
+    from app.worker import fit_enqueuer
+
+    settings = _settings()
+    _migrate(settings)
+    database = Database.from_settings(settings, on_fit_jobs=fit_enqueuer(settings))
+    try:
+        team_id = None
+        if team_name is not None:
+            with database.read() as db:
+                team_id = db.scalar(select(Team.id).where(Team.name == team_name))
+            if team_id is None:
+                raise ServiceError(f"no team named {team_name!r}")
+        report = reprocess_recordings(database, team_id=team_id)
+    finally:
+        database.dispose()
+    for problem in report.problems:
+        click.echo(f"legpress: {problem}", err=True)
+    click.echo(f"legpress: {report}")
+    if report.problems:
+        raise ServiceError(
+            f"{len(report.problems)} sessions could not be re-analysed (listed above); "
+            "their stored reps and fits are unchanged"
+        )
+
+
+@click.command()
 @click.argument("path", type=click.Path(dir_okay=False, path_type=pathlib.Path))
 def backup(path: pathlib.Path) -> None:
     """Copy the SQLite database to PATH while the app runs (SQLite online backup)."""

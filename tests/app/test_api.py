@@ -278,3 +278,28 @@ def test_a_fit_finishing_after_its_reps_went_leaves_no_estimate(app, team_a, rec
     assert api.delete(f"/api/v1/recordings/{recording['id']}").status_code == 204
     assert fitting._store(database, job_id, "worker-1", inputs, outcome)
     _assert_no_estimate(api, ids["session_id"], ids["athlete_id"])
+
+
+def test_reprocess_finds_the_reps_again_in_the_stored_file(app, team_a, recordings) -> None:
+    api = team_a.api
+    sid = seed_session(api)["session_id"]
+    load = sorted(recordings)[1]
+    stored = upload(api, sid, recordings[load], load).json()["recording"]
+    excluded = stored["reps"][1]["id"]
+    assert api.patch(f"/api/v1/reps/{excluded}", json={"excluded": True}).status_code == 200
+    assert _run_pending_fits(app) == ["done"]
+    with app.state.db.write() as db:  # as a recording stored before the trace was kept
+        row = db.get(Recording, stored["id"])
+        row.trace_t_s = row.trace_v_m_s = None
+
+    response = api.post(f"/api/v1/sessions/{sid}/reprocess")
+    assert response.status_code == 200, response.text
+    (again,) = response.json()
+    assert [r["excluded"] for r in again["reps"]] == [False, True, False]  # kept by index
+    assert [r["peak_velocity_m_s"] for r in again["reps"]] == [
+        r["peak_velocity_m_s"] for r in stored["reps"]
+    ]
+    with app.state.db.read() as db:
+        assert db.get(Recording, stored["id"]).trace_t_s is not None
+    assert api.get(f"/api/v1/sessions/{sid}/fit").json()["status"] == "queued"
+    assert _run_pending_fits(app) == ["done"]

@@ -232,3 +232,63 @@ def test_serve_on_a_busy_port_says_so(tmp_path: pathlib.Path) -> None:
         port = busy.getsockname()[1]
         result = _run(_env(tmp_path), "serve", "--port", str(port))
     assert result.returncode == 2 and "--port" in result.stderr
+
+
+@pytest.mark.timeout(180)
+def test_reprocess_reanalyses_the_stored_files_and_names_what_it_cannot(
+    tmp_path: pathlib.Path, recordings
+) -> None:
+    import sqlite3
+
+    from app.config import Settings
+    from app.main import create_app
+    from tests.app.conftest import make_team, seed_session, upload
+
+    env = _env(tmp_path)
+    assert _run(env, "migrate").returncode == 0
+    settings = Settings(env="test", data_dir=tmp_path / "data", huey_name=env["LEGPRESS_HUEY_NAME"])
+    app = create_app(settings)
+    team = make_team(app, "Club")
+    ids = seed_session(team.api)
+    second = team.api.post(
+        "/api/v1/sessions",
+        json={"athlete_id": ids["athlete_id"], "machine_id": ids["machine_id"]},
+    )
+    assert second.status_code == 201, second.text
+    sessions = [ids["session_id"], second.json()["id"]]
+    loads = sorted(recordings)
+    for sid, load in zip(sessions, loads, strict=False):
+        assert upload(team.api, sid, recordings[load], load).status_code == 201
+    app.state.db.dispose()
+
+    done = _run(env, "reprocess", "--team", "Club")
+    assert done.returncode == 0, done.stderr
+    assert "2 sessions re-analysed (2 recordings, reps 6 -> 6), their fits queued" in done.stdout
+
+    db = sqlite3.connect(tmp_path / "data" / "legpress.db")
+    try:
+        with db:
+            db.execute(
+                "UPDATE recordings SET content = ? WHERE session_id = ?",
+                (b"not a recording", sessions[0]),
+            )
+        reps_before = db.execute("SELECT id, peak_velocity_m_s FROM reps ORDER BY id").fetchall()
+    finally:
+        db.close()
+    partial = _run(env, "reprocess")
+    assert partial.returncode == 2 and "Traceback" not in partial.stderr
+    assert f"test session {sessions[0]}: recording" in partial.stderr
+    assert "1 sessions re-analysed" in partial.stdout and "1 left as they were" in partial.stdout
+    db = sqlite3.connect(tmp_path / "data" / "legpress.db")
+    try:
+        kept = db.execute(
+            "SELECT reps.id, reps.peak_velocity_m_s FROM reps JOIN recordings "
+            "ON recordings.id = reps.recording_id WHERE recordings.session_id = ? ORDER BY reps.id",
+            (sessions[0],),
+        ).fetchall()
+    finally:
+        db.close()
+    assert kept and set(kept) <= set(reps_before)  # the unreadable session is untouched
+
+    unknown = _run(env, "reprocess", "--team", "Nobody")
+    assert unknown.returncode == 2 and "no team named 'Nobody'" in unknown.stderr

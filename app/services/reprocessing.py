@@ -1,0 +1,57 @@
+"""Re-analyse stored recordings with the current signal pipeline, and re-fit.
+
+Every upload is kept verbatim (its bytes and sha256), so when the engine reads
+recordings better, or a recording was stored before the velocity trace was kept,
+its reps can be found again from the file itself. Rep exclusions are kept by
+index where the same reps are found again (:func:`app.services.ingest.reprocess_session`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from app import queries
+from app.db import Database
+from app.services import ingest
+from app.services.errors import InvalidError
+
+
+@dataclass
+class ReprocessReport:
+    sessions: int = 0
+    recordings: int = 0
+    reps_before: int = 0
+    reps_after: int = 0
+    #: One sentence per session left as it was because a recording could not be read.
+    problems: list[str] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        return (
+            f"{self.sessions} sessions re-analysed ({self.recordings} recordings, reps "
+            f"{self.reps_before} -> {self.reps_after}), their fits queued; "
+            f"{len(self.problems)} left as they were"
+        )
+
+
+def reprocess_recordings(database: Database, *, team_id: int | None = None) -> ReprocessReport:
+    """Re-analyse every recording (of one team, or of all) session by session.
+
+    One transaction per session: a recording that cannot be read any more leaves its
+    session exactly as it was and is reported; the other sessions go on.
+    """
+    report = ReprocessReport()
+    with database.read() as db:
+        sessions = queries.sessions_with_recordings(db, team_id)
+    for session_id, session_team in sessions:
+        try:
+            with database.write() as db:
+                before = queries.stored_rep_count(db, session_id)
+                recordings = ingest.reprocess_session(db, session_team, session_id)
+                report.reps_after += queries.stored_rep_count(db, session_id)
+        except InvalidError as exc:
+            report.problems.append(f"test session {session_id}: {exc.message}")
+            continue
+        report.sessions += 1
+        report.recordings += len(recordings)
+        report.reps_before += before
+    return report
