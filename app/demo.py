@@ -262,14 +262,15 @@ def synthesize(spec: RecordingSpec) -> bytes:
         fast_fraction=min(1.0, person.fast_fraction + 0.03 * progress_fraction),
     )
     rng = np.random.default_rng([spec.athlete_index, spec.week, spec.load_index])
-    # The reps of a set start at one knee angle: one simulation per set keeps the demo quick.
+    # Each rep starts a few degrees off the set's knee angle, as real reps do: the fits then
+    # carry the interval widths a coach meets on real tests, not a synthetic precision.
     synthetic = synthesize_set(
         model,
         EngineMachine(ramp_angle_rad=math.radians(30)),
         Lift(spec.load_kg, 70.0),
         n_reps=3,
         rng=rng,
-        timing=SetTiming(knee_angle_jitter_deg=0.0),
+        timing=SetTiming(),
     )
     return write_recording(synthetic, "phyphox-csv")
 
