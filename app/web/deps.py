@@ -7,6 +7,7 @@ from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Request
 from fastapi.responses import HTMLResponse
+from starlette.datastructures import FormData
 
 from app.auth import DbSession, csrf_token, current_coach, verify_csrf
 from app.models import Coach
@@ -30,10 +31,16 @@ def require_coach(request: Request, db: DbSession) -> Coach:
 PageCoach = Annotated[Coach, Depends(require_coach)]
 
 
-async def checked_form(request: Request) -> Any:
+async def checked_form(request: Request) -> FormData:
     """The submitted form after the CSRF check of the coach's session."""
     await verify_csrf(request)
     return await request.form()
+
+
+#: A page's form, read and CSRF-checked before the (sync) handler runs: the handler's
+#: database work and file analysis then run in a worker thread, never on the event loop
+#: that answers everyone else's requests.
+CheckedForm = Annotated[FormData, Depends(checked_form)]
 
 
 def page(

@@ -8,7 +8,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from app import auth
 from app.auth import DbSession
 from app.services.errors import NotAuthenticatedError, TooManyRequestsError
-from app.web.deps import checked_form, page, safe_next
+from app.web.deps import CheckedForm, page, safe_next
 from app.web.errors import PageRoute
 
 router = APIRouter(route_class=PageRoute)
@@ -52,8 +52,7 @@ def login_submit(
 
 
 @router.post("/logout")
-async def logout(request: Request, db: DbSession) -> Response:
-    await checked_form(request)
+def logout(request: Request, db: DbSession, _form: CheckedForm) -> Response:
     settings = request.app.state.settings
     token = request.cookies.get(settings.session_cookie_name)
     if token:

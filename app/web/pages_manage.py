@@ -30,7 +30,7 @@ from app.services import machines as machine_service
 from app.services import plans as plan_service
 from app.services.errors import NotFoundError, ServiceError
 from app.web import queries
-from app.web.deps import PageCoach, checked_form, page
+from app.web.deps import CheckedForm, PageCoach, page
 from app.web.errors import PageRoute
 
 router = APIRouter(prefix="/manage", route_class=PageRoute)
@@ -85,8 +85,9 @@ def athletes_page(request: Request, db: DbSession, coach: PageCoach) -> HTMLResp
 
 
 @router.post("/athletes", response_class=HTMLResponse)
-async def athlete_create(request: Request, db: DbSession, coach: PageCoach) -> Response:
-    data = await checked_form(request)
+def athlete_create(
+    request: Request, db: DbSession, coach: PageCoach, data: CheckedForm
+) -> Response:
     values = _fields(data, ATHLETE_FIELDS + MEASURE_FIELDS)
     try:
         measures = _parse(AnthropometricsIn, {k: values[k] for k in MEASURE_FIELDS})
@@ -135,10 +136,9 @@ def athlete_page(
 
 
 @router.post("/athletes/{athlete_id}", response_class=HTMLResponse)
-async def athlete_update(
-    request: Request, athlete_id: int, db: DbSession, coach: PageCoach
+def athlete_update(
+    request: Request, athlete_id: int, db: DbSession, coach: PageCoach, data: CheckedForm
 ) -> Response:
-    data = await checked_form(request)
     values = _fields(data, ATHLETE_FIELDS)
     try:
         update = _parse(AthleteUpdate, values)
@@ -154,10 +154,9 @@ async def athlete_update(
 
 
 @router.post("/athletes/{athlete_id}/measures", response_class=HTMLResponse)
-async def athlete_add_measures(
-    request: Request, athlete_id: int, db: DbSession, coach: PageCoach
+def athlete_add_measures(
+    request: Request, athlete_id: int, db: DbSession, coach: PageCoach, data: CheckedForm
 ) -> Response:
-    data = await checked_form(request)
     values = _fields(data, MEASURE_FIELDS)
     try:
         measures = _parse(AnthropometricsIn, values)
@@ -171,19 +170,22 @@ async def athlete_add_measures(
 
 
 @router.post("/athletes/{athlete_id}/measures/{measure_id}/delete")
-async def athlete_delete_measures(
-    request: Request, athlete_id: int, measure_id: int, db: DbSession, coach: PageCoach
+def athlete_delete_measures(
+    request: Request,
+    athlete_id: int,
+    measure_id: int,
+    db: DbSession,
+    coach: PageCoach,
+    _form: CheckedForm,
 ) -> Response:
-    await checked_form(request)
     athlete_service.delete_anthropometrics(db, coach.team_id, athlete_id, measure_id)
     return RedirectResponse(f"/manage/athletes/{athlete_id}", status_code=303)
 
 
 @router.post("/athletes/{athlete_id}/delete")
-async def athlete_delete(
-    request: Request, athlete_id: int, db: DbSession, coach: PageCoach
+def athlete_delete(
+    request: Request, athlete_id: int, db: DbSession, coach: PageCoach, data: CheckedForm
 ) -> Response:
-    data = await checked_form(request)
     athlete = queries.athlete(db, coach.team_id, athlete_id)
     if str(data.get("confirm", "")).strip() != athlete.name:
         errors = {"confirm": f"type the athlete's name ({athlete.name}) to confirm"}
@@ -226,8 +228,7 @@ def machines_page(
 
 
 @router.post("/machines", response_class=HTMLResponse)
-async def machine_save(request: Request, db: DbSession, coach: PageCoach) -> Response:
-    data = await checked_form(request)
+def machine_save(request: Request, db: DbSession, coach: PageCoach, data: CheckedForm) -> Response:
     values = _fields(data, MACHINE_FIELDS)
     edit = int(data["machine_id"]) if str(data.get("machine_id", "")).isdigit() else None
     if edit is not None:
@@ -323,8 +324,7 @@ def plans_page(
 
 
 @router.post("/plans", response_class=HTMLResponse)
-async def plan_save(request: Request, db: DbSession, coach: PageCoach) -> Response:
-    data = await checked_form(request)
+def plan_save(request: Request, db: DbSession, coach: PageCoach, data: CheckedForm) -> Response:
     values: dict[str, Any] = _fields(data, PLAN_FIELDS)
     phases = _phase_values(data)
     edit = int(data["plan_id"]) if str(data.get("plan_id", "")).isdigit() else None
@@ -367,8 +367,7 @@ def tokens_page(request: Request, db: DbSession, coach: PageCoach) -> HTMLRespon
 
 
 @router.post("/tokens", response_class=HTMLResponse)
-async def token_create(request: Request, db: DbSession, coach: PageCoach) -> Response:
-    data = await checked_form(request)
+def token_create(request: Request, db: DbSession, coach: PageCoach, data: CheckedForm) -> Response:
     try:
         row, raw = auth.create_api_token(
             db,
@@ -386,9 +385,8 @@ async def token_create(request: Request, db: DbSession, coach: PageCoach) -> Res
 
 
 @router.post("/tokens/{token_id}/revoke")
-async def token_revoke(
-    request: Request, token_id: int, db: DbSession, coach: PageCoach
+def token_revoke(
+    request: Request, token_id: int, db: DbSession, coach: PageCoach, _form: CheckedForm
 ) -> Response:
-    await checked_form(request)
     auth.revoke_api_token(db, team_id=coach.team_id, token_id=token_id)
     return RedirectResponse("/manage/tokens", status_code=303)

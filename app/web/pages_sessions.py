@@ -13,7 +13,7 @@ from app.auth import DbSession
 from app.services.errors import NotFoundError, ServiceError
 from app.services.ingest import describe_size
 from app.web import ingest, queries, views
-from app.web.deps import PageCoach, checked_form, page
+from app.web.deps import CheckedForm, PageCoach, page
 from app.web.errors import PageRoute
 
 router = APIRouter(route_class=PageRoute)
@@ -101,7 +101,7 @@ def _read_upload_form(data) -> tuple[UploadForm, list[tuple[FileSlot, UploadFile
     return form, chosen
 
 
-async def _store_files(request, db, coach, session, form, chosen) -> int:
+def _store_files(request, db, coach, session, form, chosen) -> int:
     """Read and store each chosen file; a file that fails gets its error in words. Returns saved."""
     saved = 0
     for slot, upload in chosen:
@@ -117,7 +117,7 @@ async def _store_files(request, db, coach, session, form, chosen) -> int:
                 coach.team_id,
                 session.id,
                 upload.filename or "recording",
-                await upload.read(),
+                upload.file.read(),
                 load_kg,
             )
         except ServiceError as exc:
@@ -129,8 +129,8 @@ async def _store_files(request, db, coach, session, form, chosen) -> int:
 
 
 @router.post("/upload", response_class=HTMLResponse)
-async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Response:
-    form, chosen = _read_upload_form(await checked_form(request))
+def upload_submit(request: Request, db: DbSession, coach: PageCoach, data: CheckedForm) -> Response:
+    form, chosen = _read_upload_form(data)
     session = None
     created_here = not form.session_id
     try:
@@ -146,7 +146,7 @@ async def upload_submit(request: Request, db: DbSession, coach: PageCoach) -> Re
 
     saved = 0
     if session is not None and not form.errors:
-        saved = await _store_files(request, db, coach, session, form, chosen)
+        saved = _store_files(request, db, coach, session, form, chosen)
         form.session_id = str(session.id)
     if not form.errors and not any(slot.error for slot in form.files):
         return RedirectResponse(f"/sessions/{session.id}", status_code=303)
@@ -196,26 +196,35 @@ def session_fit_status(session_id: int, db: DbSession, coach: PageCoach) -> JSON
 
 
 @router.post("/sessions/{session_id}/reps/{rep_id}")
-async def set_rep_excluded(
-    request: Request, session_id: int, rep_id: int, db: DbSession, coach: PageCoach
+def set_rep_excluded(
+    request: Request,
+    session_id: int,
+    rep_id: int,
+    db: DbSession,
+    coach: PageCoach,
+    data: CheckedForm,
 ) -> Response:
-    data = await checked_form(request)
     excluded = data.get("excluded") == "1"
     ingest.set_rep_excluded(db, coach.team_id, session_id, rep_id, excluded)
     return RedirectResponse(f"/sessions/{session_id}#rep-{rep_id}", status_code=303)
 
 
 @router.post("/sessions/{session_id}/recordings/{recording_id}/delete")
-async def delete_recording(
-    request: Request, session_id: int, recording_id: int, db: DbSession, coach: PageCoach
+def delete_recording(
+    request: Request,
+    session_id: int,
+    recording_id: int,
+    db: DbSession,
+    coach: PageCoach,
+    _form: CheckedForm,
 ) -> Response:
-    await checked_form(request)
     ingest.delete_recording(db, coach.team_id, session_id, recording_id)
     return RedirectResponse(f"/sessions/{session_id}", status_code=303)
 
 
 @router.post("/sessions/{session_id}/refit")
-async def refit(request: Request, session_id: int, db: DbSession, coach: PageCoach) -> Response:
-    await checked_form(request)
+def refit(
+    request: Request, session_id: int, db: DbSession, coach: PageCoach, _form: CheckedForm
+) -> Response:
     ingest.request_refit(db, coach.team_id, session_id)
     return RedirectResponse(f"/sessions/{session_id}", status_code=303)
