@@ -95,6 +95,11 @@ def request_refit(db: Session, team_id: int, session_id: int) -> None:
     fitting.refit(db, team_id, session_id)
 
 
+def reprocess(db: Session, team_id: int, session_id: int) -> None:
+    """Find the reps again in the session's stored files (exclusions kept) and re-fit."""
+    ingest_service.reprocess_session(db, team_id, session_id)
+
+
 def fit_status(session: TestSession, job: FitJob | None) -> str:
     """ "queued", "running", "done", "failed" or "none" (nothing to fit yet, or any more)."""
     if session.fit_status is None:  # never fitted, or cleared (fitting.fit_or_clear)

@@ -228,3 +228,11 @@ def refit(
 ) -> Response:
     ingest.request_refit(db, coach.team_id, session_id)
     return RedirectResponse(f"/sessions/{session_id}", status_code=303)
+
+
+@router.post("/sessions/{session_id}/reprocess")
+def reprocess(
+    request: Request, session_id: int, db: DbSession, coach: PageCoach, _form: CheckedForm
+) -> Response:
+    ingest.reprocess(db, coach.team_id, session_id)
+    return RedirectResponse(f"/sessions/{session_id}", status_code=303)

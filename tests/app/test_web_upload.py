@@ -222,3 +222,45 @@ def test_excluding_every_rep_leaves_the_session_without_an_estimate(world):
     assert 'data-status="none"' in page and "No rep left to fit" in page
     assert "Fast-twitch fraction R" not in page  # the old estimate is gone
     assert client.get(f"/sessions/{session_id}/fit.json").json()["status"] == "none"
+
+
+def test_reading_the_files_again_keeps_exclusions_and_names_an_unreadable_file(world, recordings):
+    application, client, ours = world
+    data = _form(ours, client.csrf, load=["90"])
+    files = [("file", ("set-90.csv", recordings[90.0], "text/csv"))]
+    r = client.post("/upload", data=data, files=files, follow_redirects=False)
+    session_id = int(re.search(r"/sessions/(\d+)", r.headers["location"]).group(1))
+    with application.state.db.read() as db:
+        (rec,) = db.get(TestSession, session_id).recordings
+        first = rec.reps[0].id
+    _exclude(client, session_id, first)
+    assert "Read the files again" in client.get(f"/sessions/{session_id}").text
+
+    r = client.post(
+        f"/sessions/{session_id}/reprocess",
+        data={"csrf_token": client.csrf},
+        follow_redirects=False,
+    )
+    assert r.status_code == 303
+    with application.state.db.read() as db:
+        (rec,) = db.get(TestSession, session_id).recordings
+        assert [rep.excluded for rep in rec.reps][:2] == [True, False]
+        assert db.get(TestSession, session_id).fit_status == "queued"
+
+    # The seeded session's stored bytes are no recording: said in words, nothing changed.
+    seeded = ours["sessions"][0]
+    with application.state.db.read() as db:
+        before = [
+            (rep.id, rep.excluded)
+            for r_ in db.get(TestSession, seeded).recordings
+            for rep in r_.reps
+        ]
+    r = client.post(f"/sessions/{seeded}/reprocess", data={"csrf_token": client.csrf})
+    assert r.status_code == 422 and "recording" in r.text
+    with application.state.db.read() as db:
+        after = [
+            (rep.id, rep.excluded)
+            for r_ in db.get(TestSession, seeded).recordings
+            for rep in r_.reps
+        ]
+    assert after == before
