@@ -7,6 +7,7 @@ delivered; integrating against jittered stamps mis-weights the samples.
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import isotonic_regression
 
 
 def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float, np.ndarray | None]:
@@ -15,8 +16,11 @@ def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float, np.ndarray | None
     Phones sample on a regular hardware clock but stamp the samples when they
     are delivered; integrating against jittered stamps mis-weights the
     samples. Each sample gets an index on the clock (dropped samples leave
-    gaps) and the times a straight-line fit through them. When the stamps do
-    not sit on one regular clock (residuals over 0.3 periods), they are kept.
+    gaps) and the times a straight-line fit through them; the ticks are the
+    strictly increasing ones nearest the stamps (:func:`_nearest_ticks`), so
+    jitter of up to half a period, however heavy, never shifts a run of
+    samples by a tick. When the stamps do not sit on one regular clock
+    (residuals over 0.3 periods), they are kept.
 
     Returns
     -------
@@ -37,11 +41,17 @@ def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float, np.ndarray | None
     phasor = np.mean(np.exp(2j * np.pi * (t_s[:n] - t_s[0]) / period))
     start = float(t_s[0] + period * np.angle(phasor) / (2 * np.pi))
     while True:  # widen the fit step by step, so that the period's error never slips a tick
-        k = _increasing(np.round((t_s[:n] - start) / period))
+        k = _nearest_ticks(t_s[:n], start, period)
         period, start = np.polyfit(k, t_s[:n], 1)
         if n == t_s.size:
             break
         n = min(2 * n, t_s.size)
+    for _ in range(CLOCK_REFITS):  # the last widening's ticks came from the shorter fit
+        settled = _nearest_ticks(t_s, start, period)
+        if np.array_equal(settled, k):
+            break
+        k = settled
+        period, start = np.polyfit(k, t_s, 1)
     fitted = start + period * k
     residual = t_s - fitted
     if np.std(residual) > 0.3 * period or np.max(np.abs(residual)) > 0.6 * period:
@@ -51,6 +61,9 @@ def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float, np.ndarray | None
 
 #: Samples used to find the clock's period by phase coherence.
 CLOCK_SEARCH_SAMPLES = 400
+#: Most refits of the whole recording's clock once the fit spans it (the ticks settle in one
+#: or two: each refit moves only the few stamps that sat near half a period).
+CLOCK_REFITS = 3
 
 
 def _coherent_period(t_s: np.ndarray, guess: float) -> float:
@@ -64,10 +77,20 @@ def _coherent_period(t_s: np.ndarray, guess: float) -> float:
     return float(trial[int(np.argmax(np.abs(phase.mean(axis=1))))])
 
 
-def _increasing(k: np.ndarray) -> np.ndarray:
-    """Ticks made strictly increasing (two stamps jittered towards each other share a tick)."""
-    steps = np.arange(k.size)
-    return np.maximum.accumulate(k - steps) + steps
+def _nearest_ticks(t_s: np.ndarray, start_s: float, period_s: float) -> np.ndarray:
+    """The strictly increasing ticks nearest the stamps [s] of a clock (least squares).
+
+    Ticks rise by at least one per sample, so ``k - arange(n)`` (the samples dropped so far)
+    never decreases. Rounding each stamp alone breaks that where two stamps jittered towards
+    each other share a tick; making the later one's tick the next, as a running maximum does,
+    shifts every following sample by a tick up to the next dropped sample whenever the earlier
+    stamp was the one pushed past half a period (heavy jitter, a slightly wrong period). The
+    isotonic regression of the dropped count pools such a stamp with its neighbours instead,
+    and their rounded mean keeps all but that one on their ticks.
+    """
+    steps = np.arange(t_s.size)
+    dropped = isotonic_regression((t_s - start_s) / period_s - steps).x
+    return np.round(dropped) + steps
 
 
 def resample(
