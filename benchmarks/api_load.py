@@ -16,7 +16,7 @@ latencies measure the pair.
 Goals (issue 5): p95 <= 100 ms for both reads; upload to fit done <= 3 s p95.
 
     python benchmarks/api_load.py            # modest default: 40 athletes x 52 weeks, 8 s
-    python benchmarks/api_load.py --full     # 200 athletes x 52 weeks, 20 clients, 20 s
+    python benchmarks/api_load.py --full     # 200 athletes x 52 weeks, 20 clients, 3 x 20 s
 """
 
 from __future__ import annotations
@@ -346,6 +346,45 @@ def summarize(timings: dict[str, list[float]]) -> dict[str, dict[str, float]]:
     }
 
 
+ROUTES = {
+    "healthz": "GET /healthz (baseline)",
+    "progress": "GET /api/v1/athletes/{id}/progress",
+    "overview": "GET /api/v1/team/overview",
+}
+
+
+def read_load(base: str, token: str, args: argparse.Namespace) -> dict[str, dict[str, float]]:
+    """One run of the read load; prints it and returns its figures by route."""
+    client = args.client
+    if client == "wrk" and shutil.which("wrk") is None:
+        print("wrk is not installed (apt-get install wrk): the Python client drives")
+        client = "python"
+    if client == "wrk":
+        stats = drive_wrk(base, token, args.athletes, args.clients, args.duration)
+        source = "wrk (C, one thread per route)"
+    else:
+        stats = summarize(
+            asyncio.run(drive(base, token, args.athletes, args.clients, args.duration))
+        )
+        source = "asyncio httpx client in this process"
+    print(
+        f"read load: {args.clients} concurrent clients for {args.duration:.0f} s "
+        f"over loopback from {source}, load average {load_average()} "
+        f"on {os.cpu_count()} cores"
+    )
+    total = sum(v["n"] for v in stats.values())
+    errors = sum(v["errors"] for v in stats.values())
+    print(f"  {total} requests, {total / args.duration:.0f} req/s, {errors} errors")
+    for name, label in ROUTES.items():
+        v = stats[name]
+        goal = "   (goal p95 <= 100 ms)" if name != "healthz" else ""
+        print(
+            f"  {label:38s} n={v['n']:6d}  p50 {v['p50']:7.1f} ms"
+            f"  p95 {v['p95']:7.1f} ms  max {v['max']:7.1f} ms{goal}"
+        )
+    return stats
+
+
 def load_average() -> str:
     return "/".join(f"{x:.1f}" for x in os.getloadavg())
 
@@ -433,10 +472,14 @@ def main() -> None:
         default="wrk",
         help="load generator (default wrk, the Python client when wrk is missing)",
     )
-    parser.add_argument("--full", action="store_true", help="200 athletes x 52 weeks, 20 s")
+    parser.add_argument("--repeat", type=int, default=1, help="read-load runs (median reported)")
+    parser.add_argument(
+        "--full", action="store_true", help="200 athletes x 52 weeks, 3 runs of 20 s"
+    )
     args = parser.parse_args()
     if args.full:
         args.athletes, args.weeks, args.duration, args.uploads = 200, 52, 20.0, 20
+        args.repeat = max(args.repeat, 3)
 
     from app.config import Settings
 
@@ -487,37 +530,13 @@ def main() -> None:
                     f"  {name:38s} n={len(values):5d}  p50 {percentile(values, 50):7.1f} ms"
                     f"  p95 {percentile(values, 95):7.1f} ms"
                 )
-            client = args.client
-            if client == "wrk" and shutil.which("wrk") is None:
-                print("wrk is not installed (apt-get install wrk): the Python client drives")
-                client = "python"
-            if client == "wrk":
-                stats = drive_wrk(base, token, args.athletes, args.clients, args.duration)
-                source = "wrk (C, one thread per route)"
-            else:
-                stats = summarize(
-                    asyncio.run(drive(base, token, args.athletes, args.clients, args.duration))
-                )
-                source = "asyncio httpx client in this process"
-            print(
-                f"read load: {args.clients} concurrent clients for {args.duration:.0f} s "
-                f"over loopback from {source}, load average {load_average()} "
-                f"on {os.cpu_count()} cores"
-            )
-            total = sum(v["n"] for v in stats.values())
-            errors = sum(v["errors"] for v in stats.values())
-            print(f"  {total} requests, {total / args.duration:.0f} req/s, {errors} errors")
-            for name, label in (
-                ("healthz", "GET /healthz (baseline)"),
-                ("progress", "GET /api/v1/athletes/{id}/progress"),
-                ("overview", "GET /api/v1/team/overview"),
-            ):
-                v = stats[name]
-                goal = "   (goal p95 <= 100 ms)" if name != "healthz" else ""
-                print(
-                    f"  {label:38s} n={v['n']:6d}  p50 {v['p50']:7.1f} ms"
-                    f"  p95 {v['p95']:7.1f} ms  max {v['max']:7.1f} ms{goal}"
-                )
+            runs = [read_load(base, token, args) for _ in range(args.repeat)]
+            if len(runs) > 1:
+                print(f"median over the {len(runs)} runs:")
+                for name in ("progress", "overview"):
+                    p95 = statistics.median(run[name]["p95"] for run in runs)
+                    p50 = statistics.median(run[name]["p50"] for run in runs)
+                    print(f"  {ROUTES[name]:38s}  p50 {p50:7.1f} ms  p95 {p95:7.1f} ms")
             done = upload_to_fit_done(base, token, args.uploads)
             print(
                 "upload to fit done (3-rep recording, embedded SQLite + SqliteHuey, "
