@@ -58,9 +58,11 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         # What startup built (routes, models, the engine's modules) lives as long as the
         # process: frozen out of the collector, a full collection no longer walks it and
-        # stalls a request for tens of milliseconds (benchmarks/api_load.py's p99).
-        gc.collect()
-        gc.freeze()
+        # stalls a request for tens of milliseconds (benchmarks/api_load.py's p99). Once
+        # per process: a test suite starts many apps.
+        if gc.get_freeze_count() == 0:
+            gc.collect()
+            gc.freeze()
         yield
         database.dispose()
 
