@@ -175,43 +175,45 @@ def confirm_rests(
     missing = missing if missing is not None else np.zeros(v_raw.size, dtype=bool)
     hidden = np.concatenate(([0.0], np.cumsum(gaps)))
     long_runs = [r for r in runs if r[1] - r[0] >= anchor_samples]
-    rests = [runs[0]]
+
+    def way(lo: int, hi: int, level: float, anchor_level: float, origin: float):
+        return _arrival(
+            v_raw[lo:hi],
+            missing[lo:hi],
+            level,
+            anchor_level,
+            origin,
+            opts,
+            walk_m_s,
+            hidden[hi] - hidden[lo],
+            rise_samples,
+        )
+
+    def forward(start: int, rest: tuple[int, int], level: float) -> tuple[bool | None, float]:
+        anchor = rest[1] - 1
+        return way(anchor, start, level, v_raw[anchor], v_raw[anchor])
+
+    rests, fits = [runs[0]], [0.0]
     for start, stop in runs[1:]:
         level = float(np.mean(v_raw[start:stop]))
-        anchor = rests[-1][1] - 1
-        ways = [
-            _arrival(
-                v_raw[anchor:start],
-                missing[anchor:start],
-                level,
-                v_raw[anchor],
-                v_raw[anchor],
-                opts,
-                walk_m_s,
-                hidden[start] - hidden[anchor],
-                rise_samples,
-            )
-        ]
+        ahead, fit = forward(start, rests[-1], level)
         later = [r for r in long_runs if r[0] >= stop]
+        back = []
         if later:
-            nxt = later[0]
-            nxt_level = float(np.mean(v_raw[nxt[0] : nxt[1]]))
-            ways.append(
-                _arrival(
-                    v_raw[stop : nxt[0]],
-                    missing[stop : nxt[0]],
-                    level,
-                    nxt_level,
-                    level,
-                    opts,
-                    walk_m_s,
-                    hidden[nxt[0]] - hidden[stop],
-                    rise_samples,
-                )
-            )
+            nxt_level = float(np.mean(v_raw[later[0][0] : later[0][1]]))
+            back = [way(stop, later[0][0], level, nxt_level, level)[0]]
+        ways = [ahead, *back]
         plain = True in ways or stop - start >= anchor_samples  # long stretches are rests
         if plain and False not in ways:
             rests.append((start, stop))
+            fits.append(fit)
+        elif ahead is False and len(rests) >= 2 and False not in back:
+            # two quiet runs that disagree cannot both be rests: the one that agrees better
+            # with the rest before them is (a stack lowered at a steady speed is quiet too,
+            # and after a fast rep the allowance on the way may let it pass as a rest)
+            again, fit = forward(start, rests[-2], level)
+            if again is True and fit < fits[-1]:
+                rests[-1], fits[-1] = (start, stop), fit
     return rests
 
 
@@ -225,20 +227,22 @@ def _arrival(
     walk_m_s: float,
     slack_m_s: float,
     rise_samples: int,
-) -> bool | None:
+) -> tuple[bool | None, float]:
     """Whether a run at velocity ``level`` is at rest, seen from an anchor at ``anchor_level``:
-    True, False, or None when only a stop hidden in a dropped sample would explain it.
-    ``origin_level`` is the velocity of the rest at the path's start in time."""
+    True, False, or None when only a stop hidden in a dropped sample would explain it; and the
+    velocity error over the error allowed [-]. ``origin_level`` is the velocity of the rest at
+    the path's start in time."""
     reached = float(np.max(np.abs(path - anchor_level))) if path.size else 0.0
     allowed = opts.rest_velocity_abs_m_s + opts.rest_velocity_ratio * reached
     allowed += walk_m_s * np.sqrt(path.size) + slack_m_s
     error = abs(level - anchor_level)
+    fit = error / allowed
     if error <= allowed:
-        return True
+        return True, fit
     potential = stop_potential(path, path_missing, origin_level, rise_samples)
     if potential.size and error <= allowed + float(np.max(potential)) * 1.2:
-        return None
-    return False
+        return None, fit
+    return False, fit
 
 
 def zero_velocity_update(

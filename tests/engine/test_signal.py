@@ -10,10 +10,13 @@ import numpy as np
 import pytest
 
 from engine.errors import RecordingError
+from engine.params import Athlete, Lift, Machine
 from engine.recordings import Recording
 from engine.rests import trim_rests
 from engine.signal import analyze, analyze_bytes, find_segments, regular_times
 from engine.signal_options import MAX_STROKE_M, MAX_UNANCHORED_S
+from engine.synthetic import PhoneArtifacts, SetTiming, synthesize_set
+from engine.synthetic_writers import write_recording
 
 G = 9.81
 FINE = 1e-4
@@ -351,3 +354,32 @@ def test_a_pause_running_into_a_slow_lowering_keeps_only_the_pause():
     assert kept
     assert all(np.ptp(v[a:b]) <= 2 * tolerance for a, b in kept)
     assert any(a < 5 and b >= pause - 5 for a, b in kept)  # the pause itself
+
+
+@pytest.mark.parametrize("seed", [1, 3, 4, 8, 14])
+def test_a_steady_lowering_after_a_fast_rep_does_not_displace_the_rest_after_it(seed):
+    """Fast reps (2.6 m/s), a short pause at the top, a slow 2 s lowering, a short rest, 50 Hz.
+
+    The lowering's steady bottom (0.4 m/s) is quiet for 0.2 s, and the allowance of 20 % of
+    the rep's peak on the way to it let it pass as a rest; the true rest after it then failed
+    against it, and the next rep merged with the lowering into a 'movement' of about 1 m.
+    """
+    timing = SetTiming(
+        top_pause_s=(0.1, 0.2), top_pause_probability=1.0, eccentric_s=(2.0, 2.0), rest_s=(0.5, 0.7)
+    )
+    artifacts = PhoneArtifacts(sample_rate_hz=50.0, jitter_fraction=0.02, drop_fraction=0.0)
+    s = synthesize_set(
+        Athlete(body_mass_kg=80.0, one_rm_kg=250.0, fast_fraction=0.5),
+        Machine(),
+        Lift(load_kg=90.0),
+        n_reps=3,
+        artifacts=artifacts,
+        timing=timing,
+        rng=np.random.default_rng(seed),
+    )
+    analysis = analyze_bytes(write_recording(s, "generic-csv"))
+    assert analysis.message is None
+    assert len(analysis.reps) == 3
+    for rep, truth in zip(analysis.reps, s.reps, strict=True):
+        assert rep.peak_velocity_m_s == pytest.approx(truth.peak_velocity_m_s, rel=0.03)
+        assert rep.displacement_m == pytest.approx(truth.displacement_m, abs=0.05)
