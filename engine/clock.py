@@ -93,6 +93,31 @@ def _nearest_ticks(t_s: np.ndarray, start_s: float, period_s: float) -> np.ndarr
     return np.round(dropped) + steps
 
 
+#: Lag-1 correlation of the sample intervals below which the stamps are jittered [-]. Jitter
+#: in the stamps of a regular clock moves each interval's end and the next one's start alike,
+#: so neighbouring intervals correlate at -0.5 (about -0.3 once jitter nears half a period);
+#: stamps that are the sample times themselves, however irregular, correlate near 0.
+JITTERED_CORRELATION = -0.2
+#: Intervals longer than this many median intervals (dropped samples) are left out [-].
+DROP_INTERVAL_FACTOR = 1.5
+
+
+def interval_correlation(t_s: np.ndarray) -> float:
+    """Lag-1 correlation [-] of the sample intervals (about the median, drops left out).
+
+    Near -0.5 for a regular clock stamped with jitter, near 0 for irregular sampling
+    stamped at the sample times (see :data:`JITTERED_CORRELATION`).
+    """
+    d = np.diff(t_s)
+    if d.size < 3:
+        return 0.0
+    median = float(np.median(d))
+    x = d - median
+    pairs = (d[1:] < DROP_INTERVAL_FACTOR * median) & (d[:-1] < DROP_INTERVAL_FACTOR * median)
+    spread = float(np.sum((x[:-1] ** 2)[pairs]))
+    return float(np.sum((x[1:] * x[:-1])[pairs]) / spread) if spread > 0 else 0.0
+
+
 def resample(
     t_s: np.ndarray, acc: np.ndarray, fs: float, n: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:

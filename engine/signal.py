@@ -6,7 +6,8 @@ acceleration along the vertical. The steps of :func:`analyze`:
 
 1. the sensor's regular clock under the jittered timestamps, with the
    dropped samples as missing ticks (:func:`engine.clock.regular_times`),
-   and a uniform grid on it (irregular stamps are interpolated);
+   and a uniform grid on it (irregular stamps are interpolated, but the stamps of a
+   regular clock too jittered to find it under them are refused);
 2. quiet stretches from the rolling spread and level of the low-passed
    signal (:func:`engine.rests.quiet_mask`);
 3. the vertical from the mean specific force in the quiet stretches (any
@@ -44,7 +45,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import signal as sps
 
-from engine.clock import regular_times, resample
+from engine.clock import JITTERED_CORRELATION, interval_correlation, regular_times, resample
 from engine.errors import RecordingError
 from engine.filters import lowpass, noise_level
 from engine.recordings import Recording, read_recording
@@ -156,6 +157,14 @@ NO_REST = (
 )
 #: A recording's time span may hold at most this many times its samples' worth of ticks.
 MAX_GRID_FACTOR = 4
+#: Why a regular clock stamped with too much jitter is not analysed.
+TOO_JITTERED = (
+    "the timestamps are too irregular to trust: the phone sampled on a regular clock but "
+    "stamped the samples with so much jitter that the clock cannot be found under them, and "
+    "velocities from these stamps would be wrong. Record again with the app's sensor rate set "
+    "to a fixed value (e.g. 100 Hz, not 'fastest'), the app in the foreground and the phone "
+    "not busy with other apps"
+)
 #: Shortest recording analysed [s].
 MIN_DURATION_S = 1.0
 
@@ -284,6 +293,9 @@ def _clock_grid(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Uniform grid [s], acceleration on it [m/s²], dropped-sample mask, rate [Hz]."""
     t_regular, period, ticks = regular_times(recording.t_s)
+    if ticks is None and interval_correlation(recording.t_s) < JITTERED_CORRELATION:
+        # interpolating jittered stamps mis-weights the samples: velocities off by tenths of m/s
+        raise RecordingError(TOO_JITTERED)
     # on a regular clock the grid is the samples themselves: no interpolation of the sharp end
     fs = min(1.0 / period, opts.max_rate_hz)
     if t_regular[-1] * fs > MAX_GRID_FACTOR * recording.n_samples + 1000:

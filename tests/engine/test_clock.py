@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.clock import regular_times
+from engine.clock import JITTERED_CORRELATION, interval_correlation, regular_times
+from engine.errors import RecordingError
 from engine.params import Athlete, Lift, Machine
+from engine.recordings import read_recording
 from engine.signal import analyze_bytes
 from engine.synthetic import PhoneArtifacts, synthesize_set
 from engine.synthetic_writers import write_recording
@@ -71,3 +73,40 @@ def test_heavy_jitter_is_analysed_on_the_sensor_clock(seed, fmt):
         assert rep.peak_velocity_m_s == pytest.approx(truth.peak_velocity_m_s, rel=0.03)
         assert rep.mean_velocity_m_s == pytest.approx(truth.mean_velocity_m_s, abs=0.04)
         assert rep.time_to_peak_s == pytest.approx(truth.time_to_peak_s, abs=0.03)
+
+
+@pytest.mark.parametrize(("jitter", "drop"), [(0.35, 0.03), (0.4, 0.0), (0.4, 0.03)])
+def test_stamps_too_jittered_for_the_clock_are_refused_not_interpolated(jitter, drop):
+    """Jitter of 0.35-0.4 periods hides the clock; interpolating the stamps instead kept reps
+    with mean velocities up to 0.6 m/s off, or merged them, and said nothing."""
+    artifacts = PhoneArtifacts(
+        sample_rate_hz=100.0, noise_m_s2=0.08, jitter_fraction=jitter, drop_fraction=drop
+    )
+    athlete = Athlete(body_mass_kg=80.0, one_rm_kg=200.0, fast_fraction=0.5)
+    lost = 0
+    for seed in range(3):
+        s = synthesize_set(
+            athlete,
+            Machine(),
+            Lift(load_kg=120.0),
+            n_reps=3,
+            artifacts=artifacts,
+            rng=np.random.default_rng(seed),
+        )
+        data = write_recording(s, "generic-csv")
+        if regular_times(read_recording(data).t_s)[2] is not None:
+            continue  # the clock was found under the jitter: analysed on it
+        lost += 1
+        with pytest.raises(RecordingError, match=r"too irregular to trust.*sensor rate"):
+            analyze_bytes(data)
+    assert lost >= 2
+
+
+def test_irregular_stamps_that_are_the_sample_times_are_still_interpolated():
+    """Stamps of irregular sampling (intervals uncorrelated) are the sample times: kept."""
+    rng = np.random.default_rng(5)
+    stamps = np.cumsum(rng.uniform(0.004, 0.016, 3000))
+    assert regular_times(stamps)[2] is None
+    assert interval_correlation(stamps) > JITTERED_CORRELATION
+    jittered = np.arange(3000) * 0.01 + rng.normal(0.0, 0.003, 3000)
+    assert interval_correlation(np.sort(jittered)) < JITTERED_CORRELATION
