@@ -131,14 +131,15 @@ def test_missing_choices_are_named(world, recordings):
     assert r.status_code == 422 and "choose at least one recording" in r.text
 
 
+def _submit(client, url: str, **fields: str) -> None:
+    """Post a session page's form (with the CSRF token); it answers with a redirect."""
+    r = client.post(url, data={"csrf_token": client.csrf, **fields}, follow_redirects=False)
+    assert r.status_code == 303, r.text
+
+
 def _exclude(client, session_id: int, rep_id: int) -> None:
     """Exclude a rep through the session page's form."""
-    r = client.post(
-        f"/sessions/{session_id}/reps/{rep_id}",
-        data={"csrf_token": client.csrf, "excluded": "1"},
-        follow_redirects=False,
-    )
-    assert r.status_code == 303
+    _submit(client, f"/sessions/{session_id}/reps/{rep_id}", excluded="1")
 
 
 def test_rep_exclusion_marks_the_rep_and_asks_for_a_fit(world):
@@ -158,12 +159,7 @@ def test_removing_a_recording_keeps_the_others_and_another_sessions_answer_404(w
         f"/sessions/{second}/recordings/{recs[0]}/delete", data={"csrf_token": client.csrf}
     )
     assert r.status_code == 404  # a recording of another session is not reachable this way
-    r = client.post(
-        f"/sessions/{first}/recordings/{recs[0]}/delete",
-        data={"csrf_token": client.csrf},
-        follow_redirects=False,
-    )
-    assert r.status_code == 303
+    _submit(client, f"/sessions/{first}/recordings/{recs[0]}/delete")
     with application.state.db.read() as db:
         assert [rec.id for rec in db.get(TestSession, first).recordings] == recs[1:]
         assert db.get(TestSession, first).fit_status == "queued"
@@ -236,12 +232,7 @@ def test_reading_the_files_again_keeps_exclusions_and_names_an_unreadable_file(w
     _exclude(client, session_id, first)
     assert "Read the files again" in client.get(f"/sessions/{session_id}").text
 
-    r = client.post(
-        f"/sessions/{session_id}/reprocess",
-        data={"csrf_token": client.csrf},
-        follow_redirects=False,
-    )
-    assert r.status_code == 303
+    _submit(client, f"/sessions/{session_id}/reprocess")
     with application.state.db.read() as db:
         (rec,) = db.get(TestSession, session_id).recordings
         assert [rep.excluded for rep in rec.reps][:2] == [True, False]

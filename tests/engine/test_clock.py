@@ -17,6 +17,19 @@ from engine.synthetic_writers import write_recording
 HEAVY_JITTER = 0.19
 
 
+def _set_at_120_kg(artifacts: PhoneArtifacts, *, n_reps: int, seed: int):
+    """A synthetic set of an 80 kg athlete (1RM 200 kg, R 0.5) at 120 kg."""
+    athlete = Athlete(body_mass_kg=80.0, one_rm_kg=200.0, fast_fraction=0.5)
+    return synthesize_set(
+        athlete,
+        Machine(),
+        Lift(load_kg=120.0),
+        n_reps=n_reps,
+        artifacts=artifacts,
+        rng=np.random.default_rng(seed),
+    )
+
+
 def test_regular_times_keeps_every_tick_under_heavy_jitter():
     """Stamps jittered by 0.2 periods, bounded at 0.45 like the synthetic phone's, 2 % dropped.
 
@@ -57,15 +70,7 @@ def test_heavy_jitter_is_analysed_on_the_sensor_clock(seed, fmt):
         ringing_hz=17.0,
         ringing_decay_s=0.1,
     )
-    athlete = Athlete(body_mass_kg=80.0, one_rm_kg=200.0, fast_fraction=0.5)
-    s = synthesize_set(
-        athlete,
-        Machine(),
-        Lift(load_kg=120.0),
-        n_reps=6,
-        artifacts=artifacts,
-        rng=np.random.default_rng(seed),
-    )
+    s = _set_at_120_kg(artifacts, n_reps=6, seed=seed)
     analysis = analyze_bytes(write_recording(s, fmt))
     assert np.median(np.diff(analysis.t_s)) == pytest.approx(0.01, rel=1e-4)  # on the clock
     assert len(analysis.reps) == 6
@@ -82,17 +87,9 @@ def test_stamps_too_jittered_for_the_clock_are_refused_not_interpolated(jitter, 
     artifacts = PhoneArtifacts(
         sample_rate_hz=100.0, noise_m_s2=0.08, jitter_fraction=jitter, drop_fraction=drop
     )
-    athlete = Athlete(body_mass_kg=80.0, one_rm_kg=200.0, fast_fraction=0.5)
     lost = 0
     for seed in range(3):
-        s = synthesize_set(
-            athlete,
-            Machine(),
-            Lift(load_kg=120.0),
-            n_reps=3,
-            artifacts=artifacts,
-            rng=np.random.default_rng(seed),
-        )
+        s = _set_at_120_kg(artifacts, n_reps=3, seed=seed)
         data = write_recording(s, "generic-csv")
         if regular_times(read_recording(data).t_s)[2] is not None:
             continue  # the clock was found under the jitter: analysed on it
