@@ -257,7 +257,7 @@ def set_rep_excluded(
         db.flush()
         session_row = rep.recording.session
         refresh_summaries(db, session_row)
-        if refit:
+        if refit or not session_row.rep_count:  # with no rep left, never keep the old fit
             fitting.fit_or_clear(db, session_row)
     return rep
 

@@ -250,6 +250,20 @@ def test_a_session_left_without_reps_shows_no_estimate(app, team_a, recordings) 
         assert db.scalar(select(func.count(FitResult.id))) == 2
 
 
+def test_excluding_every_rep_without_a_refit_still_clears_the_estimate(
+    app, team_a, recordings
+) -> None:
+    api = team_a.api
+    ids = seed_session(api)
+    load = sorted(recordings)[1]
+    recording = upload(api, ids["session_id"], recordings[load], load).json()["recording"]
+    assert _run_pending_fits(app) == ["done"]
+    for rep in recording["reps"]:  # a tool batching its changes: no fit after each one
+        body = {"excluded": True, "refit": False}
+        assert api.patch(f"/api/v1/reps/{rep['id']}", json=body).status_code == 200
+    _assert_no_estimate(api, ids["session_id"], ids["athlete_id"])
+
+
 def _assert_no_estimate(api, session_id: int, athlete_id: int) -> None:
     fit = api.get(f"/api/v1/sessions/{session_id}/fit").json()
     assert fit["status"] is None and fit["result"] is None, fit
