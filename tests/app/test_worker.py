@@ -18,7 +18,7 @@ import uuid
 import pytest
 from sqlalchemy import func, select, update
 
-from app.models import FitJob, FitResult, utcnow
+from app.models import FitJob, FitResult, Rep, utcnow
 from app.services.fitting import reap_stale_jobs, run_fit_job
 from tests.app.conftest import make_team, seed_session, upload
 
@@ -156,10 +156,25 @@ def test_a_fit_the_engine_refuses_fails_with_its_message(app, team_a, recordings
     ids = seed_session(team_a.api)
     load = sorted(recordings)[0]
     rec = upload(team_a.api, ids["session_id"], recordings[load], load).json()
-    for rep in rec["recording"]["reps"]:
-        team_a.api.patch(f"/api/v1/reps/{rep['id']}", json={"excluded": True, "refit": False})
+    # Reps gone by a path that skips the services (a manual SQL fix, say): the queued job
+    # finds nothing the engine can fit.
+    with app.state.db.write() as db:
+        db.execute(update(Rep).values(excluded=True))
     assert run_fit_job(app.state.db, app.state.settings, rec["fit_job_id"]) == "failed"
     fit = team_a.api.get(f"/api/v1/sessions/{ids['session_id']}/fit").json()
     assert fit["status"] == "failed" and "no reps to fit" in fit["job"]["error"]
+
+
+def test_excluding_every_rep_drops_the_queued_fit_and_refuses_a_refit(
+    app, team_a, recordings
+) -> None:
+    ids = seed_session(team_a.api)
+    load = sorted(recordings)[0]
+    rec = upload(team_a.api, ids["session_id"], recordings[load], load).json()
+    for rep in rec["recording"]["reps"]:
+        team_a.api.patch(f"/api/v1/reps/{rep['id']}", json={"excluded": True, "refit": False})
+    assert run_fit_job(app.state.db, app.state.settings, rec["fit_job_id"]) == "skipped"
+    fit = team_a.api.get(f"/api/v1/sessions/{ids['session_id']}/fit").json()
+    assert fit["status"] is None and fit["job"] is None
     refused = team_a.api.post(f"/api/v1/sessions/{ids['session_id']}/fit")
     assert refused.status_code == 409 and "upload a recording" in refused.json()["error"]["message"]
