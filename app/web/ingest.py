@@ -14,7 +14,7 @@ from sqlalchemy.orm import Session
 
 from app import queries as service_queries
 from app.config import Settings
-from app.models import FitJob, Recording, TestSession
+from app.models import Recording, TestSession
 from app.schemas import SessionCreate
 from app.services import fitting
 from app.services import ingest as ingest_service
@@ -100,8 +100,11 @@ def reprocess(db: Session, team_id: int, session_id: int) -> None:
     ingest_service.reprocess_session(db, team_id, session_id)
 
 
-def fit_status(session: TestSession, job: FitJob | None) -> str:
+def fit_state(db: Session, team_id: int, session_id: int) -> fitting.FitState:
+    """The session's latest job and result; none once no rep is left (the service's rule)."""
+    return fitting.fit_state(db, team_id, session_id)
+
+
+def fit_status(state: fitting.FitState) -> str:
     """ "queued", "running", "done", "failed" or "none" (nothing to fit yet, or any more)."""
-    if session.fit_status is None:  # never fitted, or cleared (fitting.fit_or_clear)
-        return "none"
-    return job.status if job is not None else session.fit_status
+    return state.job.status if state.job is not None else state.session.fit_status or "none"

@@ -164,14 +164,14 @@ def session_page(
     request: Request, session_id: int, db: DbSession, coach: PageCoach
 ) -> HTMLResponse:
     session = queries.session(db, coach.team_id, session_id, with_series=True)
-    result = queries.latest_result(db, session_id)
-    job = queries.latest_job(db, session_id)
+    state = ingest.fit_state(db, coach.team_id, session_id)
+    job, result = state.job, state.result
     quality, quality_sentence = views.quality_of(result)
     fitted = session.fit_r is not None and result is not None
     context = {
         "s": session,
         "job": job,
-        "status": ingest.fit_status(session, job),
+        "status": ingest.fit_status(state),
         "result": result,
         "quality": quality,
         "quality_sentence": quality_sentence,
@@ -187,10 +187,9 @@ def session_page(
 @router.get("/sessions/{session_id}/fit.json")
 def session_fit_status(session_id: int, db: DbSession, coach: PageCoach) -> JSONResponse:
     """What the session page polls while the fit runs."""
-    session = queries.session(db, coach.team_id, session_id)
-    job = queries.latest_job(db, session_id)
+    state = ingest.fit_state(db, coach.team_id, session_id)
     return JSONResponse(
-        {"status": ingest.fit_status(session, job), "error": job.error if job else None},
+        {"status": ingest.fit_status(state), "error": state.job.error if state.job else None},
         headers={"Cache-Control": "no-store"},
     )
 

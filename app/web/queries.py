@@ -29,8 +29,6 @@ from app.models import (
 athlete = service_queries.athlete
 machine = service_queries.machine
 plan = service_queries.plan
-latest_job = service_queries.latest_job
-latest_result = service_queries.latest_result
 
 
 def athletes(db: Session, team_id: int) -> list[Athlete]:
