@@ -81,6 +81,9 @@ class Recording:
         The file's columns used (time first).
     metadata : Mapping[str, str]
         What else the file says (device, header style, dropped rows, ...).
+    gyro_rad_s : numpy.ndarray or None, shape (N, 3)
+        Angular rate [rad/s] in the phone's axes at ``t_s``, where the export
+        carries a gyroscope; None otherwise.
     """
 
     format: str
@@ -90,6 +93,7 @@ class Recording:
     sample_rate_hz: float
     columns: tuple[str, ...] = ()
     metadata: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    gyro_rad_s: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def n_samples(self) -> int:

@@ -62,6 +62,9 @@ from engine.signal_options import DEFAULT_OPTIONS, SignalOptions
 
 __all__ = [
     "DEFAULT_OPTIONS",
+    "NEVER_FITTED",
+    "REP_FLAGS",
+    "START_KINDS",
     "Analysis",
     "Rep",
     "SignalOptions",
@@ -104,6 +107,14 @@ class Rep:
         Time [s] from the rep's start.
     v_m_s : numpy.ndarray
         Stack velocity [m/s] at ``t_s``.
+    start_kind : str
+        How the rep started: ``"rest"`` (the stack still before it) or
+        ``"touch_and_go"`` (it turned straight from the lowering).
+    flags : tuple of str
+        Quality findings, keys of :data:`REP_FLAGS`; empty for a sound rep.
+    confidence : float
+        How far its figures can be trusted, 0-1: how well its start and end are
+        anchored, the drift over it, its consistency with the set's other reps.
     """
 
     start_s: float
@@ -116,6 +127,38 @@ class Rep:
     displacement_m: float
     t_s: np.ndarray = field(repr=False)
     v_m_s: np.ndarray = field(repr=False)
+    start_kind: str = "rest"
+    flags: tuple[str, ...] = ()
+    confidence: float = 1.0
+
+    @property
+    def fittable(self) -> bool:
+        """Whether the model can describe this rep at all: it starts from rest (the model's
+        initial state, MODEL.md "Equations of motion") and is a whole rep, not a partial one."""
+        return self.start_kind == "rest" and not NEVER_FITTED.intersection(self.flags)
+
+    @property
+    def fitted_by_default(self) -> bool:
+        """Fitted unless a coach decides otherwise: fittable and with no quality flag."""
+        return self.fittable and not self.flags
+
+
+#: What each rep flag means, as a coach reads it.
+REP_FLAGS: dict[str, str] = {
+    "partial": "a partial or failed rep: it travelled far less than the set's other reps",
+    "clipped": "the accelerometer hit its range limit during this rep",
+    "drift": "the velocity drifts over this rep more than a rep's figures allow",
+    "unanchored": "its start or end is not anchored by a moment of zero velocity",
+    "inconsistent": "its travel or duration differs from the set's other reps",
+    "rotation": "the phone rotated during this rep and the export carries no gyroscope",
+}
+#: Flags that keep a rep out of every fit, whatever a coach decides.
+NEVER_FITTED: frozenset[str] = frozenset({"partial"})
+#: How each ``Rep.start_kind`` reads.
+START_KINDS: dict[str, str] = {
+    "rest": "from rest",
+    "touch_and_go": "touch-and-go",
+}
 
 
 @dataclass(frozen=True)
