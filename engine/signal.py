@@ -59,6 +59,7 @@ from engine.rests import (
     zero_velocity_update,
 )
 from engine.signal_options import DEFAULT_OPTIONS, SignalOptions
+from engine.turnarounds import cycle_period_s, provisional_velocity, turnaround_anchors
 
 __all__ = [
     "DEFAULT_OPTIONS",
@@ -254,23 +255,23 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     quiet = quiet_mask(acc, fs, opts)
     runs = quiet_runs(quiet, round(opts.min_rest_s * fs))
     empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
-    if not runs:
-        return replace(empty, message=NO_REST)
-    quiet_samples = np.concatenate([np.arange(a, b) for a, b in runs])
+    quiet_samples = np.concatenate([np.arange(a, b) for a, b in runs]) if runs else []
     if len(quiet_samples) > 0.97 * t.size:
         return replace(
             empty,
             message=f"no movement found: the recording holds only rest "
             f"({t[-1]:.1f} s); record while the set is performed",
         )
-    anchored = _anchored_velocity(t, acc, fs, quiet, runs, missing, opts)
+    anchored = _anchored_velocity(t, acc, fs, quiet, runs, missing, opts) if runs else None
+    if anchored is None:
+        anchored = _turnaround_velocity(t, acc, fs, missing, opts)
     if anchored is None:
         return replace(empty, message=NO_REST)
-    t_v, v, a_up, vertical, rests = anchored
-    if not recording.includes_gravity or np.linalg.norm(acc[quiet_samples].mean(0)) < 4.9:
+    t_v, v, a_up, vertical, rests, anchors = anchored
+    if not recording.includes_gravity or np.linalg.norm(acc.mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
-    reps, aside = sort_segments(t_v, v, a_up, rests, opts)
+    reps, aside = sort_segments(t_v, v, a_up, anchors, opts)
     message = _set_aside_message(reps, aside, opts)
     if not reps and not aside:
         message = (
@@ -355,6 +356,13 @@ def _clock_grid(
     return t, acc, missing, fs
 
 
+#: What the anchoring steps return: times [s], velocity [m/s], filtered acceleration
+#: [m/s²], the vertical, the rests, and every zero-velocity anchor (rests or turnarounds).
+_Anchored = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]], list[tuple[int, int]]
+]
+
+
 def _anchored_velocity(
     t: np.ndarray,
     acc: np.ndarray,
@@ -363,9 +371,10 @@ def _anchored_velocity(
     runs: list[tuple[int, int]],
     missing: np.ndarray,
     opts: SignalOptions,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]]] | None:
+) -> _Anchored | None:
     """Velocity anchored on the rests: (times [s], v [m/s], filtered a [m/s²] at those times,
-    vertical, rests), or None when no quiet stretch proves to be a rest.
+    vertical, rests, anchors (the rests again)), or None when no quiet stretch proves to be
+    a rest.
 
     Gravity and offset come first from all quiet stretches (median), then again
     from the confirmed rests only (mean).
@@ -392,7 +401,30 @@ def _anchored_velocity(
         robust = False
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
-    return t_v, v, a_filtered, vertical, rests
+    return t_v, v, a_filtered, vertical, rests, rests
+
+
+def _turnaround_velocity(
+    t: np.ndarray, acc: np.ndarray, fs: float, missing: np.ndarray, opts: SignalOptions
+) -> _Anchored | None:
+    """Velocity of a set lifted without a rest, anchored on its turnarounds
+    (:mod:`engine.turnarounds`); None when it shows fewer than two.
+
+    Without rests the vertical and gravity come from the mean specific force of the
+    whole recording: the stack ends where it started, so its mean acceleration is zero.
+    """
+    every = np.arange(t.size)
+    vertical, a_up = vertical_acceleration(acc, every, np.ones(t.size, bool), robust=False)
+    v_raw, t_v = integrate_samples(a_up, t, fs)
+    period = cycle_period_s(a_up, fs)
+    anchors = turnaround_anchors(provisional_velocity(v_raw, fs, period), fs)
+    if len(anchors) < 2:
+        return None
+    gaps = gap_uncertainty(a_up, missing, fs)
+    v = zero_velocity_update(v_raw, anchors, gaps, missing, round(0.4 * fs))
+    cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
+    a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
+    return t_v, v, a_filtered, vertical, [], anchors
 
 
 def _options(options: dict[str, float | bool]) -> SignalOptions:
