@@ -49,6 +49,7 @@ from engine.clock import JITTERED_CORRELATION, interval_correlation, regular_tim
 from engine.errors import RecordingError
 from engine.filters import lowpass, noise_level
 from engine.recordings import Recording, read_recording
+from engine.rep_quality import assess, clipped_times
 from engine.rests import (
     confirm_rests,
     gap_uncertainty,
@@ -267,11 +268,20 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         anchored = _turnaround_velocity(t, acc, fs, missing, opts)
     if anchored is None:
         return replace(empty, message=NO_REST)
-    t_v, v, a_up, vertical, rests, anchors = anchored
+    t_v, v, a_up, vertical, rests = (
+        anchored.t_s,
+        anchored.v_m_s,
+        anchored.a_m_s2,
+        anchored.vertical,
+        anchored.rests,
+    )
     if not recording.includes_gravity or np.linalg.norm(acc.mean(0)) < 4.9:
         sign = _upward_sign(v, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
-    reps, aside = sort_segments(t_v, v, a_up, anchors, opts)
+        anchored = replace(anchored, v_m_s=v, v_raw_m_s=sign * anchored.v_raw_m_s)
+    reps, aside = sort_segments(t_v, v, a_up, anchored.anchors, opts)
+    clipped = clipped_times(recording.t_s, recording.acc_m_s2)
+    reps = assess(reps, t_v, v, anchored.v_raw_m_s, anchored.anchors, clipped)
     message = _set_aside_message(reps, aside, opts)
     if not reps and not aside:
         message = (
@@ -356,11 +366,24 @@ def _clock_grid(
     return t, acc, missing, fs
 
 
-#: What the anchoring steps return: times [s], velocity [m/s], filtered acceleration
-#: [m/s²], the vertical, the rests, and every zero-velocity anchor (rests or turnarounds).
-_Anchored = tuple[
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]], list[tuple[int, int]]
-]
+@dataclass(frozen=True)
+class _Anchored:
+    """What the anchoring steps give: the velocity trace and what anchors it.
+
+    ``t_s`` [s] are the velocity's times, ``v_m_s`` the anchored velocity and
+    ``v_raw_m_s`` the velocity as integrated [m/s] (their difference is the drift
+    removed), ``a_m_s2`` the filtered vertical acceleration [m/s²] at those times,
+    ``vertical`` the unit vertical in the phone's axes; ``rests`` and ``anchors``
+    index ranges: the rests, and every zero-velocity anchor (rests or turnarounds).
+    """
+
+    t_s: np.ndarray
+    v_m_s: np.ndarray
+    v_raw_m_s: np.ndarray
+    a_m_s2: np.ndarray
+    vertical: np.ndarray
+    rests: list[tuple[int, int]]
+    anchors: list[tuple[int, int]]
 
 
 def _anchored_velocity(
@@ -372,9 +395,8 @@ def _anchored_velocity(
     missing: np.ndarray,
     opts: SignalOptions,
 ) -> _Anchored | None:
-    """Velocity anchored on the rests: (times [s], v [m/s], filtered a [m/s²] at those times,
-    vertical, rests, anchors (the rests again)), or None when no quiet stretch proves to be
-    a rest.
+    """Velocity anchored on the rests (the anchors are the rests), or None when no quiet
+    stretch proves to be a rest.
 
     Gravity and offset come first from all quiet stretches (median), then again
     from the confirmed rests only (mean).
@@ -401,7 +423,7 @@ def _anchored_velocity(
         robust = False
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
-    return t_v, v, a_filtered, vertical, rests, rests
+    return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, rests)
 
 
 def _turnaround_velocity(
@@ -424,7 +446,7 @@ def _turnaround_velocity(
     v = zero_velocity_update(v_raw, anchors, gaps, missing, round(0.4 * fs))
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
-    return t_v, v, a_filtered, vertical, [], anchors
+    return _Anchored(t_v, v, v_raw, a_filtered, vertical, [], anchors)
 
 
 def _options(options: dict[str, float | bool]) -> SignalOptions:

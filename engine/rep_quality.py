@@ -1,0 +1,169 @@
+"""How each rep started, and how far its figures can be trusted.
+
+A coach meets the worst rep, not the median one, so every rep found in a
+recording says how it started and carries its own quality:
+
+- **start**: from rest (the stack still before it: the model's initial
+  state, MODEL.md "Equations of motion") or touch-and-go (the lowering turned
+  straight into the push);
+- **anchoring**: how close its start and end lie to a moment of zero velocity
+  (a rest or a turnaround) that anchors the integrated velocity;
+- **drift**: how much velocity the zero-velocity update removed over the rep,
+  against its peak;
+- **consistency**: its travel against the set's other reps (the stroke is
+  fixed by the seat and the lock-out, so travel varies by a few per cent from
+  rep to rep; a rep that travelled far less is partial or failed);
+- **clipping**: whether the accelerometer hit its range limit in the stretch
+  whose velocity the rep's anchors determine.
+
+Each check gives a score in [0, 1], 0.5 at its limit; a score below 0.5 sets
+the rep's flag (:data:`engine.signal.REP_FLAGS`), and the rep's confidence is
+the lowest score.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from engine.signal import Rep
+
+#: The stack counts as still before a rep when its speed stayed below this [m/s] over
+#: :data:`START_WINDOW_S` before the start; a touch-and-go rep comes out of a lowering at
+#: 0.2-0.6 m/s that reaches zero only at the turnaround.
+STILL_BEFORE_M_S = 0.05
+#: How long before a rep's start [s] the stack must have been still for a start from rest.
+START_WINDOW_S = 0.3
+#: A rep that travelled less than this fraction of the set's typical travel is partial
+#: (stopped short, or failed). A change of the start angle by 4 deg changes the travel by
+#: about 7 % (MODEL.md: z = 2L (cos φ - cos φ₀)), so only a stopped push falls this short.
+PARTIAL_FRACTION = 0.6
+#: Relative deviation of the travel from the set's typical travel at which a rep is
+#: inconsistent (score 0.5).
+TRAVEL_LIMIT = 0.15
+#: Drift removed over a rep, as a fraction of its peak velocity, at which it is flagged.
+DRIFT_LIMIT = 0.05
+#: Least drift [m/s] that counts: below it the noise's own random walk dominates.
+DRIFT_FLOOR_M_S = 0.02
+#: Longest time [s] from a rep's start back to its last zero-velocity anchor, or from
+#: its end to the next, before it counts as unanchored: the lowering, a pause at the top
+#: and the way into the next rest take up to about 4 s.
+ANCHOR_LIMIT_S = 4.0
+
+
+def start_kind(t_s: np.ndarray, v_m_s: np.ndarray, start_s: float) -> str:
+    """``"rest"`` when the stack was still over :data:`START_WINDOW_S` before ``start_s``,
+    ``"touch_and_go"`` otherwise."""
+    before = (t_s >= start_s - START_WINDOW_S) & (t_s < start_s)
+    if not before.any() or start_s - t_s[0] < 0.5 * START_WINDOW_S:
+        return "rest"  # the recording starts with the rep: nothing says it moved before
+    return "rest" if float(np.max(np.abs(v_m_s[before]))) < STILL_BEFORE_M_S else "touch_and_go"
+
+
+def typical_travel_m(travels: np.ndarray) -> float:
+    """The set's typical travel [m]: the median of the reps that reached at least half the
+    longest (so that partial reps do not pull it down)."""
+    if travels.size == 0:
+        return 0.0
+    full = travels[travels >= 0.5 * travels.max()]
+    return float(np.median(full))
+
+
+def assess(
+    reps: list[Rep],
+    t_s: np.ndarray,
+    v_m_s: np.ndarray,
+    v_raw_m_s: np.ndarray,
+    anchors: list[tuple[int, int]],
+    clipped_s: np.ndarray | None = None,
+) -> list[Rep]:
+    """The reps with their start kind, flags and confidence.
+
+    Parameters
+    ----------
+    reps : list of Rep
+        The recording's reps in time order.
+    t_s, v_m_s, v_raw_m_s : numpy.ndarray
+        The velocity's times [s], the anchored velocity and the velocity as
+        integrated [m/s].
+    anchors : list of (int, int)
+        Zero-velocity anchors (rests or turnarounds) as index ranges into ``t_s``.
+    clipped_s : numpy.ndarray, optional
+        Times [s] of samples at the accelerometer's range limit.
+    """
+    travels = np.array([rep.displacement_m for rep in reps])
+    typical = typical_travel_m(travels)
+    drift = v_raw_m_s - v_m_s
+    anchor_lo = np.array([t_s[a] for a, _ in anchors]) if anchors else np.zeros(0)
+    anchor_hi = np.array([t_s[b - 1] for _, b in anchors]) if anchors else np.zeros(0)
+    clipped = clipped_s if clipped_s is not None else np.zeros(0)
+    assessed = []
+    for rep in reps:
+        scores: dict[str, float] = {}
+        deviation = rep.displacement_m / typical - 1.0 if typical > 0 else 0.0
+        if rep.displacement_m < PARTIAL_FRACTION * typical:
+            scores["partial"] = 0.0
+        else:
+            scores["inconsistent"] = _score(abs(deviation), TRAVEL_LIMIT)
+        removed = abs(_at(t_s, drift, rep.end_s) - _at(t_s, drift, rep.start_s))
+        if removed > DRIFT_FLOOR_M_S:
+            scores["drift"] = _score(removed / rep.peak_velocity_m_s, DRIFT_LIMIT)
+        before = anchor_hi[anchor_hi <= rep.start_s + 1e-9]
+        after = anchor_lo[anchor_lo >= rep.end_s - 1e-9]
+        wait = max(
+            rep.start_s - before[-1] if before.size else np.inf,
+            after[0] - rep.end_s if after.size else np.inf,
+        )
+        scores["unanchored"] = _score(wait, ANCHOR_LIMIT_S)
+        span_lo = before[-1] if before.size else -np.inf
+        span_hi = after[0] if after.size else np.inf
+        if np.any((clipped >= span_lo) & (clipped <= span_hi)):
+            scores["clipped"] = 0.0
+        flags = tuple(name for name, score in scores.items() if score < 0.5)
+        assessed.append(
+            replace(
+                rep,
+                start_kind=start_kind(t_s, v_m_s, rep.start_s),
+                flags=flags,
+                confidence=round(float(min(scores.values(), default=1.0)), 3),
+            )
+        )
+    return assessed
+
+
+def _score(value: float, limit: float) -> float:
+    """1 at 0, 0.5 at ``limit``, falling towards 0 beyond it."""
+    if not np.isfinite(value):
+        return 0.0
+    return float(1.0 / (1.0 + (value / limit) ** 2))
+
+
+def _at(t_s: np.ndarray, x: np.ndarray, time_s: float) -> float:
+    return float(np.interp(time_s, t_s, x))
+
+
+def clipped_times(
+    t_s: np.ndarray, acc_m_s2: np.ndarray, *, min_run: int = 2, min_level_m_s2: float = 14.0
+) -> np.ndarray:
+    """Times [s] of samples where an axis sits at the accelerometer's range limit.
+
+    A saturated axis repeats its extreme value: runs of at least ``min_run``
+    samples at an axis's largest (or smallest) value, where that value is
+    beyond ``min_level_m_s2`` (a phone's ranges are ±2, 4, 8 or 16 g; 1.4 g at
+    least, so a still axis reading g is never taken for one).
+    """
+    hits = np.zeros(t_s.size, dtype=bool)
+    for axis in acc_m_s2.T:
+        for extreme in (axis.max(), axis.min()):
+            if abs(extreme) < min_level_m_s2:
+                continue
+            at = np.isclose(axis, extreme, rtol=0, atol=1e-6 * max(1.0, abs(extreme)))
+            run = np.convolve(at, np.ones(min_run, dtype=int), mode="valid") == min_run
+            if run.any():
+                starts = np.flatnonzero(run)
+                for k in range(min_run):
+                    hits[starts + k] = True
+    return t_s[hits]
