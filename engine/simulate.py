@@ -390,6 +390,94 @@ def simulate(
     )
 
 
+# ----------------------------------------------------------------------------- decoupling
+
+
+def stack_acceleration_m_s2(trajectory: Trajectory) -> NDArray[np.float64]:
+    """The model's stack acceleration dv/dt [m/s²] at each node of ``trajectory``.
+
+    From the knee equation, not by differencing: with v̄ = −2 sinφ φ̇,
+    dv̄/dt̄ = −2 (cosφ φ̇² + sinφ φ̈), φ̈ from :func:`engine.dynamics.knee_acceleration`
+    at the node's (φ, φ̇, F̄), and dv/dt = g · dv̄/dt̄ (V/T = g). φ̇ = −v̄/(2 sinφ)
+    is undefined at φ = 0 (the lock-out node): there the value is the one-sided
+    difference of the velocity.
+    """
+    p = trajectory.parameters
+    phi = trajectory.phi_rad
+    s, c = np.sin(phi), np.cos(phi)
+    v_bar = trajectory.v_m_s / trajectory.velocity_scale_m_s
+    ok = s > 1e-9
+    phidot = np.where(ok, -v_bar / np.where(ok, 2.0 * s, 1.0), 0.0)
+    phiddot = knee_acceleration(
+        phi, phidot, trajectory.force, p.mu_torso, p.mu_load, p.gamma_rad, p.strength
+    )
+    a = -2.0 * (c * phidot**2 + s * phiddot) * GRAVITY_M_S2
+    if not ok.all():
+        fd = np.gradient(trajectory.v_m_s, trajectory.t_s)
+        a = np.where(ok, a, fd)
+    return a
+
+
+def decoupling_time_s(
+    trajectory: Trajectory, deceleration_limit_m_s2: float = GRAVITY_M_S2
+) -> tuple[float, float]:
+    """When the model first asks the stack for a deceleration above a limit [s].
+
+    MODEL.md (lock-out): a real stack cannot be pulled down by the feet; once
+    the deceleration the model asks for exceeds what gravity gives along the
+    stack's path (g for a vertical weight stack, g sin γ on a sled) the stack
+    leaves the feet and coasts. The model's curve is valid only up to that
+    moment. The crossing is located between nodes on the cubic Hermite
+    interpolant of the velocity through the nodes' values and their exact
+    accelerations (:func:`stack_acceleration_m_s2`), so it does not depend on
+    the output step.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        A lift from :func:`simulate`.
+    deceleration_limit_m_s2 : float
+        The largest deceleration the stack can follow [m/s²], > 0.
+
+    Returns
+    -------
+    (float, float)
+        The decoupling time from the lift's start [s] and the stack velocity
+        then [m/s]. A lift whose deceleration never exceeds the limit (a stall)
+        gives its own end: ``trajectory.metrics.duration_s`` and the velocity there.
+
+    Raises
+    ------
+    ModelError
+        For a non-positive limit.
+    """
+    if not deceleration_limit_m_s2 > 0.0:
+        raise ModelError(f"deceleration_limit_m_s2 must be positive, got {deceleration_limit_m_s2}")
+    t, v = trajectory.t_s, trajectory.v_m_s
+    a = stack_acceleration_m_s2(trajectory)
+    over = np.flatnonzero(a < -deceleration_limit_m_s2)
+    if over.size == 0:
+        return float(t[-1]), float(v[-1])
+    i = int(over[0])
+    if i == 0:
+        return 0.0, float(v[0])
+    h = float(t[i] - t[i - 1])
+    v0, v1, a0, a1 = float(v[i - 1]), float(v[i]), float(a[i - 1]), float(a[i])
+    # p'(s)/h of the Hermite cubic, a quadratic in s ∈ [0, 1], equal to −limit at the root
+    c2 = (6.0 * v0 - 6.0 * v1) / h + 3.0 * a0 + 3.0 * a1
+    c1 = (-6.0 * v0 + 6.0 * v1) / h - 4.0 * a0 - 2.0 * a1
+    c0 = a0 + deceleration_limit_m_s2
+    roots = np.roots([c2, c1, c0]) if abs(c2) > 1e-12 else np.array([-c0 / c1])
+    real = roots[np.abs(roots.imag) < 1e-9].real
+    inside = real[(real >= -1e-9) & (real <= 1.0 + 1e-9)]
+    linear = c0 / (a0 - a1)  # the crossing of the straight line between the nodes
+    s = float(np.clip(inside.min(), 0.0, 1.0)) if inside.size else float(linear)
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    v_d = h00 * v0 + h10 * h * a0 + h01 * v1 + h11 * h * a1
+    return float(t[i - 1] + s * h), float(v_d)
+
+
 # ----------------------------------------------------------------------------- batch
 
 
@@ -739,9 +827,11 @@ __all__ = [
     "LiftMetrics",
     "NondimensionalTrajectory",
     "Trajectory",
+    "decoupling_time_s",
     "one_rm_at_start_angle_kg",
     "simulate",
     "simulate_batch",
     "simulate_nondimensional",
+    "stack_acceleration_m_s2",
     "start_angle_one_rm_ratio",
 ]
