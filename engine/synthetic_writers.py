@@ -1,4 +1,11 @@
-"""Write a :class:`~engine.synthetic.SyntheticSet` as the bytes of a phone app's export.
+"""Write a synthetic recording as the bytes of a phone app's export.
+
+The writers take any object with the attributes of :class:`PhoneRecording`: a
+:class:`~engine.synthetic.SyntheticSet` or a
+:class:`~engine.synthetic_kinematic.KinematicSet`. Where the object also carries a
+gyroscope (``gyro_rad_s``, shape (N, 3), rad/s), the generic CSV writes it as the columns
+``gx_rad_s,gy_rad_s,gz_rad_s``, the Sensor Logger zip as a ``Gyroscope.csv`` member and
+the Physics Toolbox multi-record export in its ``wx,wy,wz`` columns.
 
 Each writer copies the quirks of the real exports (see
 ``shared/fixtures/real/README.md`` and the tests of :mod:`engine.recordings`):
@@ -15,15 +22,60 @@ import datetime as dt
 import io
 import zipfile
 from collections.abc import Callable, Iterable
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from engine.errors import RecordingError
 from engine.formats.readers import STANDARD_GRAVITY
 
-if TYPE_CHECKING:
-    from engine.synthetic import SyntheticSet
+
+class PhoneRecording(Protocol):
+    """What the writers read from a synthetic recording.
+
+    ``t_s`` (N,) timestamps [s]; ``acc_m_s2`` (N, 3) specific force with gravity [m/s²] in
+    the phone's axes; ``gravity_m_s2`` the gravity the app removes [m/s²], (3,) or (N, 3)
+    per sample (a rotating phone); ``linear_acc_m_s2`` (N, 3) what an app without gravity
+    writes [m/s²]; ``sample_rate_hz`` the nominal rate [Hz]. Optionally ``gyro_rad_s``
+    (N, 3) angular rate [rad/s] or None (read with :func:`getattr`, not part of the
+    protocol so that objects without it qualify).
+    """
+
+    @property
+    def t_s(self) -> np.ndarray: ...
+
+    @property
+    def acc_m_s2(self) -> np.ndarray: ...
+
+    @property
+    def gravity_m_s2(self) -> np.ndarray: ...
+
+    @property
+    def linear_acc_m_s2(self) -> np.ndarray: ...
+
+    @property
+    def sample_rate_hz(self) -> float: ...
+
+
+SyntheticSet = PhoneRecording  # the writers' historical name for what they read
+
+#: Header spellings of the generic CSV (``units_style``): the time column, the acceleration
+#: columns (``{a}`` the axis), the single-axis column, the factor from m/s² to the unit.
+GENERIC_UNITS_STYLES: dict[str, tuple[str, str, str, float]] = {
+    "ax (m/s^2)": ("t (s)", "a{a} (m/s^2)", "a (m/s^2)", 1.0),
+    "ax_m_s2": ("time_s", "a{a}_m_s2", "a_m_s2", 1.0),
+    "ax_mps2": ("time_s", "a{a}_mps2", "a_mps2", 1.0),
+    "acc_x [m/s²]": ("time [s]", "acc_{a} [m/s²]", "acc [m/s²]", 1.0),
+    "ax (g)": ("t (s)", "a{a} (g)", "a (g)", 1.0 / STANDARD_GRAVITY),
+}
+#: Gyroscope columns of the generic CSV [rad/s].
+GENERIC_GYRO_COLUMNS = ("gx_rad_s", "gy_rad_s", "gz_rad_s")
+
+
+def _gyro(s: PhoneRecording) -> np.ndarray | None:
+    gyro = getattr(s, "gyro_rad_s", None)
+    return None if gyro is None else np.asarray(gyro, dtype=float)
+
 
 #: The five separator/decimal choices phyphox offers.
 PHYPHOX_DIALECTS: tuple[tuple[str, str], ...] = (
@@ -37,7 +89,7 @@ PHYPHOX_DIALECTS: tuple[tuple[str, str], ...] = (
 EPOCH_NS = 1_707_663_721_334_068_000
 
 
-def write_recording(synthetic: SyntheticSet, format: str, **options: Any) -> bytes:
+def write_recording(synthetic: PhoneRecording, format: str, **options: Any) -> bytes:
     """The bytes of ``synthetic`` exported in ``format`` (one of :data:`engine.recordings.FORMATS`).
 
     Options by format (all optional):
@@ -50,7 +102,11 @@ def write_recording(synthetic: SyntheticSet, format: str, **options: Any) -> byt
     - ``physicstoolbox-gforce``, ``physicstoolbox-linear``: ``ios`` (absolute
       timestamps), ``european`` (``;`` with decimal ``,``).
     - ``sensorlog-ios``: ``gravity`` (False: only ``motionUserAcceleration``).
-    - ``generic-csv``: ``units`` (``"m/s^2"`` or ``"g"``), ``axes`` (1 or 3).
+    - ``generic-csv``: ``units`` (``"m/s^2"`` or ``"g"``), ``axes`` (1 or 3),
+      ``units_style`` (a key of :data:`GENERIC_UNITS_STYLES`: the header's spelling, and
+      its unit, instead of ``units``), ``gyro`` (False: leave out a gyroscope the
+      recording carries; a single-axis file never has one).
+    - ``sensorlogger-zip``, ``physicstoolbox-linear``: ``gyro`` (False: leave it out).
 
     Raises
     ------
@@ -146,20 +202,33 @@ def _write_sensorlogger_accelerometer(s: SyntheticSet, *, header: bool = True) -
     return _sensorlogger_text(s, gravity=False, header=header).encode()
 
 
-def _write_sensorlogger_zip(s: SyntheticSet, *, header: bool = True) -> bytes:
+def _sensorlogger_gyro_text(s: SyntheticSet, gyro: np.ndarray, *, header: bool = True) -> str:
+    """``Gyroscope.csv``: the same time columns as the accelerometer's, axes z, y, x [rad/s]."""
+    time_ns = EPOCH_NS + np.round(s.t_s * 1e9).astype(np.int64)
+    elapsed = s.t_s + 0.046
+    lines = ["time,seconds_elapsed,z,y,x"] if header else []
+    for ns, e, (x, y, z) in zip(time_ns, elapsed, gyro, strict=True):
+        lines.append(f"{ns},{float(e)!r},{float(z)!r},{float(y)!r},{float(x)!r}")
+    return "\n".join(lines) + "\n"
+
+
+def _write_sensorlogger_zip(s: SyntheticSet, *, header: bool = True, gyro: bool = True) -> bytes:
+    rates = _gyro(s) if gyro else None
+    sensors = "Accelerometer|TotalAcceleration" + ("|Gyroscope" if rates is not None else "")
     metadata = (
         "version,device name,recording epoch time,recording time,recording timezone,platform,"
         "appVersion,device id,sensors,sampleRateMs\n"
         f"3,synthetic,{EPOCH_NS // 1_000_000},2024-02-11_15-02-01,UTC,android,1.28,0,"
-        "Accelerometer|TotalAcceleration,10|10"
+        f"{sensors},10|10" + ("|10" if rates is not None else "")
     )
-    return _zip(
-        {
-            "TotalAcceleration.csv": _sensorlogger_text(s, gravity=True, header=header),
-            "Accelerometer.csv": _sensorlogger_text(s, gravity=False, header=header),
-            "Metadata.csv": metadata,
-        }
-    )
+    members = {
+        "TotalAcceleration.csv": _sensorlogger_text(s, gravity=True, header=header),
+        "Accelerometer.csv": _sensorlogger_text(s, gravity=False, header=header),
+    }
+    if rates is not None:
+        members["Gyroscope.csv"] = _sensorlogger_gyro_text(s, rates, header=header)
+    members["Metadata.csv"] = metadata
+    return _zip(members)
 
 
 # --- Physics Toolbox -------------------------------------------------------------------
@@ -198,21 +267,30 @@ def _write_toolbox_gforce(s: SyntheticSet, *, ios: bool = False, european: bool 
     return _toolbox_rows(rows, sep, decimal, blank_first=False)
 
 
-def _write_toolbox_linear(s: SyntheticSet, *, ios: bool = False, european: bool = False) -> bytes:
-    """Multi-record export: a row whenever g-force or linear acceleration updates, others held."""
+def _write_toolbox_linear(
+    s: SyntheticSet, *, ios: bool = False, european: bool = False, gyro: bool = True
+) -> bytes:
+    """Multi-record export: a row whenever g-force or linear acceleration updates, others held.
+
+    The gyroscope columns ``wx,wy,wz`` [rad/s] hold the recording's gyroscope where it has
+    one (updated with the g-force), zeros otherwise.
+    """
     sep, decimal = (";", ",") if european else (",", ".")
     gf = s.acc_m_s2 / STANDARD_GRAVITY
     lin = s.linear_acc_m_s2
+    rates = _gyro(s) if gyro else None
     rows = [["time", "gFx", "gFy", "gFz", "ax", "ay", "az", "wx", "wy", "wz"]]
-    gyro = ["0.0000", "0.0000", "0.0000"]
+    w = ["0.0000", "0.0000", "0.0000"]
     held_lin = ["0.0000"] * 3
     t_rows = np.column_stack([s.t_s, s.t_s + 1e-4]).ravel()
     times = _toolbox_time(t_rows, ios)
     for k in range(s.t_s.size):
         g = [f"{x:.4f}" for x in gf[k]]
-        rows.append([times[2 * k], *g, *held_lin, *gyro])
+        if rates is not None:
+            w = [f"{x:.4f}" for x in rates[k]]
+        rows.append([times[2 * k], *g, *held_lin, *w])
         held_lin = [f"{x:.4f}" for x in lin[k]]
-        rows.append([times[2 * k + 1], *g, *held_lin, *gyro])
+        rows.append([times[2 * k + 1], *g, *held_lin, *w])
     return _toolbox_rows(rows, sep, decimal, blank_first=True)
 
 
@@ -245,18 +323,41 @@ def _write_sensorlog(s: SyntheticSet, *, gravity: bool = True) -> bytes:
 # --- generic ---------------------------------------------------------------------------
 
 
-def _write_generic(s: SyntheticSet, *, units: str = "m/s^2", axes: int = 3) -> bytes:
-    factor = {"m/s^2": 1.0, "g": 1.0 / STANDARD_GRAVITY}.get(units)
+def _write_generic(
+    s: SyntheticSet,
+    *,
+    units: str = "m/s^2",
+    axes: int = 3,
+    units_style: str | None = None,
+    gyro: bool = True,
+) -> bytes:
+    if units_style is not None:
+        if units_style not in GENERIC_UNITS_STYLES:
+            raise RecordingError(
+                f"generic-csv has no units_style {units_style!r}: choose one of "
+                f"{', '.join(GENERIC_UNITS_STYLES)}"
+            )
+        time_name, template, single, factor = GENERIC_UNITS_STYLES[units_style]
+        names = [template.format(a=a) for a in "xyz"] if axes == 3 else [single]
+    else:
+        factor = {"m/s^2": 1.0, "g": 1.0 / STANDARD_GRAVITY}.get(units)
+        time_name = "t (s)"
+        names = [f"a{a} ({units})" for a in "xyz"] if axes == 3 else [f"a ({units})"]
     if factor is None or axes not in (1, 3):
         raise RecordingError("generic-csv writes units 'm/s^2' or 'g' and 1 or 3 axes")
     if axes == 3:
-        acc = s.acc_m_s2 * factor
-        names = [f"a{a} ({units})" for a in "xyz"]
+        acc = np.asarray(s.acc_m_s2) * factor
     else:  # a single axis along the phone's largest gravity component
-        axis = int(np.argmax(np.abs(s.gravity_m_s2)))
+        gravity = np.asarray(s.gravity_m_s2, dtype=float)
+        if gravity.ndim == 2:
+            gravity = gravity.mean(axis=0)
+        axis = int(np.argmax(np.abs(gravity)))
         acc = s.acc_m_s2[:, [axis]] * factor
-        names = [f"a ({units})"]
-    lines = [",".join(["t (s)", *names])]
+    rates = _gyro(s) if gyro and axes == 3 else None
+    if rates is not None:
+        acc = np.column_stack([acc, rates])
+        names = [*names, *GENERIC_GYRO_COLUMNS]
+    lines = [",".join([time_name, *names])]
     lines += [
         ",".join([f"{t:.6f}", *(f"{x:.6f}" for x in row)])
         for t, row in zip(s.t_s, acc, strict=True)
