@@ -26,6 +26,8 @@ from sqlalchemy import (
     String,
     Text,
     UniqueConstraint,
+    false,
+    text,
     types,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
@@ -39,6 +41,10 @@ NAMING_CONVENTION = {
 }
 
 ROLES = ("owner", "coach")
+#: Acceleration units a recording may be stated in (None: the file says, or it is detected).
+ACCELERATION_UNITS = ("m/s^2", "g")
+#: How a rep started (``engine.signal.START_KINDS``).
+START_KINDS = ("rest", "touch_and_go")
 SEXES = ("female", "male", "other")
 JOB_STATUSES = ("queued", "running", "done", "failed")
 
@@ -323,6 +329,7 @@ class Recording(Base):
     __table_args__ = (
         UniqueConstraint("session_id", "sha256"),
         CheckConstraint("load_kg > 0", name="load_positive"),
+        CheckConstraint(f"units IS NULL OR units IN {ACCELERATION_UNITS!r}", name="units"),
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -336,6 +343,9 @@ class Recording(Base):
     format: Mapped[str] = mapped_column(String(64))
     sample_rate_hz: Mapped[float | None] = mapped_column(Float)
     load_kg: Mapped[float] = mapped_column(Float)
+    # The acceleration unit the coach stated at upload (a generic CSV whose header says
+    # none); None: read from the file. Kept so that re-reading the file uses the same unit.
+    units: Mapped[str | None] = mapped_column(String(8))
     message: Mapped[str] = mapped_column(Text, default="")
     # Summary of the included reps (kept up to date by ingest and rep exclusion).
     mean_velocity_m_s: Mapped[float | None] = mapped_column(Float)
@@ -357,10 +367,19 @@ class Recording(Base):
 
 
 class Rep(Base):
-    """One repetition found in a recording; an excluded rep stays stored but is not fitted."""
+    """One repetition found in a recording; an excluded rep stays stored but is not fitted.
+
+    ``excluded`` is what the fit reads. At ingest a rep that is not fitted by default
+    (touch-and-go, or flagged) is stored excluded; ``coach_decided`` says that ``excluded``
+    is the coach's own choice instead, which a re-read of the file keeps.
+    """
 
     __tablename__ = "reps"
-    __table_args__ = (UniqueConstraint("recording_id", "index"),)
+    __table_args__ = (
+        UniqueConstraint("recording_id", "index"),
+        CheckConstraint(f"start_kind IN {START_KINDS!r}", name="start_kind"),
+        CheckConstraint("confidence >= 0 AND confidence <= 1", name="confidence_range"),
+    )
 
     id: Mapped[int] = mapped_column(primary_key=True)
     recording_id: Mapped[int] = mapped_column(ForeignKey("recordings.id", ondelete="CASCADE"))
@@ -376,8 +395,25 @@ class Rep(Base):
     t_s: Mapped[np.ndarray] = mapped_column(FloatArray, deferred=True)
     v_m_s: Mapped[np.ndarray] = mapped_column(FloatArray, deferred=True)
     excluded: Mapped[bool] = mapped_column(default=False)
+    start_kind: Mapped[str] = mapped_column(String(16), default="rest", server_default="rest")
+    # Keys of engine.signal.REP_FLAGS; empty for a sound rep.
+    flags: Mapped[list[str]] = mapped_column(JSON, default=list, server_default=text("'[]'"))
+    confidence: Mapped[float] = mapped_column(Float, default=1.0, server_default="1")
+    coach_decided: Mapped[bool] = mapped_column(default=False, server_default=false())
 
     recording: Mapped[Recording] = relationship(back_populates="reps")
+
+    @property
+    def fittable(self) -> bool:
+        """Whether any fit may use it (``engine.signal.Rep.fittable``, on the stored columns)."""
+        from engine.signal import NEVER_FITTED
+
+        return self.start_kind == "rest" and not NEVER_FITTED.intersection(self.flags or ())
+
+    @property
+    def fitted_by_default(self) -> bool:
+        """Fitted unless a coach decides otherwise (``engine.signal.Rep.fitted_by_default``)."""
+        return self.fittable and not self.flags
 
 
 class FitJob(Base):

@@ -14,6 +14,9 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 Sex = Literal["female", "male", "other"]
 JobStatus = Literal["queued", "running", "done", "failed"]
+#: Acceleration units a coach may state for a file (app.models.ACCELERATION_UNITS).
+AccelerationUnit = Literal["m/s^2", "g"]
+StartKind = Literal["rest", "touch_and_go"]
 LB_TO_KG = 0.45359237
 #: Largest id a table holds (PostgreSQL INTEGER); larger ids are refused as input.
 MAX_DB_ID = 2**31 - 1
@@ -22,6 +25,12 @@ PathId = Annotated[int, Path(ge=1, le=MAX_DB_ID)]
 QueryId = Annotated[int | None, Query(ge=1, le=MAX_DB_ID)]
 Offset = Annotated[int, Query(ge=0, le=MAX_DB_ID)]
 T = TypeVar("T")
+
+
+def _rep_flags() -> dict[str, str]:
+    from engine.signal import REP_FLAGS
+
+    return REP_FLAGS
 
 
 class Out(BaseModel):
@@ -263,7 +272,19 @@ class RepOut(Out):
     mean_propulsive_velocity_m_s: float
     duration_s: float
     displacement_m: float
-    excluded: bool
+    excluded: bool = Field(description="left out of the fit (by default, or by the coach)")
+    start_kind: StartKind = Field(
+        description='"rest" (the stack still before it) or "touch_and_go" (turned straight from '
+        "the lowering); the model starts from rest, so only reps from rest are fitted"
+    )
+    flags: list[str] = Field(
+        description="quality findings; a flagged rep is left out of the fit unless included: "
+        + "; ".join(f'"{key}": {text}' for key, text in _rep_flags().items())
+    )
+    confidence: float = Field(ge=0, le=1, description="how far its figures can be trusted, 0-1")
+    fittable: bool = Field(
+        description="whether it may be fitted at all (false: touch-and-go or partial)"
+    )
 
 
 class RepUpdate(BaseModel):
@@ -280,6 +301,9 @@ class RecordingOut(Out):
     format: str
     sample_rate_hz: float | None
     load_kg: float
+    units: AccelerationUnit | None = Field(
+        description="acceleration unit stated at upload; null: read from the file"
+    )
     message: str
     created_at: dt.datetime
     reps: list[RepOut]
@@ -287,7 +311,9 @@ class RecordingOut(Out):
 
 class UploadOut(BaseModel):
     recording: RecordingOut
-    fit_job_id: int = Field(description="the fit enqueued for the session")
+    fit_job_id: int | None = Field(
+        description="the fit enqueued for the session; null while no rep of it can be fitted"
+    )
 
 
 # --- fits ------------------------------------------------------------------------------------
@@ -316,6 +342,12 @@ class FitResultOut(BaseModel):
     m_star_kg: Interval
     e1rm_kg: float | None
     created_at: dt.datetime
+    quality: str | None = Field(
+        default=None,
+        description='"good", "poor_fit", "r_undetermined", or "flagged_reps" (the curves fit '
+        'but the fit used a rep flagged for its quality: never called "good")',
+    )
+    message: str | None = Field(default=None, description="the verdict in words, for the coach")
     inputs: dict[str, Any]
     result: dict[str, Any] = Field(description="everything the engine's fit returned")
 

@@ -9,6 +9,7 @@ from fastapi import APIRouter, File, Form, Request, UploadFile
 from app import queries
 from app.auth import CurrentActor, DbSession
 from app.schemas import (
+    AccelerationUnit,
     ErrorResponse,
     PathId,
     RecordingOut,
@@ -26,7 +27,14 @@ router = APIRouter(tags=["recordings"])
     "/sessions/{session_id}/recordings",
     response_model=UploadOut,
     status_code=201,
-    responses={413: {"model": ErrorResponse, "description": "the file is over the size limit"}},
+    responses={
+        413: {"model": ErrorResponse, "description": "the file is over the size limit"},
+        422: {
+            "model": ErrorResponse,
+            "description": "the file cannot be read (one line naming the fault; `field` is "
+            '"file", or "units" when the acceleration unit is the fault) or an input is invalid',
+        },
+    },
 )
 def upload_recording(
     session_id: PathId,
@@ -37,8 +45,20 @@ def upload_recording(
     load_kg: Annotated[float | None, Form(description="load lifted, kg")] = None,
     load_lb: Annotated[float | None, Form(description="load lifted, lb (instead of kg)")] = None,
     format: Annotated[str | None, Form(description="force a format (default: detect)")] = None,
+    units: Annotated[
+        AccelerationUnit | None,
+        Form(
+            description="acceleration unit of a generic CSV whose header states none "
+            "(default: read from the header); kept with the recording for re-reads"
+        ),
+    ] = None,
 ) -> UploadOut:
-    """Store the recording verbatim, return the reps found, and enqueue the session's fit."""
+    """Store the recording verbatim, return the reps found, and enqueue the session's fit.
+
+    Every rep is returned with how it started and its quality flags. Reps that are not
+    fitted by default come back `excluded`: touch-and-go and partial reps (never fitted:
+    the model starts from rest) and flagged reps (include one with `PATCH /reps/{id}`).
+    """
     settings = request.app.state.settings
     load = load_in_kg(load_kg, load_lb)
     data = file.file.read(settings.max_upload_bytes + 1)
@@ -53,8 +73,12 @@ def upload_recording(
         filename=file.filename,
         load_kg=load,
         format=format,
+        units=units,
     )
-    return UploadOut(recording=RecordingOut.model_validate(done.recording), fit_job_id=done.job.id)
+    return UploadOut(
+        recording=RecordingOut.model_validate(done.recording),
+        fit_job_id=done.job.id if done.job is not None else None,
+    )
 
 
 @router.get("/sessions/{session_id}/recordings", response_model=list[RecordingOut])
@@ -84,9 +108,23 @@ def delete_recording(recording_id: PathId, actor: CurrentActor, db: DbSession) -
     ingest.delete_recording(db, actor.team_id, recording_id)
 
 
-@router.patch("/reps/{rep_id}", response_model=RepOut)
+@router.patch(
+    "/reps/{rep_id}",
+    response_model=RepOut,
+    responses={
+        422: {
+            "model": ErrorResponse,
+            "description": "a touch-and-go or partial rep cannot be included (the message "
+            "says why)",
+        }
+    },
+)
 def update_rep(rep_id: PathId, body: RepUpdate, actor: CurrentActor, db: DbSession) -> RepOut:
-    """Exclude a rep from the fit (it stays stored) or include it again."""
+    """Exclude a rep from the fit (it stays stored) or include it.
+
+    A flagged rep may be included if you trust it; touch-and-go and partial reps may not
+    (the model starts from rest; partial reps are never fitted).
+    """
     rep = ingest.set_rep_excluded(
         db, actor.team_id, rep_id, excluded=body.excluded, refit=body.refit
     )

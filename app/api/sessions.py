@@ -80,6 +80,8 @@ def fit_out(state: fitting.FitState) -> FitOut:
                 ),
                 e1rm_kg=result.e1rm_kg,
                 created_at=result.created_at,
+                quality=(result.result or {}).get("quality"),
+                message=(result.result or {}).get("message"),
                 inputs=result.inputs,
                 result=result.result,
             )

@@ -49,7 +49,14 @@ def analyze(file: pathlib.Path, format_name: str | None, units: str | None, as_j
         raise click.UsageError(f"cannot read {file}: {exc.strerror or exc}") from None
     result = analyze_bytes(data, filename=file.name, format=format_name, units=units)
     reps = [
-        {key: round(float(getattr(rep, key)), 4) for key, _ in REP_FIELDS} for rep in result.reps
+        {key: round(float(getattr(rep, key)), 4) for key, _ in REP_FIELDS}
+        | {
+            "start_kind": rep.start_kind,
+            "flags": list(rep.flags),
+            "confidence": round(float(rep.confidence), 3),
+            "fitted_by_default": rep.fitted_by_default,
+        }
+        for rep in result.reps
     ]
     if as_json:
         payload = {
@@ -64,13 +71,34 @@ def analyze(file: pathlib.Path, format_name: str | None, units: str | None, as_j
     if result.message:
         click.echo(result.message)
     if reps:
-        widths = [max(len(label), 7) for _, label in REP_FIELDS]
-        click.echo(
-            "  ".join(
-                ["rep"]
-                + [f"{label:>{w}}" for (_, label), w in zip(REP_FIELDS, widths, strict=True)]
-            )
+        _print_table(reps)
+
+
+def _print_table(reps: list[dict]) -> None:
+    """One row per rep: the figures, how it started, its confidence and flags; then what
+    each flag shown means and which reps a fit leaves out."""
+    from engine.signal import REP_FLAGS, START_KINDS
+
+    widths = [max(len(label), 7) for _, label in REP_FIELDS]
+    click.echo(
+        "  ".join(
+            ["rep"]
+            + [f"{label:>{w}}" for (_, label), w in zip(REP_FIELDS, widths, strict=True)]
+            + [f"{'start':<12}", "conf", "flags"]
         )
-        for i, rep in enumerate(reps, start=1):
-            cells = [f"{rep[key]:>{w}.3f}" for (key, _), w in zip(REP_FIELDS, widths, strict=True)]
-            click.echo("  ".join([f"{i:>3}", *cells]))
+    )
+    for i, rep in enumerate(reps, start=1):
+        cells = [f"{rep[key]:>{w}.3f}" for (key, _), w in zip(REP_FIELDS, widths, strict=True)]
+        start = START_KINDS.get(rep["start_kind"], rep["start_kind"])
+        flags = ",".join(rep["flags"]) or "-"
+        click.echo(
+            "  ".join([f"{i:>3}", *cells, f"{start:<12}", f"{rep['confidence']:.2f}", flags])
+        )
+    for flag in sorted({flag for rep in reps for flag in rep["flags"]}):
+        click.echo(f"{flag}: {REP_FLAGS.get(flag, flag)}")
+    left_out = [i for i, rep in enumerate(reps, start=1) if not rep["fitted_by_default"]]
+    if left_out:
+        click.echo(
+            f"not fitted by default: rep {', '.join(map(str, left_out))} (touch-and-go and "
+            "partial reps never are: the model starts from rest; flagged reps only if included)"
+        )

@@ -71,6 +71,16 @@ def parse_set(text: str) -> SetFile:
     show_default=True,
     help="Inner knee angle at the start of every rep [deg].",
 )
+@click.option(
+    "--units",
+    default=None,
+    help="Acceleration unit of generic CSVs whose header does not say (m/s^2 or g).",
+)
+@click.option(
+    "--include-flagged",
+    is_flag=True,
+    help="Also fit reps flagged for their quality (touch-and-go and partial reps never are).",
+)
 @click.option("--curves", is_flag=True, help="With --json: add measured and model curves.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def fit(
@@ -81,13 +91,18 @@ def fit(
     ramp_deg: float,
     chair_mass_kg: float,
     knee_deg: float,
+    units: str | None,
+    include_flagged: bool,
     curves: bool,
     as_json: bool,
 ) -> None:
-    """Fit the fast-twitch fraction R and the model 1RM M* to every rep of the sets given.
+    """Fit the fast-twitch fraction R and the model 1RM M* to the reps of the sets given.
 
-    Each FILE is a phone recording of one set at LOAD_KG; every rep found in it is used.
+    Each FILE is a phone recording of one set at LOAD_KG. Its reps from rest are used;
+    touch-and-go and partial reps never are (the model starts from rest), and reps flagged
+    for their quality only with --include-flagged.
     """
+    from app.services.verdict import judge
     from engine.errors import RecordingError
     from engine.fit import MeasuredLift, fit_lifts
     from engine.params import Machine
@@ -95,27 +110,42 @@ def fit(
 
     set_files = [parse_set(text) for text in sets]
     machine = Machine(ramp_angle_rad=math.radians(ramp_deg), chair_mass_kg=chair_mass_kg)
-    lifts, mean_velocities, per_file = [], [], []
+    lifts, mean_velocities, per_file, lift_flags = [], [], [], []
     for set_file in set_files:
         try:
             data = set_file.path.read_bytes()
         except OSError as exc:
             raise click.UsageError(f"cannot read {set_file.path}: {exc.strerror or exc}") from None
-        analysis = analyze_bytes(data, filename=set_file.path.name)
+        analysis = analyze_bytes(data, filename=set_file.path.name, units=units)
         if not analysis.reps:
             raise RecordingError(
                 f"no reps found in {set_file.path.name}: {analysis.message or 'no lift in it'}"
             )
-        lifts += [MeasuredLift.from_rep(rep, set_file.load_kg, knee_deg) for rep in analysis.reps]
-        mean_velocities += [rep.mean_velocity_m_s for rep in analysis.reps]
+        fitted = [
+            rep.fitted_by_default or (include_flagged and rep.fittable) for rep in analysis.reps
+        ]
+        used = [rep for rep, keep in zip(analysis.reps, fitted, strict=True) if keep]
+        lifts += [MeasuredLift.from_rep(rep, set_file.load_kg, knee_deg) for rep in used]
+        mean_velocities += [rep.mean_velocity_m_s for rep in used]
+        lift_flags += [rep.flags for rep in used]
         per_file.append(
             {
                 "file": str(set_file.path),
                 "load_kg": set_file.load_kg,
                 "format": analysis.format,
-                "reps": len(analysis.reps),
-                "mean_velocity_m_s": [round(r.mean_velocity_m_s, 4) for r in analysis.reps],
+                "reps": len(used),
+                "reps_not_fitted": [
+                    {"rep": i + 1, "start_kind": rep.start_kind, "flags": list(rep.flags)}
+                    for i, (rep, keep) in enumerate(zip(analysis.reps, fitted, strict=True))
+                    if not keep
+                ],
+                "mean_velocity_m_s": [round(r.mean_velocity_m_s, 4) for r in used],
             }
+        )
+    if not lifts:
+        raise RecordingError(
+            "no rep to fit: every rep found is touch-and-go or partial (never fitted: the model "
+            "starts from rest) or flagged (add --include-flagged to fit those you trust)"
         )
     result = fit_lifts(
         lifts,
@@ -125,13 +155,15 @@ def fit(
         machine=machine,
     )
     profile = _load_velocity(lifts, mean_velocities, result)
+    quality, message = judge(result, lift_flags)
     if as_json:
         payload: dict[str, Any] = result.to_dict(curves=curves)
+        payload["quality"], payload["message"] = quality, message
         payload["files"] = per_file
         payload["load_velocity_profile"] = profile
         click.echo(json.dumps(payload))
         return
-    _print_summary(result, per_file, profile)
+    _print_summary(result, per_file, profile, quality, message)
 
 
 def _load_velocity(lifts, mean_velocities, result) -> dict[str, Any] | None:
@@ -149,10 +181,16 @@ def _load_velocity(lifts, mean_velocities, result) -> dict[str, Any] | None:
         return None
 
 
-def _print_summary(result, per_file, profile) -> None:
+def _print_summary(result, per_file, profile, quality: str, message: str) -> None:
     r, m, s = result.fast_fraction, result.one_rm_kg, result.one_rm_at_start_angle_kg
     for f in per_file:
-        click.echo(f"{f['file']}: {f['reps']} rep(s) at {f['load_kg']:g} kg ({f['format']})")
+        left_out = "".join(
+            f"; rep {x['rep']} not fitted ({', '.join([x['start_kind'], *x['flags']])})"
+            for x in f["reps_not_fitted"]
+        )
+        click.echo(
+            f"{f['file']}: {f['reps']} rep(s) at {f['load_kg']:g} kg ({f['format']}){left_out}"
+        )
     click.echo(
         f"fast-twitch fraction R  {r.estimate:.2f}  (95 % {r.ci95_low:.2f}-{r.ci95_high:.2f})"
     )
@@ -171,5 +209,5 @@ def _print_summary(result, per_file, profile) -> None:
     click.echo(
         f"residual RMS            {result.rms_residual_m_s:.3f} m/s over {result.reps_used} reps"
     )
-    click.echo(f"quality                 {result.quality}")
-    click.echo(result.message)
+    click.echo(f"quality                 {quality}")
+    click.echo(message)

@@ -28,7 +28,7 @@ from app import queries
 from app.config import Settings
 from app.db import PENDING_FIT_JOBS, Database
 from app.models import FitJob, FitResult, TestSession, utcnow
-from app.services import summaries
+from app.services import summaries, verdict
 from engine.errors import LegpressError
 
 log = logging.getLogger(__name__)
@@ -125,6 +125,8 @@ class FitInputs:
     record: dict[str, Any]
     loads_kg: list[float]
     mean_velocities_m_s: list[float]
+    #: Each lift's quality flags (a coach may include a flagged rep).
+    flags: list[list[str]]
 
 
 def run_fit_job(database: Database, settings: Settings, job_id: int) -> str:
@@ -274,6 +276,7 @@ def _gather_inputs(db: Session, job_id: int) -> FitInputs:
                 "rep_id": rep.id,
                 "rep_index": rep.index,
                 "load_kg": rec.load_kg,
+                "flags": list(rep.flags or ()),
             }
             for rep, rec in reps
         ],
@@ -290,6 +293,7 @@ def _gather_inputs(db: Session, job_id: int) -> FitInputs:
         record=record,
         loads_kg=[rec.load_kg for _rep, rec in reps],
         mean_velocities_m_s=[rep.mean_velocity_m_s for rep, _rec in reps],
+        flags=[list(rep.flags or ()) for rep, _rec in reps],
     )
 
 
@@ -320,6 +324,9 @@ def _compute(inputs: FitInputs) -> FitOutcome:
     )
     profile = _profile(inputs)
     as_dict = _jsonable(result.to_dict())
+    # The verdict every reader shows (never "good" with a flagged rep); the engine's is kept.
+    as_dict["engine_verdict"] = {"quality": as_dict["quality"], "message": as_dict["message"]}
+    as_dict["quality"], as_dict["message"] = verdict.judge(result, inputs.flags)
     return FitOutcome(
         result=as_dict,
         model_version=result.model_version,

@@ -20,7 +20,7 @@ from sqlalchemy.orm import Session
 
 from app import queries
 from app.config import Settings
-from app.models import FitJob, Recording, Rep, TestSession
+from app.models import ACCELERATION_UNITS, FitJob, Recording, Rep, TestSession
 from app.services import fitting
 from app.services.errors import ConflictError, InvalidError, PayloadTooLargeError
 from engine.errors import RecordingError
@@ -145,10 +145,34 @@ def check_zip(settings: Settings, data: bytes) -> None:
             )
 
 
+def check_units(units: str | None) -> str | None:
+    """The acceleration unit a coach stated (``m/s^2`` or ``g``); None: read it from the file."""
+    if not units:
+        return None
+    if units not in ACCELERATION_UNITS:
+        raise InvalidError(
+            f"unknown acceleration unit {units!r}: choose m/s^2 or g, or leave the unit to be "
+            "read from the file",
+            field="units",
+        )
+    return units
+
+
+def refusal(exc: RecordingError, *, prefix: str = "") -> InvalidError:
+    """A file the engine cannot read, as one line naming the fault (the CLI prints the same).
+
+    The engine's errors carry no field; one about the acceleration unit is answered by the
+    ``units`` input (state the unit), every other one by the file itself.
+    """
+    message = prefix + " ".join(str(exc).split())
+    return InvalidError(message, field="units" if "acceleration unit" in message else "file")
+
+
 @dataclass(frozen=True)
 class Ingested:
     recording: Recording
-    job: FitJob
+    #: The fit asked for; None while no rep of the session can be fitted.
+    job: FitJob | None
 
 
 def ingest_recording(
@@ -161,8 +185,12 @@ def ingest_recording(
     filename: str | None,
     load_kg: float,
     format: str | None = None,
+    units: str | None = None,
 ) -> Ingested:
     """Analyse an upload, store it with its reps, and request the session's fit.
+
+    A rep that is not fitted by default (touch-and-go, partial, or flagged) is stored
+    excluded; its velocity figures are kept and shown like any other rep's.
 
     Raises
     ------
@@ -177,6 +205,7 @@ def ingest_recording(
     from engine.signal import analyze_bytes
 
     session_row = queries.session(db, team_id, session_id)
+    units = check_units(units)
     check_content(settings, data)
     label = safe_filename(filename)
     sha = hashlib.sha256(data).hexdigest()
@@ -188,9 +217,9 @@ def ingest_recording(
             field="file",
         )
     try:
-        analysis = analyze_bytes(data, filename=label, format=format or None)
+        analysis = analyze_bytes(data, filename=label, format=format or None, units=units)
     except RecordingError as exc:
-        raise InvalidError(str(exc), field="file") from None
+        raise refusal(exc) from None
     recording = Recording(
         session_id=session_row.id,
         original_filename=label,
@@ -200,6 +229,7 @@ def ingest_recording(
         format=analysis.format,
         sample_rate_hz=float(analysis.sample_rate_hz),
         load_kg=float(load_kg),
+        units=units,
         message=analysis.message or "",
     )
     recording.trace_t_s, recording.trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
@@ -207,12 +237,12 @@ def ingest_recording(
     db.add(recording)
     db.flush()
     refresh_summaries(db, session_row)
-    job = fitting.request_fit(db, session_row)
+    job = fitting.fit_or_clear(db, session_row)
     return Ingested(recording=recording, job=job)
 
 
-def _rep_row(index: int, rep: Any, *, excluded: bool = False) -> Rep:
-    """A ``reps`` row from an engine ``Rep``."""
+def _rep_row(index: int, rep: Any) -> Rep:
+    """A ``reps`` row from an engine ``Rep``, excluded unless it is fitted by default."""
     return Rep(
         index=index,
         start_s=float(rep.start_s),
@@ -225,8 +255,30 @@ def _rep_row(index: int, rep: Any, *, excluded: bool = False) -> Rep:
         displacement_m=float(rep.displacement_m),
         t_s=rep.t_s,
         v_m_s=rep.v_m_s,
-        excluded=excluded,
+        start_kind=rep.start_kind,
+        flags=list(rep.flags),
+        confidence=float(rep.confidence),
+        excluded=not rep.fitted_by_default,
+        coach_decided=False,
     )
+
+
+def not_fittable_reason(rep: Rep) -> str:
+    """Why no fit may use ``rep`` (one that is not ``fittable``), for the coach."""
+    from engine.signal import NEVER_FITTED, REP_FLAGS
+
+    number = rep.index + 1
+    if rep.start_kind != "rest":
+        return (
+            f"rep {number} is touch-and-go and cannot be included: the model starts from rest, "
+            "so only reps from rest are fitted (its velocity figures are still reported)"
+        )
+    flag = next(f for f in rep.flags if f in NEVER_FITTED)
+    if flag == "partial":
+        return (
+            f"rep {number} is a partial rep and cannot be included: partial reps are never fitted"
+        )
+    return f"rep {number} cannot be included ({REP_FLAGS.get(flag, flag)}): it is never fitted"
 
 
 def refresh_summaries(db: Session, session_row: TestSession) -> None:
@@ -250,8 +302,15 @@ def refresh_summaries(db: Session, session_row: TestSession) -> None:
 def set_rep_excluded(
     db: Session, team_id: int, rep_id: int, *, excluded: bool, refit: bool = True
 ) -> Rep:
-    """Exclude a rep from the fit (it stays stored) or include it again; re-fit if asked."""
+    """Exclude a rep from the fit (it stays stored) or include it; re-fit if asked.
+
+    The choice is the coach's from now on (a re-read of the file keeps it). A flagged rep
+    may be included; a touch-and-go or partial one may not (InvalidError says why).
+    """
     rep = queries.rep(db, team_id, rep_id)
+    if not excluded and not rep.fittable:
+        raise InvalidError(not_fittable_reason(rep), field="excluded")
+    rep.coach_decided = True
     if rep.excluded != excluded:
         rep.excluded = excluded
         db.flush()
@@ -275,24 +334,32 @@ def delete_recording(db: Session, team_id: int, recording_id: int) -> None:
 def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Recording]:
     """Re-analyse every raw recording of a session from its stored bytes and re-fit.
 
-    Exclusions are kept by rep index where the same reps are found again.
+    The file is read with the unit stated at upload. The coach's choices are kept by rep
+    index where reps are found again: a rep the coach excluded stays excluded, a flagged
+    rep the coach included stays included (unless it is now touch-and-go or partial, which
+    are never fitted). Every other rep takes its default from its new flags, so a rep now
+    flagged is left out and a rep no longer flagged is fitted.
     """
     from engine.signal import analyze_bytes
 
     session_row = queries.session(db, team_id, session_id)
     recordings = queries.recordings_of_session(db, session_row.id)
     for rec in recordings:
-        excluded = {r.index for r in rec.reps if r.excluded}
+        chosen = {r.index: r.excluded for r in rec.reps if r.coach_decided}
         try:
-            analysis = analyze_bytes(rec.content, filename=rec.original_filename, format=rec.format)
+            analysis = analyze_bytes(
+                rec.content, filename=rec.original_filename, format=rec.format, units=rec.units
+            )
         except RecordingError as exc:
-            raise InvalidError(f"recording {rec.id}: {exc}", field="file") from None
+            raise refusal(exc, prefix=f"recording {rec.id} ({rec.original_filename}): ") from None
         rec.trace_t_s, rec.trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
         rec.reps.clear()
         db.flush()
-        rec.reps.extend(
-            _rep_row(i, rep, excluded=i in excluded) for i, rep in enumerate(analysis.reps)
-        )
+        rows = [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]
+        for row in rows:
+            if row.index in chosen and (chosen[row.index] or row.fittable):
+                row.excluded, row.coach_decided = chosen[row.index], True
+        rec.reps.extend(rows)
     db.flush()
     refresh_summaries(db, session_row)
     fitting.fit_or_clear(db, session_row)

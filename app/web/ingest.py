@@ -65,12 +65,25 @@ def add_recording(
     filename: str,
     content: bytes,
     load_kg: float,
+    units: str = "",
 ) -> Recording:
     """Store one file and its reps (the service enqueues the session's fit)."""
     ingested = ingest_service.ingest_recording(
-        db, settings, team_id, session_id, data=content, filename=filename, load_kg=load_kg
+        db,
+        settings,
+        team_id,
+        session_id,
+        data=content,
+        filename=filename,
+        load_kg=load_kg,
+        units=units or None,
     )
     return ingested.recording
+
+
+def check_units(units: str) -> None:
+    """Refuse an acceleration unit the form does not offer (InvalidError, field "units")."""
+    ingest_service.check_units(units or None)
 
 
 def set_rep_excluded(

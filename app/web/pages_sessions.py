@@ -10,11 +10,13 @@ from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Resp
 from starlette.datastructures import UploadFile
 
 from app.auth import DbSession
+from app.models import ACCELERATION_UNITS
 from app.services.errors import NotFoundError, ServiceError
 from app.services.ingest import describe_size
 from app.web import ingest, queries, views
 from app.web.deps import CheckedForm, PageCoach, page
 from app.web.errors import PageRoute
+from engine.signal import REP_FLAGS, START_KINDS
 
 router = APIRouter(route_class=PageRoute)
 
@@ -40,6 +42,8 @@ class UploadForm:
     test_date: str = ""
     knee_angle_deg: str = "70"
     unit: str = "kg"
+    #: Acceleration unit of files whose header states none; "" reads it from the file.
+    units: str = ""
     notes: str = ""
     session_id: str = ""
     files: list[FileSlot] = field(default_factory=list)
@@ -54,6 +58,7 @@ def _form_page(request, db, coach, form: UploadForm, status_code: int = 200) -> 
         "machines": queries.machines(db, coach.team_id),
         "max_upload_bytes": limit,
         "max_upload_text": describe_size(limit),
+        "acceleration_units": ACCELERATION_UNITS,
     }
     return page(request, coach, "upload.html", context, active="upload", status_code=status_code)
 
@@ -85,6 +90,7 @@ def _read_upload_form(data) -> tuple[UploadForm, list[tuple[FileSlot, UploadFile
         test_date=str(data.get("test_date", "")),
         knee_angle_deg=str(data.get("knee_angle_deg", "70")),
         unit="lb" if data.get("unit") == "lb" else "kg",
+        units=str(data.get("units", "")),
         notes=str(data.get("notes", "")),
         session_id=str(data.get("session_id", "")),
     )
@@ -119,6 +125,7 @@ def _store_files(request, db, coach, session, form, chosen) -> int:
                 upload.filename or "recording",
                 upload.file.read(),
                 load_kg,
+                form.units,
             )
         except ServiceError as exc:
             slot.error = exc.message
@@ -134,6 +141,7 @@ def upload_submit(request: Request, db: DbSession, coach: PageCoach, data: Check
     session = None
     created_here = not form.session_id
     try:
+        ingest.check_units(form.units)
         session = ingest.session_for_upload(db, coach.team_id, form)
     except NotFoundError:
         raise  # another team's session, athlete or machine: 404, like every other team's id
@@ -178,6 +186,10 @@ def session_page(
         "r": views.r_estimate(session),
         "m": views.m_star_estimate(session),
         "recording_figures": {rec.id: views.recording_figure(rec) for rec in session.recordings},
+        "left_out_notes": views.left_out_notes(session),
+        "rep_state": views.rep_state,
+        "rep_flags": REP_FLAGS,
+        "start_kinds": START_KINDS,
         "fit_figure": views.fit_overlay_figure(session, result) if fitted else None,
         "profile_figure": views.load_velocity_figure(session, result) if fitted else None,
     }

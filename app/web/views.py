@@ -265,6 +265,63 @@ def fit_curves(session: TestSession, result: FitResult | None) -> list[charts.Cu
     return curves
 
 
+def _reps(n: int) -> str:
+    return f"{n} rep{'s' if n != 1 else ''}"
+
+
+def _kinds(reps: Sequence[Any]) -> str:
+    return ", ".join(sorted({flag for rep in reps for flag in rep.flags}))
+
+
+def left_out_notes(session: TestSession) -> list[str]:
+    """Why reps of the session are shown but not fitted, or fitted despite a flag, in words.
+
+    Reps the coach excluded are marked on their rows; these notes are about the reps the
+    app left out (or the coach included) because of how they started or their flags.
+    """
+    reps = [rep for rec in session.recordings for rep in rec.reps]
+    touch = [r for r in reps if r.start_kind != "rest"]
+    never = [r for r in reps if r.start_kind == "rest" and "partial" in r.flags]
+    flagged = [r for r in reps if r.fittable and r.flags]
+    left_out = [r for r in flagged if r.excluded and not r.coach_decided]
+    included = [r for r in flagged if not r.excluded]
+    notes = []
+    if touch:
+        n = len(touch)
+        notes.append(
+            f"{n} touch-and-go rep{'s' if n != 1 else ''} {'is' if n == 1 else 'are'} shown "
+            "but not fitted: the model starts from rest."
+        )
+    if never:
+        n = len(never)
+        notes.append(
+            f"{n} partial rep{'s' if n != 1 else ''} {'is' if n == 1 else 'are'} shown but "
+            "not fitted: partial reps are never fitted."
+        )
+    if left_out:
+        it = "it" if len(left_out) == 1 else "them"
+        notes.append(
+            f"{_reps(len(left_out))} flagged: {_kinds(left_out)} — left out; include {it} "
+            f"if you trust {it}."
+        )
+    if included:
+        notes.append(
+            f"{_reps(len(included))} flagged ({_kinds(included)}) included by you: the fit is "
+            "not called good while it uses flagged reps."
+        )
+    return notes
+
+
+def rep_state(rep: Any) -> str:
+    """How a rep's row is marked: "" (fitted), "excluded" (by the coach), "left out" (flagged,
+    by default) or "not fitted" (touch-and-go or partial: never)."""
+    if not rep.fittable:
+        return "not fitted"
+    if not rep.excluded:
+        return ""
+    return "left out" if rep.flags and not rep.coach_decided else "excluded"
+
+
 def quality_of(result: FitResult | None) -> tuple[str, str]:
     """(quality flag, sentence) of the fit, from the stored engine result."""
     if result is None:

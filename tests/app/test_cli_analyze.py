@@ -137,6 +137,6 @@ def test_synthetic_set_reps_match_the_truth(tmp_path):
     table = run(path, "--format", "phyphox-csv").stdout.splitlines()
     assert table[0].startswith("set.csv: phyphox-csv, ") and table[0].endswith(" Hz, 4 rep(s)")
     assert "peak v [m/s]" in table[1] and len(table) == 2 + 4
-    assert (
-        table[2].split()[0] == "1" and float(table[2].split()[1]) == payload["reps"][0]["start_s"]
-    )
+    first = table[2].split()
+    # the table prints 3 decimals, the JSON 4
+    assert first[0] == "1" and abs(float(first[1]) - payload["reps"][0]["start_s"]) <= 5e-4
