@@ -1,98 +1,80 @@
-"""The phone's sample clock: regular ticks under jittered timestamps, and resampling.
+"""The phone's sample clock: regular ticks under jittered or batched timestamps, and the grid.
 
-Phones sample on a regular hardware clock but stamp each sample when it is
-delivered; integrating against jittered stamps mis-weights the samples.
+Phones sample on a regular hardware clock (rarely on an irregular software timer) and
+stamp each sample when it is delivered, late by a random delay. The accelerometer reports
+the mean acceleration over each sample interval, so on the sensor's own ticks the running
+sum of the samples times the period is the exact velocity; :func:`sample_grid` finds those
+ticks under the stamps and returns the samples on them, dropped samples marked and filled.
+Where no regular clock lies under the stamps, the stamps are the sample times and the
+samples are rebinned onto a uniform grid so that the velocity at every stamp is kept.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.optimize import isotonic_regression
 
+from engine.errors import RecordingError
 
-def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float, np.ndarray | None]:
-    """Timestamps of a regular sensor clock, fitted through jittered ones (gaps kept).
+__all__ = [
+    "CLOCK_KINDS",
+    "JITTERED_CORRELATION",
+    "Clock",
+    "SampleGrid",
+    "find_clock",
+    "interval_correlation",
+    "regular_times",
+    "resample",
+    "sample_grid",
+]
 
-    Phones sample on a regular hardware clock but stamp the samples when they
-    are delivered; integrating against jittered stamps mis-weights the
-    samples. Each sample gets an index on the clock (dropped samples leave
-    gaps) and the times a straight-line fit through them; the ticks are the
-    strictly increasing ones nearest the stamps (:func:`_nearest_ticks`), so
-    jitter of up to half a period, however heavy, never shifts a run of
-    samples by a tick. When the stamps do not sit on one regular clock
-    (residuals over 0.3 periods), they are kept.
+#: What :func:`find_clock` can find under the stamps: a regular clock stamped with jitter,
+#: a regular clock delivered in bursts of nearly equal stamps, or no regular clock at all.
+CLOCK_KINDS = ("regular", "batched", "irregular")
 
-    Returns
-    -------
-    t_s : numpy.ndarray
-        The times [s], from 0.
-    period_s : float
-        The clock's period [s] (the median interval when the stamps are kept).
-    clock_index : numpy.ndarray of int or None
-        Each sample's tick on the clock from 0 (missing ticks are dropped
-        samples); None when the stamps are kept.
-    """
-    median = float(np.median(np.diff(t_s)))
-    if t_s.size < 3:
-        return t_s, median, None
-    period = _coherent_period(t_s[:CLOCK_SEARCH_SAMPLES], median)
-    n = min(CLOCK_SEARCH_SAMPLES, t_s.size)
-    # the clock's phase: the mean phasor's angle (the first stamp is jittered like the others)
-    phasor = np.mean(np.exp(2j * np.pi * (t_s[:n] - t_s[0]) / period))
-    start = float(t_s[0] + period * np.angle(phasor) / (2 * np.pi))
-    while True:  # widen the fit step by step, so that the period's error never slips a tick
-        k = _nearest_ticks(t_s[:n], start, period)
-        period, start = np.polyfit(k, t_s[:n], 1)
-        if n == t_s.size:
-            break
-        n = min(2 * n, t_s.size)
-    for _ in range(CLOCK_REFITS):  # the last widening's ticks came from the shorter fit
-        settled = _nearest_ticks(t_s, start, period)
-        if np.array_equal(settled, k):
-            break
-        k = settled
-        period, start = np.polyfit(k, t_s, 1)
-    fitted = start + period * k
-    residual = t_s - fitted
-    if np.std(residual) > 0.3 * period or np.max(np.abs(residual)) > 0.6 * period:
-        return t_s, median, None
-    return fitted - fitted[0], float(period), (k - k[0]).astype(np.int64)
-
-
-#: Samples used to find the clock's period by phase coherence.
+#: Samples of the stretch on which the clock's period is searched first.
 CLOCK_SEARCH_SAMPLES = 400
-#: Most refits of the whole recording's clock once the fit spans it (the ticks settle in one
-#: or two: each refit moves only the few stamps that sat near half a period).
-CLOCK_REFITS = 3
-
-
-def _coherent_period(t_s: np.ndarray, guess: float) -> float:
-    """The period within 5 % of ``guess`` on which the stamps' phases line up best.
-
-    On the right period every stamp sits near a tick whatever the drops, so
-    the mean phasor exp(2 pi i t / p) is longest (a periodogram of the stamps).
-    """
-    trial = guess * (1.0 + np.linspace(-0.05, 0.05, 1001))
-    phase = np.exp(2j * np.pi * (t_s - t_s[0])[None, :] / trial[:, None])
-    return float(trial[int(np.argmax(np.abs(phase.mean(axis=1))))])
-
-
-def _nearest_ticks(t_s: np.ndarray, start_s: float, period_s: float) -> np.ndarray:
-    """The strictly increasing ticks nearest the stamps [s] of a clock (least squares).
-
-    Ticks rise by at least one per sample, so ``k - arange(n)`` (the samples dropped so far)
-    never decreases. Rounding each stamp alone breaks that where two stamps jittered towards
-    each other share a tick; making the later one's tick the next, as a running maximum does,
-    shifts every following sample by a tick up to the next dropped sample whenever the earlier
-    stamp was the one pushed past half a period (heavy jitter, a slightly wrong period). The
-    isotonic regression of the dropped count pools such a stamp with its neighbours instead,
-    and their rounded mean keeps all but that one on their ticks.
-    """
-    steps = np.arange(t_s.size)
-    dropped = isotonic_regression((t_s - start_s) / period_s - steps).x
-    return np.round(dropped) + steps
-
-
+#: Trial periods of that search, spread over +-:data:`PERIOD_SEARCH_SPAN` of the guess. Their
+#: step (2.5e-4) keeps the drift over the stretch to a tenth of a period; the line fit then
+#: refines the period to ~1e-4 before the fit widens.
+PERIOD_TRIALS = 401
+#: Half-width of the period search, relative to the guess [-]. The guess is the median
+#: interval, which drops hardly move: a real rate off its nominal value is found anyway.
+PERIOD_SEARCH_SPAN = 0.05
+#: Samples per block of the clock's tracking [-]. Each block gets its own straight line, so a
+#: sensor clock that drifts (a random walk of its rate, temperature) is followed over an
+#: hour; 8192 samples fix the period to ~1e-6 under jitter of 0.3 periods, and are few
+#: enough blocks (220 for 1.8 M samples) to keep the Python loop cheap.
+CLOCK_BLOCK_SAMPLES = 8192
+#: Samples over which the residual of a found clock is averaged to see whether the ticks
+#: follow the stamps [-]: jitter averages out, a run of samples on the wrong ticks does not.
+PERSISTENT_WINDOW = 16
+#: Largest mean residual [periods] over :data:`PERSISTENT_WINDOW` samples of a clock that is
+#: kept. With the right ticks it stays under 0.3 even for Gaussian jitter of 0.4 periods over
+#: an hour (about 5 sigma of the window's mean); ticks that lose the stamps run a whole
+#: period off for many samples.
+PERSISTENT_LIMIT = 0.5
+#: Weight of a dropped-sample run against the squared residual [periods²] in the period
+#: search: a period a little short fits any stamps with a drop every few samples, so the
+#: search prefers the period that needs fewest drops (recordings drop under 1 % of samples).
+#: Stamps of a burst delivered up to a period late fit the right period no better than a
+#: wrong one by their residual alone (both about 1/12).
+DROP_PENALTY = 1.0
+#: An interval shorter than this many periods joins two samples of one burst [-].
+BURST_INTERVAL = 0.25
+#: Share of intervals within bursts from which the stamps are read as batched [-]. Jitter of
+#: 0.3 periods gives about 3 % such intervals; bursts of 2 samples already give 50 %.
+BATCHED_SHARE = 0.3
+#: Samples over which the rough period is measured (the median over such spans) [-]; longer
+#: than a burst of batched stamps.
+ROUGH_SPAN = 64
+#: Largest jitter [periods] of stamps with no regular clock found under them that is
+#: integrated as given (set with ``benchmarks/clock_accuracy.py``, see :func:`sample_grid`).
+MAX_IRREGULAR_JITTER = 0.5
+#: A recording's time span may hold at most this many times its samples' worth of ticks.
+MAX_GRID_FACTOR = 4
 #: Lag-1 correlation of the sample intervals below which the stamps are jittered [-]. Jitter
 #: in the stamps of a regular clock moves each interval's end and the next one's start alike,
 #: so neighbouring intervals correlate at -0.5 (about -0.3 once jitter nears half a period);
@@ -100,6 +82,407 @@ def _nearest_ticks(t_s: np.ndarray, start_s: float, period_s: float) -> np.ndarr
 JITTERED_CORRELATION = -0.2
 #: Intervals longer than this many median intervals (dropped samples) are left out [-].
 DROP_INTERVAL_FACTOR = 1.5
+
+#: Why stamps too far from their samples' times are not analysed.
+TOO_JITTERED = (
+    "the timestamps are too irregular to trust: no regular sensor clock lies under them and "
+    "they stray from the sample times by {jitter:.1f} sample periods, so the velocity "
+    "would be wrong. Record again with the app's sensor rate set to a fixed value (e.g. "
+    "100 Hz, not 'fastest'), the app in the foreground and the phone not busy with other apps"
+)
+#: Why a recording whose samples are mostly missing is not analysed.
+MOSTLY_GAPS = (
+    "the recording is mostly gaps ({missing:.0%} of its samples missing): record again, "
+    "keeping the app in the foreground and the screen on"
+)
+
+
+@dataclass(frozen=True)
+class Clock:
+    """The sensor clock found under a recording's stamps.
+
+    Attributes
+    ----------
+    kind : str
+        One of :data:`CLOCK_KINDS`.
+    period_s : float
+        The clock's mean period [s] (the stamps' typical interval when irregular).
+    ticks : numpy.ndarray of int or None
+        Each sample's tick from 0, strictly increasing (missing ticks are dropped
+        samples); None when irregular.
+    times_s : numpy.ndarray
+        Each sample's time [s] from the first: its tick's time on the clock's local
+        straight line, or the stamp itself when irregular.
+    jitter_periods : float
+        Spread (standard deviation) of the stamps about the sample times [periods]: about
+        the ticks, or estimated from the intervals when irregular.
+    """
+
+    kind: str
+    period_s: float
+    ticks: np.ndarray | None
+    times_s: np.ndarray
+    jitter_periods: float
+
+
+@dataclass(frozen=True)
+class SampleGrid:
+    """Samples on a uniform grid, ready to be integrated (``cumsum(acc) / rate_hz``).
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray, shape (M,)
+        Uniform grid [s] from 0, at ``rate_hz``.
+    acc_m_s2 : numpy.ndarray, shape (M,) or (M, k)
+        The samples on it (every column carried alike, e.g. a gyroscope beside the
+        acceleration [m/s²]); dropped samples filled by linear interpolation.
+    missing : numpy.ndarray of bool, shape (M,)
+        Grid points that hold no sample of their own (dropped, or inside a gap).
+    rate_hz : float
+        The grid's rate [Hz]: the clock's, or ``max_rate_hz`` when that is lower.
+    clock : str
+        What was found under the stamps, one of :data:`CLOCK_KINDS`.
+    clock_rate_hz : float
+        The sensor clock's rate [Hz] (the stamps' typical rate when irregular).
+    jitter_periods : float
+        Spread of the stamps about the sample times [periods] (see :class:`Clock`).
+    """
+
+    t_s: np.ndarray
+    acc_m_s2: np.ndarray
+    missing: np.ndarray
+    rate_hz: float
+    clock: str
+    clock_rate_hz: float
+    jitter_periods: float
+
+
+def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> SampleGrid:
+    """The samples on a uniform grid: the sensor's ticks where its clock is found.
+
+    - A regular clock under jittered stamps (``"regular"``) or under bursts of nearly
+      equal stamps (``"batched"``, Android's batch delivery): the grid is the ticks
+      (:func:`find_clock`), each sample on its own tick and each dropped sample a
+      missing tick, filled by linear interpolation. Integrating on the ticks is exact
+      for a sensor that averages over its interval, however jittered the stamps.
+    - No regular clock (``"irregular"``): the stamps are taken as the sample times, each
+      sample the mean over the time to its neighbours' midpoints, and the samples are
+      rebinned onto the grid (:func:`rebin`) so that the running sum still gives the
+      velocity integrated against the stamps, exact at every midpoint. With independent
+      jitter that integral's error telescopes and does not accumulate.
+    - A clock faster than ``max_rate_hz`` is rebinned onto a grid at ``max_rate_hz``.
+
+    Measured by ``benchmarks/clock_accuracy.py`` (pushes of 0.5-1.5 m/s, velocity error at
+    each peak after a plain cumulative sum): see :data:`MAX_IRREGULAR_JITTER`.
+
+    Parameters
+    ----------
+    t_s : numpy.ndarray, shape (N,)
+        The stamps [s], in sample order (non-decreasing; equal stamps of a burst kept).
+    acc_m_s2 : numpy.ndarray, shape (N,) or (N, k)
+        The samples [m/s²], and any columns to carry along (a gyroscope [rad/s]).
+    max_rate_hz : float
+        Highest grid rate [Hz].
+
+    Returns
+    -------
+    SampleGrid
+
+    Raises
+    ------
+    RecordingError
+        When the stamps stray too far from the sample times with no clock under them, or
+        when the recording is mostly gaps.
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    acc = np.asarray(acc_m_s2, dtype=np.float64)
+    values = acc.reshape(acc.shape[0], -1)
+    if t.size < 3 or t[-1] <= t[0]:
+        raise RecordingError("the recording has fewer than 3 distinct timestamps: record the set")
+    clock = find_clock(t)
+    if clock.kind == "irregular" and clock.jitter_periods > MAX_IRREGULAR_JITTER:
+        raise RecordingError(TOO_JITTERED.format(jitter=clock.jitter_periods))
+    fs = min(1.0 / clock.period_s, max_rate_hz)
+    span = clock.times_s[-1]
+    if span * fs > MAX_GRID_FACTOR * t.size + 1000:
+        raise RecordingError(MOSTLY_GAPS.format(missing=1.0 - t.size / (span * fs)))
+    if clock.ticks is not None:
+        grid, out, missing = _on_ticks(clock.ticks, values, clock.period_s, fs)
+    else:
+        grid, out, missing = _on_stamps(clock.times_s, values, fs)
+    return SampleGrid(
+        t_s=grid,
+        acc_m_s2=out.reshape((grid.size, *acc.shape[1:])),
+        missing=missing,
+        rate_hz=float(fs),
+        clock=clock.kind,
+        clock_rate_hz=1.0 / clock.period_s,
+        jitter_periods=clock.jitter_periods,
+    )
+
+
+def _on_ticks(
+    ticks: np.ndarray, values: np.ndarray, period_s: float, fs: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The samples on their ticks, dropped ones filled; rebinned when ``fs`` is lower."""
+    n = int(ticks[-1]) + 1
+    index = np.arange(n)
+    full = np.column_stack([np.interp(index, ticks, values[:, c]) for c in range(values.shape[1])])
+    missing = np.ones(n, dtype=bool)
+    missing[ticks] = False
+    if fs * period_s > 1.0 - 1e-9:
+        return index * period_s, full, missing
+    grid = np.arange(0.0, (n - 1) * period_s + 0.5 / fs, 1.0 / fs)
+    edges = (np.arange(n + 1) - 0.5) * period_s
+    cells = np.concatenate((grid - 0.5 / fs, [grid[-1] + 0.5 / fs]))
+    out = rebin(edges, full, cells)
+    held = rebin(edges, missing[:, None].astype(np.float64), cells)[:, 0]
+    return grid, out, held >= 0.5
+
+
+def _on_stamps(
+    times_s: np.ndarray, values: np.ndarray, fs: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The samples rebinned from their stamps, each the mean up to its neighbours' midpoints."""
+    grid = np.arange(0.0, times_s[-1] + 0.5 / fs, 1.0 / fs)
+    grid = grid[grid <= times_s[-1]]
+    cells = np.concatenate((grid - 0.5 / fs, [grid[-1] + 0.5 / fs]))
+    mid = 0.5 * (times_s[1:] + times_s[:-1])
+    edges = np.concatenate(
+        ([min(cells[0], -mid[0])], mid, [max(cells[-1], 2 * times_s[-1] - mid[-1])])
+    )
+    out = rebin(edges, values, cells)
+    d = np.diff(times_s)
+    typical = float(np.median(d[d > 0]))
+    gap = np.flatnonzero(d > 2.0 * typical)
+    missing = np.zeros(grid.size, dtype=bool)
+    for i in gap:  # few: a gap is an interval of two typical ones and more
+        inside = (grid > times_s[i] + 0.5 * typical) & (grid < times_s[i + 1] - 0.5 * typical)
+        missing |= inside
+    return grid, out, missing
+
+
+def rebin(edges_s: np.ndarray, values: np.ndarray, cells_s: np.ndarray) -> np.ndarray:
+    """Means over the ``cells_s`` edges of values held between ``edges_s`` (integral kept).
+
+    Each value holds from its edge to the next (a sample's mean over its interval); the
+    running integral is interpolated at the cells' edges, so the integral up to any cell
+    edge, and with it the velocity, is that of the samples.
+
+    Parameters
+    ----------
+    edges_s : numpy.ndarray, shape (N + 1,)
+        Non-decreasing edges [s] of the samples' intervals.
+    values : numpy.ndarray, shape (N, k)
+        The samples' means over their intervals.
+    cells_s : numpy.ndarray, shape (M + 1,)
+        Increasing edges [s] of the cells, within ``edges_s``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, k)
+    """
+    widths = np.diff(edges_s)[:, None]
+    running = np.vstack((np.zeros((1, values.shape[1])), np.cumsum(values * widths, axis=0)))
+    at = np.column_stack(
+        [np.interp(cells_s, edges_s, running[:, c]) for c in range(values.shape[1])]
+    )
+    return np.diff(at, axis=0) / np.diff(cells_s)[:, None]
+
+
+# --- the clock ---------------------------------------------------------------------------
+
+
+def find_clock(t_s: np.ndarray) -> Clock:
+    """The regular sensor clock under the stamps, or why there is none (:class:`Clock`).
+
+    1. Bursts: where a third of the intervals or more are far shorter than the typical
+       period, the stamps are delivery times of batches; each burst's stamps are moved
+       back from its last (the freshest sample's) by whole periods.
+    2. The period: the trial within +-5 % of the median interval on which the first
+       stamps fit a strictly increasing run of ticks best (:func:`_nearest_ticks`; a
+       periodogram of the stamps fails once jitter nears half a period).
+    3. The ticks: a straight line per block of :data:`CLOCK_BLOCK_SAMPLES`, each refitted
+       from the one before, so the period's error never slips a tick and a drifting clock
+       is followed.
+    4. The check: the residual averaged over :data:`PERSISTENT_WINDOW` samples stays under
+       :data:`PERSISTENT_LIMIT` periods (jitter averages out, wrong ticks do not). Else the
+       stamps are taken as the sample times, and their jitter is estimated from the
+       intervals (:func:`stamp_jitter`).
+
+    Parameters
+    ----------
+    t_s : numpy.ndarray, shape (N,)
+        The stamps [s], in sample order.
+    """
+    t = np.asarray(t_s, dtype=np.float64) - t_s[0]
+    d = np.diff(t)
+    rough = _rough_period(t)
+    batched = bool(np.mean(d < BURST_INTERVAL * rough) >= BATCHED_SHARE)
+    stamps = _unbatch(t, rough) if batched else t
+    guess = rough if batched else float(np.median(d))
+    if t.size >= 3 and guess > 0:
+        ticks, fitted = _track(stamps, guess)
+        period = _line(ticks, stamps)[0]
+        residual = (stamps - fitted) / period
+        # a burst's stamps share one delivery delay: average over as many bursts as stamps
+        burst = t.size / (1 + np.count_nonzero(d >= BURST_INTERVAL * rough)) if batched else 1
+        window = min(round(PERSISTENT_WINDOW * burst), t.size)
+        persistent = np.convolve(residual, np.ones(window) / window, mode="valid")
+        if np.max(np.abs(persistent)) <= PERSISTENT_LIMIT:
+            return Clock(
+                kind="batched" if batched else "regular",
+                period_s=period,
+                ticks=ticks - ticks[0],
+                times_s=fitted - fitted[0],
+                jitter_periods=float(np.std(residual)),
+            )
+    typical = rough if batched else float(np.median(d))
+    return Clock("irregular", typical, None, t, stamp_jitter(t) if not batched else np.inf)
+
+
+def stamp_jitter(t_s: np.ndarray) -> float:
+    """Spread of stamps about their sample times [periods], from the intervals alone.
+
+    Jitter e in the stamps makes neighbouring intervals share it with opposite signs, so
+    their covariance is -var(e); the irregular intervals of a software timer add none.
+    Intervals holding drops (over :data:`DROP_INTERVAL_FACTOR` typical ones) are left out.
+    """
+    d = np.diff(t_s)
+    if d.size < 3:
+        return 0.0
+    median = float(np.median(d))
+    x = d - np.mean(d[d < DROP_INTERVAL_FACTOR * median])
+    pairs = (d[1:] < DROP_INTERVAL_FACTOR * median) & (d[:-1] < DROP_INTERVAL_FACTOR * median)
+    covariance = float(np.mean((x[1:] * x[:-1])[pairs])) if pairs.any() else 0.0
+    return float(np.sqrt(max(-covariance, 0.0)) / median) if median > 0 else np.inf
+
+
+def _rough_period(t: np.ndarray) -> float:
+    """The median over spans of :data:`ROUGH_SPAN` samples of their mean interval [s]
+    (bursts and single drops hardly move it, a long gap spoils one span)."""
+    if t.size <= 2 * ROUGH_SPAN:
+        return float((t[-1] - t[0]) / (t.size - 1))
+    return float(np.median(t[ROUGH_SPAN::ROUGH_SPAN] - t[:-ROUGH_SPAN:ROUGH_SPAN]) / ROUGH_SPAN)
+
+
+def _unbatch(t: np.ndarray, rough_s: float) -> np.ndarray:
+    """Stamps of batches moved back by whole periods from each burst's last one.
+
+    A burst is delivered after its last sample was taken, so the last stamp is the
+    freshest; the samples before it were taken a period apart. A drop inside a burst
+    shifts its earlier samples by a tick, which costs the velocity nothing.
+    """
+    ends = np.concatenate((np.flatnonzero(np.diff(t) >= BURST_INTERVAL * rough_s), [t.size - 1]))
+    burst = np.searchsorted(ends, np.arange(t.size))
+    last = ends[burst]
+    # the period between burst ends over many bursts (drops hardly move the median)
+    span = min(32, ends.size - 1)
+    if span >= 1:
+        period = float(np.median((t[ends[span:]] - t[ends[:-span]]) / (ends[span:] - ends[:-span])))
+    else:
+        period = rough_s
+    return t[last] - (last - np.arange(t.size)) * period
+
+
+def _line(k: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+    """Least-squares straight line t = start + period * k: (period, start) [s]."""
+    dk = k - k.mean()
+    period = float(np.dot(dk, t - t.mean()) / np.dot(dk, dk))
+    return period, float(t.mean() - period * k.mean())
+
+
+def _nearest_ticks(
+    t_s: np.ndarray, index: np.ndarray, start_s: float, period_s: float
+) -> np.ndarray:
+    """The strictly increasing ticks nearest the stamps [s] of a clock (least squares).
+
+    Ticks rise by at least one per sample, so ``k - index`` (the samples dropped so far)
+    never decreases. Rounding each stamp alone breaks that where two stamps jittered towards
+    each other share a tick; making the later one's tick the next, as a running maximum does,
+    shifts every following sample by a tick up to the next dropped sample whenever the earlier
+    stamp was the one pushed past half a period. The isotonic regression of the dropped count
+    pools such a stamp with its neighbours instead, and their rounded mean keeps all but that
+    one on their ticks.
+    """
+    dropped = isotonic_regression((t_s - start_s) / period_s - index).x
+    return (np.round(dropped) + index).astype(np.int64)
+
+
+def _search_period(t: np.ndarray, guess_s: float) -> tuple[float, float]:
+    """(period, start) [s] of the trial period whose ticks fit the stamps ``t`` best."""
+    index = np.arange(t.size)
+    best = (np.inf, guess_s, index)
+    for period in guess_s * (
+        1.0 + np.linspace(-PERIOD_SEARCH_SPAN, PERIOD_SEARCH_SPAN, PERIOD_TRIALS)
+    ):
+        y = (t - t[0]) / period - index
+        pooled = isotonic_regression(y).x
+        # the clock's phase from the pooled means (precise where single stamps are not)
+        phase = np.angle(np.mean(np.exp(2j * np.pi * pooled))) / (2 * np.pi)
+        dropped = np.round(pooled - phase)
+        runs = np.count_nonzero(np.diff(dropped))
+        cost = float(np.mean((y - phase - dropped) ** 2)) + DROP_PENALTY * runs / t.size
+        if cost < best[0]:
+            best = (cost, period, index + dropped)
+    return _line(best[2], t)
+
+
+def _track(t: np.ndarray, guess_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ticks of the samples and their times [s] on the clock's local lines."""
+    n = t.size
+    stop = min(n, CLOCK_SEARCH_SAMPLES)
+    period, start = _search_period(t[:stop], guess_s)
+    first = min(n, CLOCK_BLOCK_SAMPLES)
+    while True:  # widen the first fit step by step, so that the period's error never slips a tick
+        ticks = _nearest_ticks(t[:stop], np.arange(stop), start, period)
+        period, start = _line(ticks, t[:stop])
+        if stop == first:
+            break
+        stop = min(2 * stop, first)
+    ticks = np.concatenate(
+        (_nearest_ticks(t[:stop], np.arange(stop), start, period), np.zeros(n - stop, np.int64))
+    )
+    period, start = _line(ticks[:stop], t[:stop])
+    fitted = np.empty(n)
+    fitted[:stop] = start + period * ticks[:stop]
+    a = stop
+    while a < n:
+        b = n if n - a < 1.5 * CLOCK_BLOCK_SAMPLES else a + CLOCK_BLOCK_SAMPLES
+        index = np.arange(a, b)
+        overlap = max(0, a - CLOCK_BLOCK_SAMPLES // 2)
+        for _ in range(2):  # predicted from the block before, then refitted with this one
+            k = _nearest_ticks(t[a:b], index, start, period)
+            k = np.maximum(k, ticks[a - 1] + 1 + np.arange(b - a))  # continue after the last tick
+            period, start = _line(np.concatenate((ticks[overlap:a], k)), t[overlap:b])
+        ticks[a:b] = k
+        fitted[a:b] = start + period * k
+        a = b
+    return ticks, fitted
+
+
+# --- the interfaces engine.signal used before sample_grid -------------------------------
+
+
+def regular_times(t_s: np.ndarray) -> tuple[np.ndarray, float, np.ndarray | None]:
+    """Times of the regular sensor clock under the stamps (gaps kept), see :func:`find_clock`.
+
+    Returns
+    -------
+    t_s : numpy.ndarray
+        The times [s] on the clock from 0, or the stamps as given when irregular.
+    period_s : float
+        The clock's period [s] (the stamps' typical interval when irregular).
+    clock_index : numpy.ndarray of int or None
+        Each sample's tick on the clock from 0 (missing ticks are dropped samples); None
+        when no regular clock lies under the stamps.
+    """
+    if t_s.size < 3:
+        return t_s, float(np.median(np.diff(t_s))), None
+    clock = find_clock(t_s)
+    if clock.ticks is None:
+        return t_s, clock.period_s, None
+    return clock.times_s, clock.period_s, clock.ticks
 
 
 def interval_correlation(t_s: np.ndarray) -> float:
@@ -124,6 +507,7 @@ def resample(
     """Linear interpolation onto a uniform grid at ``fs`` [Hz] (fills dropped samples).
 
     ``n`` fixes the number of grid points (the clock's ticks, see :func:`regular_times`).
+    :func:`sample_grid` rebins instead, which keeps the velocity.
     """
     if n is not None:
         grid = np.arange(n) / fs
