@@ -209,7 +209,7 @@ class PhoneArtifacts:
         so a seed without them draws as before): rates 25-200 Hz or 400-500 Hz
         ("fastest"), jitter up to 0.3 periods, in 30 % of sets a real rate up
         to 1.5 % off the nominal, batch delivery in bursts of 2-10, clipping at
-        ±2 g with touchdowns up to 1.5 g, and handling of the phone (1-3 s) in
+        ±2 g with touchdowns ringing at up to 2.5 g, and handling of the phone (1-3 s) in
         half of them.
         """
         rate = sample_rate_hz or float(rng.choice([50.0, 100.0, 200.0]))
@@ -242,7 +242,7 @@ class PhoneArtifacts:
             actual_rate_hz=rate * (1.0 + rate_error) if off else None,
             batch_size=(2, 10) if batched else None,
             clip_g=2.0 if clipped else None,
-            ringing_m_s2=float(rng.uniform(4.0, 15.0)) if clipped else artifacts.ringing_m_s2,
+            ringing_m_s2=float(rng.uniform(8.0, 25.0)) if clipped else artifacts.ringing_m_s2,
             handling_s=(1.0, 3.0) if handled else None,
         )
 
