@@ -6,8 +6,8 @@ recording says how it started and carries its own quality:
 - **start**: from rest (the stack still before it: the model's initial
   state, MODEL.md "Equations of motion") or touch-and-go (the lowering turned
   straight into the push);
-- **anchoring**: how close its start and end lie to a moment of zero velocity
-  (a rest or a turnaround) that anchors the integrated velocity;
+- **anchoring**: how long the stretch between the moments of zero velocity
+  (rests or turnarounds) around it is, over which the drift is removed as a line;
 - **drift**: how much velocity the zero-velocity update removed over the rep,
   against its peak;
 - **consistency**: its travel against the set's other reps (the stroke is
@@ -48,10 +48,11 @@ TRAVEL_LIMIT = 0.15
 DRIFT_LIMIT = 0.05
 #: Least drift [m/s] that counts: below it the noise's own random walk dominates.
 DRIFT_FLOOR_M_S = 0.02
-#: Longest time [s] from a rep's start back to its last zero-velocity anchor, or from
-#: its end to the next, before it counts as unanchored: the lowering, a pause at the top
-#: and the way into the next rest take up to about 4 s.
-ANCHOR_LIMIT_S = 4.0
+#: Longest stretch [s] between the zero-velocity anchors around a rep (a rest or a
+#: turnaround before it, another after it) at which it still counts as anchored. Between
+#: two anchors the drift is removed as a straight line, exact for a constant offset; over
+#: a touch-and-go set of 8 reps (20 s) a slowly changing offset starts to bend it.
+ANCHOR_LIMIT_S = 20.0
 
 
 def start_kind(t_s: np.ndarray, v_m_s: np.ndarray, start_s: float) -> str:
@@ -113,13 +114,9 @@ def assess(
             scores["drift"] = _score(removed / rep.peak_velocity_m_s, DRIFT_LIMIT)
         before = anchor_hi[anchor_hi <= rep.start_s + 1e-9]
         after = anchor_lo[anchor_lo >= rep.end_s - 1e-9]
-        wait = max(
-            rep.start_s - before[-1] if before.size else np.inf,
-            after[0] - rep.end_s if after.size else np.inf,
-        )
-        scores["unanchored"] = _score(wait, ANCHOR_LIMIT_S)
         span_lo = before[-1] if before.size else -np.inf
         span_hi = after[0] if after.size else np.inf
+        scores["unanchored"] = _score(span_hi - span_lo, ANCHOR_LIMIT_S)
         if np.any((clipped >= span_lo) & (clipped <= span_hi)):
             scores["clipped"] = 0.0
         flags = tuple(name for name, score in scores.items() if score < 0.5)

@@ -288,3 +288,37 @@ def zero_velocity_update(
     for start, stop in rests:
         v[start:stop] = 0.0
     return v
+
+
+#: Half-width [s] of the neighbourhood in which a rest must be the stack's highest or
+#: lowest point: longer than a lowering or a push, shorter than a rep cycle and a rest.
+STROKE_END_WINDOW_S = 1.5
+#: How far [m] a rest may lie inside the stroke and still count as at its end (the
+#: integrated position's error over the window, and a rest a few cm above the stops).
+STROKE_END_TOLERANCE_M = 0.04
+
+
+def off_stroke_ends(
+    v_m_s: np.ndarray, fs: float, rests: list[tuple[int, int]]
+) -> list[tuple[int, int]]:
+    """The interior rests at which the stack is not at an end of its stroke.
+
+    A weight stack rests on its stops at the bottom or is held locked out at
+    the top: wherever it is still, it is at the lowest or the highest point of
+    its neighbourhood. A quiet stretch in mid-stroke is a lowering at a steady
+    speed (the acceleration is as quiet as at rest) that the velocity tests of
+    :func:`confirm_rests` let through, typically in a touch-and-go set. Judged
+    on the position integrated from the anchored velocity ``v_m_s``; the first
+    and the last rest are never judged (they hold the set).
+    """
+    z = np.cumsum(v_m_s) / fs
+    half = round(STROKE_END_WINDOW_S * fs)
+    off = []
+    for start, stop in rests[1:-1]:
+        level = float(np.mean(z[start:stop]))
+        around = z[max(0, start - half) : stop + half]
+        at_top = level >= float(around.max()) - STROKE_END_TOLERANCE_M
+        at_bottom = level <= float(around.min()) + STROKE_END_TOLERANCE_M
+        if not (at_top or at_bottom):
+            off.append((start, stop))
+    return off

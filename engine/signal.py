@@ -53,6 +53,7 @@ from engine.rep_quality import assess, clipped_times
 from engine.rests import (
     confirm_rests,
     gap_uncertainty,
+    off_stroke_ends,
     quiet_mask,
     quiet_runs,
     still_tolerance,
@@ -210,6 +211,8 @@ TOO_JITTERED = (
     "to a fixed value (e.g. 100 Hz, not 'fastest'), the app in the foreground and the phone "
     "not busy with other apps"
 )
+#: Rounds of dropping rests found in mid-stroke (:func:`engine.rests.off_stroke_ends`).
+MAX_REST_REVISIONS = 3
 #: Shortest recording analysed [s].
 MIN_DURATION_S = 1.0
 
@@ -422,6 +425,13 @@ def _anchored_velocity(
         samples = np.concatenate([np.arange(a, b) for a, b in rests])
         robust = False
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
+    for _ in range(MAX_REST_REVISIONS):
+        # a quiet stretch in mid-stroke is a steady lowering: drop the worst, anchor again
+        off = off_stroke_ends(v, fs, rests)
+        if not off:
+            break
+        rests = [r for r in rests if r not in off]
+        v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
     return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, rests)
 
