@@ -95,6 +95,8 @@ BIAS_RCOND = 0.05
 #: a stack on rails has no lasting horizontal acceleration; 2 Hz keeps a tilt that lasts a
 #: rep (0.3-1.5 s) and drops vibration and impacts.
 TILT_LOWPASS_HZ = 2.0
+#: Rate [Hz] of the block means whose direction is filtered (the recording's own where lower).
+TILT_RATE_HZ = 25.0
 #: The direction is measured only where the specific force along the vertical exceeds this
 #: fraction of g: near free fall (a stack thrown at lock-out) it is undefined, and an
 #: accelerometer offset β tilts it by about |β|/(fraction·g).
@@ -241,23 +243,24 @@ def vertical_specific_force(
         turn = turn - np.diff(t_grid)[:, None] * bias
         orientation, up = _up_in_gyro_frame(turn, force, t_grid, window_s)
 
-    # up in the phone's axes varies only as the phone turns: interpolate it to every sample
     up_grid = _rotate(_conjugate(orientation), up)
-    index = np.arange(n)
-    up_sensor = _unit(np.column_stack([np.interp(index, grid, up_grid[:, k]) for k in range(3)]))
-    vertical = np.einsum("ij,ij->i", up_sensor, acc)
-    gravity = float(np.mean(vertical[quiet] if quiet is not None and quiet.any() else vertical))
-    tilt = np.arccos(np.clip(up_sensor @ up_sensor[0], -1.0, 1.0))
+    tilt = np.arccos(np.clip(up_grid @ up_grid[0], -1.0, 1.0))
     # world = (least rotation taking up to z) ∘ G; its angle from the first sample's
     world = _quat_mul(_align_to_z(up), orientation)
     relative = _quat_mul(world, _conjugate(world[0]))
     angle = 2.0 * np.arctan2(np.linalg.norm(relative[:, :3], axis=1), np.abs(relative[:, 3]))
+    # up in the phone's axes varies only as the phone turns: interpolate it to every sample
+    # (a chord is shorter than its unit ends by at most θ²/8, θ the turn over one grid step:
+    # 5e-4 at 2 rad/s, left as it is)
+    every = _interpolate(grid, np.vstack([up_grid.T, tilt, angle]))
+    vertical = every[0] * acc[:, 0] + every[1] * acc[:, 1] + every[2] * acc[:, 2]
+    gravity = float(np.mean(vertical[quiet] if quiet is not None and quiet.any() else vertical))
     return WorldVertical(
         vertical_specific_force_m_s2=vertical,
         gravity_m_s2=gravity,
-        up_sensor=up_sensor,
-        tilt_rad=tilt,
-        rotation_rad=np.interp(index, grid, angle),
+        up_sensor=every[:3].T,
+        tilt_rad=every[3],
+        rotation_rad=every[4],
         gyro_bias_rad_s=bias,
     )
 
@@ -271,13 +274,30 @@ def _grid_sums(
     # samples grid[j] .. grid[j+1]-1, then half of each end off and on (the trapezoid)
     whole = np.add.reduceat(gyro[:-1], grid[:-1], axis=0)
     turn = dt * (whole - 0.5 * gyro[grid[:-1]] + 0.5 * gyro[grid[1:]])
+    # the mean over a step's width centred on each grid point (the last one's half-width)
     step = int(grid[1] - grid[0])
-    lo = np.clip(grid - step // 2, 0, n - 1)
-    hi = np.clip(grid + (step + 1) // 2, lo + 1, n)
-    total = np.zeros((n + 1, 3))
-    np.cumsum(acc, axis=0, out=total[1:])
-    force = (total[hi] - total[lo]) / (hi - lo)[:, None]
+    lo = np.maximum(grid - step // 2, 0)
+    force = np.add.reduceat(acc, lo, axis=0) / np.diff(np.append(lo, n))[:, None]
     return turn, force
+
+
+def _interpolate(grid: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Rows of ``values`` (K, G) on the grid's sample indices, linearly interpolated to
+    every sample: shape (K, N).
+
+    Same as :func:`numpy.interp` row by row, but the grid is regular except for its last
+    step, so the regular steps are one broadcast (about twice as fast).
+    """
+    step = int(grid[1] - grid[0])
+    last = int(grid[-1] - grid[-2])
+    n_regular = (grid.size - 2) * step
+    slope = np.diff(values, axis=1)
+    out = np.empty((values.shape[0], n_regular + last + 1))
+    regular = out[:, :n_regular].reshape(values.shape[0], grid.size - 2, step)
+    np.multiply(slope[:, :-1, None], np.arange(step) / step, out=regular)
+    regular += values[:, :-2, None]
+    out[:, n_regular:] = values[:, -2:-1] + slope[:, -1:] * (np.arange(last + 1) / last)
+    return out
 
 
 def _up_in_gyro_frame(
@@ -290,13 +310,29 @@ def _up_in_gyro_frame(
 
 
 def _lowpass_grid(x: np.ndarray, t_grid: np.ndarray, window_s: float) -> np.ndarray:
-    """Zero-phase low-pass at 1/``window_s`` [Hz]; the mean where the series is too short."""
-    fs = (x.shape[0] - 1) / (t_grid[-1] - t_grid[0])
+    """Zero-phase low-pass at 1/``window_s`` [Hz]; the mean where the series is too short.
+
+    Each end is extended by a window point-reflected about a straight line fitted to a
+    quarter window there: a steady drift of up continues through the ends, and the
+    first sample's own noise does not pin them (as scipy's odd extension would).
+    """
+    m = x.shape[0]
+    fs = (m - 1) / (t_grid[-1] - t_grid[0])
     sos = sps.butter(SLOW_FILTER_ORDER, min(1.0 / window_s, 0.4 * fs), fs=fs, output="sos")
-    if x.shape[0] <= 3 * (2 * len(sos) + 1):
+    if m <= 3 * (2 * len(sos) + 1):
         return np.broadcast_to(x.mean(axis=0), x.shape).copy()
-    # odd extension over a window continues a steady drift of up at both ends
-    return sps.sosfiltfilt(sos, x, axis=0, padlen=min(x.shape[0] - 1, round(window_s * fs)))
+    pad = min(m - 1, round(window_s * fs))
+    fit = min(m, max(2, round(0.25 * window_s * fs)))
+    head, tail = _line_start(x[:fit]), _line_start(x[::-1][:fit])
+    extended = np.concatenate([2.0 * head - x[pad:0:-1], x, 2.0 * tail - x[-2 : -pad - 2 : -1]])
+    return sps.sosfiltfilt(sos, extended, axis=0, padtype=None)[pad : pad + m]
+
+
+def _line_start(x: np.ndarray) -> np.ndarray:
+    """Value at the first row of a straight line fitted to the rows of ``x`` (per column)."""
+    i = np.arange(x.shape[0]) - 0.5 * (x.shape[0] - 1)
+    slope = (i @ (x - x.mean(axis=0))) / (i @ i)
+    return x.mean(axis=0) - slope * 0.5 * (x.shape[0] - 1)
 
 
 def _gyro_bias(
@@ -469,16 +505,21 @@ def tilt_without_gyro(
     if vertical is None:
         vertical = np.median(acc[quiet] if quiet.any() else acc, axis=0)
     vertical = _unit(np.asarray(vertical, dtype=float))
-    smooth = (
-        lowpass(acc, sample_rate_hz, TILT_LOWPASS_HZ, order=2)
-        if 0.45 * sample_rate_hz > TILT_LOWPASS_HZ and acc.shape[0] > 16
-        else acc
-    )
+    # the direction only matters below TILT_LOWPASS_HZ: filter block means, not every sample
+    n = acc.shape[0]
+    step = max(1, int(sample_rate_hz // TILT_RATE_HZ))
+    starts = np.arange(0, n, step)
+    smooth = np.add.reduceat(acc, starts, axis=0) / np.diff(np.append(starts, n))[:, None]
+    rate = sample_rate_hz / step
+    if 0.45 * rate > TILT_LOWPASS_HZ and smooth.shape[0] > 16:
+        smooth = lowpass(smooth, rate, TILT_LOWPASS_HZ, order=2)
     along = smooth @ vertical
     across = np.linalg.norm(smooth - along[:, None] * vertical, axis=1)
     angle = np.degrees(np.arctan2(across, along))
-    gravity = float(np.median(np.linalg.norm(acc[quiet], axis=1))) if quiet.any() else 9.81
+    gravity = float(np.median(np.linalg.norm(acc[quiet], axis=1))) if quiet.any() else G_M_S2
     angle[along < TILT_MIN_SUPPORT * gravity] = np.nan
+    centres = starts + 0.5 * (np.diff(np.append(starts, n)) - 1)
+    angle = np.interp(np.arange(n), centres, angle) if step > 1 else angle
 
     rests = []
     min_len = max(1, round(MIN_REST_S * sample_rate_hz))
