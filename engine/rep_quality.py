@@ -13,6 +13,8 @@ recording says how it started and carries its own quality:
 - **consistency**: its travel against the set's other reps (the stroke is
   fixed by the seat and the lock-out, so travel varies by a few per cent from
   rep to rep; a rep that travelled far less is partial or failed);
+- **rotation**: without a gyroscope, how far the phone tilted from the vertical
+  the integration assumes fixed;
 - **clipping**: whether the accelerometer hit its range limit in the stretch
   whose velocity the rep's anchors determine.
 
@@ -27,6 +29,8 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from engine.orientation import TILT_FLAG_DEG
 
 if TYPE_CHECKING:
     from engine.signal import Rep
@@ -80,6 +84,7 @@ def assess(
     v_raw_m_s: np.ndarray,
     anchors: list[tuple[int, int]],
     clipped_s: np.ndarray | None = None,
+    turned_deg: list[float] | None = None,
 ) -> list[Rep]:
     """The reps with their start kind, flags and confidence.
 
@@ -94,6 +99,9 @@ def assess(
         Zero-velocity anchors (rests or turnarounds) as index ranges into ``t_s``.
     clipped_s : numpy.ndarray, optional
         Times [s] of samples at the accelerometer's range limit.
+    turned_deg : list of float, optional
+        Per rep, the largest tilt [deg] of the phone from the fixed vertical, where
+        no gyroscope could follow it (:func:`engine.orientation.tilt_without_gyro`).
     """
     travels = np.array([rep.displacement_m for rep in reps])
     typical = typical_travel_m(travels)
@@ -102,8 +110,10 @@ def assess(
     anchor_hi = np.array([t_s[b - 1] for _, b in anchors]) if anchors else np.zeros(0)
     clipped = clipped_s if clipped_s is not None else np.zeros(0)
     assessed = []
-    for rep in reps:
+    for k, rep in enumerate(reps):
         scores: dict[str, float] = {}
+        if turned_deg is not None:
+            scores["rotation"] = _score(turned_deg[k], TILT_FLAG_DEG)
         deviation = rep.displacement_m / typical - 1.0 if typical > 0 else 0.0
         if rep.displacement_m < PARTIAL_FRACTION * typical:
             scores["partial"] = 0.0

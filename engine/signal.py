@@ -48,6 +48,7 @@ from scipy import signal as sps
 from engine.clock import JITTERED_CORRELATION, interval_correlation, regular_times, resample
 from engine.errors import RecordingError
 from engine.filters import lowpass, noise_level
+from engine.orientation import tilt_without_gyro, vertical_specific_force
 from engine.recordings import Recording, read_recording
 from engine.rep_quality import assess, clipped_times
 from engine.rests import (
@@ -255,7 +256,10 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
             f"the recording lasts {recording.duration_s:.2f} s, too short to hold a rep: "
             "start recording before the first rep and stop after the last"
         )
-    t, acc, missing, fs = _clock_grid(recording, opts)
+    gyro_given = recording.gyro_rad_s is not None
+    values = np.hstack([recording.acc_m_s2, recording.gyro_rad_s]) if gyro_given else None
+    t, acc, missing, fs = _clock_grid(recording, opts, values)
+    acc, gyro = (acc[:, :3], acc[:, 3:]) if gyro_given else (acc, None)
     quiet = quiet_mask(acc, fs, opts)
     runs = quiet_runs(quiet, round(opts.min_rest_s * fs))
     empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
@@ -266,9 +270,22 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
             message=f"no movement found: the recording holds only rest "
             f"({t[-1]:.1f} s); record while the set is performed",
         )
-    anchored = _anchored_velocity(t, acc, fs, quiet, runs, missing, opts) if runs else None
+    world = gyro is not None and acc.shape[1] == 3 and recording.includes_gravity
+    # with a gyroscope, the specific force along the world's vertical: one axis that the
+    # phone's turning does not move (engine.orientation)
+    along = (
+        vertical_specific_force(t, acc, gyro, quiet=quiet if quiet.any() else None)
+        .vertical_specific_force_m_s2[:, None]
+        if world
+        else acc
+    )
+    anchored = (
+        _anchored_velocity(t, along, fs, quiet, runs, missing, opts, scale_one_axis=not world)
+        if runs
+        else None
+    )
     if anchored is None:
-        anchored = _turnaround_velocity(t, acc, fs, missing, opts)
+        anchored = _turnaround_velocity(t, along, fs, missing, opts, scale_one_axis=not world)
     if anchored is None:
         return replace(empty, message=NO_REST)
     t_v, v, a_up, vertical, rests = (
@@ -284,7 +301,11 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         anchored = replace(anchored, v_m_s=v, v_raw_m_s=sign * anchored.v_raw_m_s)
     reps, aside = sort_segments(t_v, v, a_up, anchored.anchors, opts)
     clipped = clipped_times(recording.t_s, recording.acc_m_s2)
-    reps = assess(reps, t_v, v, anchored.v_raw_m_s, anchored.anchors, clipped)
+    turned = None
+    if not world and acc.shape[1] == 3 and recording.includes_gravity:
+        tilt = tilt_without_gyro(acc, quiet, fs, vertical=vertical)
+        turned = [tilt.max_between(*np.searchsorted(t, (r.start_s, r.end_s))) for r in reps]
+    reps = assess(reps, t_v, v, anchored.v_raw_m_s, anchored.anchors, clipped, turned)
     message = _set_aside_message(reps, aside, opts)
     if not reps and not aside:
         message = (
@@ -346,9 +367,10 @@ def _set_aside_message(
 
 
 def _clock_grid(
-    recording: Recording, opts: SignalOptions
+    recording: Recording, opts: SignalOptions, values: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Uniform grid [s], acceleration on it [m/s²], dropped-sample mask, rate [Hz]."""
+    """Uniform grid [s], the acceleration (or ``values``, e.g. acceleration and gyroscope
+    side by side) on it, dropped-sample mask, rate [Hz]."""
     t_regular, period, ticks = regular_times(recording.t_s)
     if ticks is None and interval_correlation(recording.t_s) < JITTERED_CORRELATION:
         # interpolating jittered stamps mis-weights the samples: velocities off by tenths of m/s
@@ -361,7 +383,8 @@ def _clock_grid(
             "record again, keeping the app in the foreground"
         )
     on_clock = ticks is not None and fs == 1.0 / period
-    t, acc = resample(t_regular, recording.acc_m_s2, fs, int(ticks[-1]) + 1 if on_clock else None)
+    samples = recording.acc_m_s2 if values is None else values
+    t, acc = resample(t_regular, samples, fs, int(ticks[-1]) + 1 if on_clock else None)
     missing = np.zeros(t.size, dtype=bool)
     if on_clock:
         missing[:] = True
@@ -397,6 +420,8 @@ def _anchored_velocity(
     runs: list[tuple[int, int]],
     missing: np.ndarray,
     opts: SignalOptions,
+    *,
+    scale_one_axis: bool = True,
 ) -> _Anchored | None:
     """Velocity anchored on the rests (the anchors are the rests), or None when no quiet
     stretch proves to be a rest.
@@ -413,7 +438,9 @@ def _anchored_velocity(
     samples = np.concatenate([np.arange(a, b) for a, b in runs])
     robust = True
     for _ in range(2):
-        vertical, a_up = vertical_acceleration(acc, samples, ~quiet, robust=robust)
+        vertical, a_up = vertical_acceleration(
+            acc, samples, ~quiet, robust=robust, scale_one_axis=scale_one_axis
+        )
         v_raw, t_v = integrate_samples(a_up, t, fs)
         gaps = gap_uncertainty(a_up, missing, fs)
         trimmed = trim_rests(v_raw, runs, tolerance)
@@ -437,7 +464,13 @@ def _anchored_velocity(
 
 
 def _turnaround_velocity(
-    t: np.ndarray, acc: np.ndarray, fs: float, missing: np.ndarray, opts: SignalOptions
+    t: np.ndarray,
+    acc: np.ndarray,
+    fs: float,
+    missing: np.ndarray,
+    opts: SignalOptions,
+    *,
+    scale_one_axis: bool = True,
 ) -> _Anchored | None:
     """Velocity of a set lifted without a rest, anchored on its turnarounds
     (:mod:`engine.turnarounds`); None when it shows fewer than two.
@@ -446,7 +479,9 @@ def _turnaround_velocity(
     whole recording: the stack ends where it started, so its mean acceleration is zero.
     """
     every = np.arange(t.size)
-    vertical, a_up = vertical_acceleration(acc, every, np.ones(t.size, bool), robust=False)
+    vertical, a_up = vertical_acceleration(
+        acc, every, np.ones(t.size, bool), robust=False, scale_one_axis=scale_one_axis
+    )
     v_raw, t_v = integrate_samples(a_up, t, fs)
     period = cycle_period_s(a_up, fs)
     anchors = turnaround_anchors(provisional_velocity(v_raw, fs, period), fs)
@@ -470,7 +505,12 @@ def _options(options: dict[str, float | bool]) -> SignalOptions:
 
 
 def vertical_acceleration(
-    acc: np.ndarray, quiet: np.ndarray, moving: np.ndarray, *, robust: bool = True
+    acc: np.ndarray,
+    quiet: np.ndarray,
+    moving: np.ndarray,
+    *,
+    robust: bool = True,
+    scale_one_axis: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vertical and the acceleration along it [m/s²], gravity and offset removed.
 
@@ -482,13 +522,15 @@ def vertical_acceleration(
     axis reads g cos(tilt) at rest, so its readings are scaled by g over that
     (an offset along it then errs the scale by offset/g). With
     ``robust`` the median stands in for the mean (some quiet samples may be
-    a stack moving at near-constant speed).
+    a stack moving at near-constant speed). ``scale_one_axis=False`` takes a single
+    axis as it is: the world's vertical from :mod:`engine.orientation`, which no tilt
+    shortens.
     """
     rest = np.median(acc[quiet], axis=0) if robust else acc[quiet].mean(axis=0)
     magnitude = float(np.linalg.norm(rest))
     if magnitude > 4.9:
         vertical = rest / magnitude
-        if acc.shape[1] == 1:
+        if acc.shape[1] == 1 and scale_one_axis:
             # one axis sees g cos(tilt) at rest: undo the tilt's cos, taking local g as G_M_S2
             return vertical, (acc @ vertical - magnitude) * max(G_M_S2 / magnitude, 1.0)
         return vertical, acc @ vertical - magnitude
