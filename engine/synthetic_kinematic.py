@@ -87,7 +87,8 @@ class KinematicMotion:
     n_reps : int
         Number of reps, partial ones included (>= 1).
     peak_velocity_m_s : float
-        Peak velocity [m/s] of the first full rep (0.3-2.0).
+        Peak velocity [m/s] of the first full rep (0.3-2.0); where the travel cannot give
+        it a rise time within :data:`RISE_S`, the peak of a rise drawn near that bound.
     travel_m : float
         Travel [m] of a full rep at the nominal start angle (0.25-0.6).
     rise_shape : float
@@ -464,35 +465,51 @@ def _rise_integral(shape: float) -> float:
     return float(integrate.quad(lambda u: np.sin(np.pi * u / 2) ** shape, 0.0, 1.0)[0])
 
 
+def _rise_time(peak: float, travel: float, motion: KinematicMotion) -> float:
+    """Rise time [s] for which a push to ``peak`` [m/s] travels ``travel`` [m] in all."""
+    after = _after_peak(peak, motion)
+    return (travel - after.sum() * TRUTH_STEP_S) / (peak * _rise_integral(motion.rise_shape))
+
+
+def _peak_for_rise(travel: float, rise_s: float, motion: KinematicMotion) -> float:
+    """The peak [m/s] whose push travels ``travel`` [m] with a rise of ``rise_s`` [s]."""
+    a, b = 0.05, 4.0  # the rise time falls as the peak grows
+    for _ in range(50):
+        mid = 0.5 * (a + b)
+        a, b = (mid, b) if _rise_time(mid, travel, motion) > rise_s else (a, mid)
+    return 0.5 * (a + b)
+
+
+def _feasible_peak(
+    peak: float, travel: float, motion: KinematicMotion, rng: np.random.Generator
+) -> float:
+    """``peak`` [m/s], or where its rise time would fall outside :data:`RISE_S` the peak of
+    a rise drawn near the bound crossed (a fast rep needs travel to coast in)."""
+    lo, hi = RISE_S
+    rise = _rise_time(peak, travel, motion)
+    if lo <= rise <= hi:
+        return peak
+    target = rng.uniform(lo, lo + 0.3) if rise < lo else rng.uniform(hi - 1.0, hi)
+    return _peak_for_rise(travel, target, motion)
+
+
 def _concentric(plan: _Plan, motion: KinematicMotion) -> tuple[np.ndarray, float]:
     """Velocity [m/s] of one push on the truth grid (after its start) and its peak [m/s].
 
     The rise time is solved for the planned travel; where it falls outside :data:`RISE_S`
-    the peak is bisected until it fits (a fast rep needs room to coast).
+    (a rep whose travel or effort varied too far from the set's) it is held at the bound
+    and the peak moved.
     """
-    rise = _rise_integral(motion.rise_shape)
-
-    def rise_time(peak: float) -> float:
-        after = _after_peak(peak, motion)
-        return (plan.travel_m - after.sum() * TRUTH_STEP_S) / (peak * rise)
-
     peak = plan.peak_m_s
+    rise = _rise_time(peak, plan.travel_m, motion)
     lo, hi = RISE_S
-    if not lo <= rise_time(peak) <= hi:
-        # rise_time falls as the peak grows: bisect for the bound that was crossed
-        target = lo if rise_time(peak) < lo else hi
-        a, b = 0.05, 4.0
-        for _ in range(60):
-            mid = 0.5 * (a + b)
-            a, b = (mid, b) if rise_time(mid) > target else (a, mid)
-        peak = 0.5 * (a + b)
-    n_rise = max(2, round(rise_time(peak) / TRUTH_STEP_S))
+    if not lo <= rise <= hi:
+        rise = min(max(rise, lo), hi)
+        peak = _peak_for_rise(plan.travel_m, rise, motion)
+    n_rise = max(2, round(rise / TRUTH_STEP_S))
     u = np.arange(1, n_rise + 1) / n_rise
     v = np.concatenate(
-        [
-            peak * np.sin(np.pi * u / 2) ** motion.rise_shape,
-            _after_peak(peak, motion),
-        ]
+        [peak * np.sin(np.pi * u / 2) ** motion.rise_shape, _after_peak(peak, motion)]
     )
     return v, peak
 
@@ -534,10 +551,12 @@ def _plans(motion: KinematicMotion, rng: np.random.Generator) -> list[_Plan]:
     partial = np.zeros(n, dtype=bool)
     if motion.partial_reps:
         partial[rng.choice(np.arange(1, n), size=motion.partial_reps, replace=False)] = True
+    # the set's peak, moved where its travel cannot give it a plausible rise time
+    base = _feasible_peak(motion.peak_velocity_m_s, motion.travel_m, motion, rng)
     plans = []
     for i in range(n):
         fatigue = motion.fatigue * (i / (n - 1) if n > 1 else 0.0)
-        peak = motion.peak_velocity_m_s * (1 - fatigue) * (1 + motion.effort_jitter * rng.normal())
+        peak = base * (1 - fatigue) * (1 + motion.effort_jitter * rng.normal())
         angle = rng.uniform(-1.0, 1.0) * motion.start_angle_jitter_deg
         travel = motion.travel_m + TRAVEL_PER_DEG_M * angle
         if partial[i]:
@@ -645,7 +664,7 @@ def _phone_path(
     grab = [_random_unit(rng) * np.radians(rng.uniform(30.0, 120.0)) for _ in range(2)]
     wobble = [rng.normal(scale=0.4, size=(4, 3)) for _ in range(2)]
     wobble_hz = [rng.uniform(0.5, 3.0, size=4) for _ in range(2)]
-    shake = [rng.uniform(1.0, 5.0, size=(5, 3)) for _ in range(2)]
+    shake = [rng.uniform(0.5, 3.0, size=(5, 3)) for _ in range(2)]  # [m/s²] per term
     shake_hz = [rng.uniform(0.5, 4.0, size=(5, 1)) for _ in range(2)]
     shake_phase = [rng.uniform(0.0, 2 * np.pi, size=(5, 3)) for _ in range(2)]
 
