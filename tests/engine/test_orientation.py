@@ -241,16 +241,21 @@ def reference():
     return t, imu[:, 1:4], imu[:, 4:7], a_ref, reps
 
 
-def per_rep_peaks(t, a, reps):
-    """Peak velocity [m/s] of each rep, integrated from its reference start (v = 0)."""
-    peaks = []
+def per_rep_velocity(t, a, reps, *, anchored: bool = False):
+    """Peak and mean velocity [m/s] of each rep, integrated from its reference start
+    (v = 0); ``anchored`` also brings it to zero at the reference end (a linear drift
+    off, as a touch-and-go rep's turnarounds are anchored)."""
+    peaks, means = [], []
     for rep in reps:
         inside = (t > rep["start_s"]) & (t < rep["end_s"])
         times = np.concatenate([[rep["start_s"]], t[inside], [rep["end_s"]]])
         acc = np.interp(times, t, a)
         v = np.concatenate([[0.0], np.cumsum(0.5 * (acc[1:] + acc[:-1]) * np.diff(times))])
+        if anchored:
+            v = v - v[-1] * (times - times[0]) / (times[-1] - times[0])
         peaks.append(v.max())
-    return np.array(peaks)
+        means.append(np.trapezoid(v, times) / (times[-1] - times[0]))
+    return np.array(peaks), np.array(means)
 
 
 def vertical_by_method(t, acc, gyro):
@@ -267,18 +272,28 @@ def test_reference_gyro_world_frame_matches_vicon_where_the_fixed_axis_fails(ref
     t, acc, gyro, a_ref, reps = reference
     fs = 1.0 / np.median(np.diff(t))
     sets = (t > 3.5) & (t < 23.0)
-    truth = np.array([rep["peak_velocity_m_s"] for rep in reps])
-    errors, peak = {}, {}
+    peak_ref = np.array([rep["peak_velocity_m_s"] for rep in reps])
+    mean_ref = np.array([rep["mean_velocity_m_s"] for rep in reps])
+    errors, peak, mean, anchored_peak, anchored_mean = {}, {}, {}, {}, {}
     for name, a in vertical_by_method(t, acc, gyro).items():
         smooth = lowpass(a, fs, 6.0)
         errors[name] = rms(smooth[sets] - a_ref[sets])
-        peak[name] = np.abs(per_rep_peaks(t, smooth, reps) / truth - 1.0)
-    # measured: gyro 0.20 m/s², magnitude 0.76, fixed axis 0.55; peaks 4.0 %, 4.7 %, 19 %
+        peaks, means = per_rep_velocity(t, smooth, reps)
+        peak[name], mean[name] = np.abs(peaks / peak_ref - 1.0), np.abs(means - mean_ref)
+        peaks, means = per_rep_velocity(t, smooth, reps, anchored=True)
+        anchored_peak[name] = np.abs(peaks / peak_ref - 1.0)
+        anchored_mean[name] = np.abs(means - mean_ref)
+    # measured: RMS gyro 0.20 m/s², fixed axis 0.55, magnitude 0.76; free peaks 4.0 %,
+    # 19 %, 4.7 %; anchored peaks 0.5 %, 7.8 %, 5.8 %; anchored MCV 0.006, 0.09, 0.07 m/s
     assert errors["gyro"] < 0.3 < errors["fixed"]
-    assert np.median(peak["gyro"]) < 0.05 < np.median(peak["fixed"])
-    assert peak["gyro"].max() < 0.07
-    assert peak["fixed"].min() > 0.10
     assert errors["gyro"] < errors["magnitude"]
+    assert np.median(peak["gyro"]) < 0.05 < 0.10 < np.min(peak["fixed"])
+    assert peak["gyro"].max() < 0.07
+    assert np.median(mean["gyro"]) < 0.08 < 0.15 < np.min(mean["fixed"])
+    # both ends anchored, as the pipeline does: the issue's goals (5 %, 0.05 m/s) with room
+    assert np.median(anchored_peak["gyro"]) < 0.02 < 0.05 < np.median(anchored_peak["fixed"])
+    assert anchored_peak["gyro"].max() < 0.03
+    assert np.median(anchored_mean["gyro"]) < 0.02 < 0.05 < np.median(anchored_mean["fixed"])
 
 
 def test_reference_rotation_is_seen_with_and_without_the_gyroscope(reference):
