@@ -19,8 +19,16 @@ sensorlog-ios              SensorLog ``accelerometerAcceleration*(G)`` or       
 generic-csv                a time column and 1 or 3 acceleration columns           by data
 ========================== ===================================================== ========
 
-Every failure raises :class:`engine.errors.RecordingError` with a message a
-coach can act on. Accelerations are converted to m/s² here (1 g = 9.80665 m/s²).
+Where an export carries a gyroscope (generic ``gx_rad_s``/``gyro_x``/``gx (deg/s)``
+columns, phyphox ``Gyroscope x (rad/s)``, Sensor Logger's ``Gyroscope.csv`` in
+its zip, Physics Toolbox ``wx``, SensorLog ``gyroRotation*``), it is read into
+:attr:`Recording.gyro_rad_s`, on the acceleration's times.
+
+Every failure raises :class:`engine.errors.RecordingError` with a one-line
+message a coach can act on. The checks run in the order that names the real
+fault: structure (columns, rows, numbers), then time (units, monotonic,
+enough samples, duration, rate), then the acceleration's units. Accelerations
+are converted to m/s² here (1 g = 9.80665 m/s²), angular rates to rad/s.
 """
 
 from __future__ import annotations
@@ -35,8 +43,8 @@ from types import MappingProxyType
 import numpy as np
 
 from engine.errors import RecordingError
-from engine.formats import readers
-from engine.formats.table import Table, decode_text, parse_table
+from engine.formats import readers, units
+from engine.formats.table import MAX_SAMPLES, Table, parse_table
 
 FORMATS: tuple[str, ...] = (
     "phyphox-csv",
@@ -58,6 +66,8 @@ MIN_RATE_HZ, MAX_RATE_HZ = 5.0, 5000.0
 MAX_DURATION_S = 3600.0
 #: Largest uncompressed zip member read [bytes] (protects against zip bombs).
 MAX_MEMBER_BYTES = 200_000_000
+
+__all__ = ["FORMATS", "MAX_SAMPLES", "Recording", "read_recording"]
 
 
 @dataclass(frozen=True)
@@ -144,8 +154,9 @@ def read_recording(
         return _read_zip(data, format=format, units=units)
     if format in ("phyphox-zip", "sensorlogger-zip"):
         raise RecordingError(f"the file is not a zip archive, so it is not a {format} export")
-    table = parse_table(decode_text(data))
-    return _read_table(table, filename=filename, format=format, units=units)
+    table = parse_table(data)
+    name, raw = _read_table(table, filename=filename, format=format, units=units)
+    return _finish(name, raw, raw.metadata)
 
 
 def _read_table(
@@ -154,16 +165,20 @@ def _read_table(
     filename: str | None,
     format: str | None,
     units: str | None,
-    metadata: Mapping[str, str] | None = None,
-) -> Recording:
-    if not table.rows:
+) -> tuple[str, readers.RawSeries]:
+    """The format's name and the series as found in the file."""
+    if table.n_rows == 0:
         raise RecordingError("the file has a header but no data rows: record again")
+    if "gyroscope" in (filename or "").lower() and readers.is_sensorlogger(table):
+        raise RecordingError(
+            "this is Sensor Logger's Gyroscope.csv, not an accelerometer recording: upload "
+            "TotalAcceleration.csv (or the whole zip, which reads the gyroscope too)"
+        )
     name = format or _detect(table, filename)
     raw = _READERS[name](table, units)
     if name.startswith("sensorlogger"):
         name = _sensorlogger_kind(name, raw, filename, forced=format is not None)
-    extra = {**(metadata or {}), **raw.metadata}
-    return _finish(name, raw, extra)
+    return name, raw
 
 
 def _detect(table: Table, filename: str | None) -> str:
@@ -200,7 +215,7 @@ def _sensorlogger_kind(
         return "sensorlogger-total"
     if "accelerometer" in lower and "uncalibrated" not in lower:
         return "sensorlogger-accelerometer"
-    return "sensorlogger-total" if _gravity_in_data(raw.acc_m_s2) else "sensorlogger-accelerometer"
+    return "sensorlogger-total" if _gravity_in_data(raw.acc) else "sensorlogger-accelerometer"
 
 
 def _gravity_in_data(acc: np.ndarray) -> bool:
@@ -236,18 +251,21 @@ def _read_zip(data: bytes, *, format: str | None, units: str | None) -> Recordin
     base = {name.rsplit("/", 1)[-1].lower(): name for name in names}
     with archive:
         if "raw data.csv" in base and format in (None, "phyphox-zip", "phyphox-csv"):
-            text = decode_text(_member(archive, base["raw data.csv"]))
+            table = parse_table(_member(archive, base["raw data.csv"]))
             meta = _phyphox_meta(archive, names)
-            rec = _read_table(parse_table(text), filename=None, format="phyphox-csv", units=units)
-            return _renamed(rec, "phyphox-zip", meta)
+            _, raw = _read_table(table, filename=None, format="phyphox-csv", units=units)
+            return _finish("phyphox-zip", raw, {**raw.metadata, **meta})
         for member, kind in (
             ("totalacceleration.csv", "sensorlogger-total"),
             ("accelerometer.csv", "sensorlogger-accelerometer"),
         ):
             if member in base and format in (None, "sensorlogger-zip", kind):
-                text = decode_text(_member(archive, base[member]))
-                rec = _read_table(parse_table(text), filename=member, format=kind, units=units)
-                return _renamed(rec, "sensorlogger-zip", {"member": base[member]})
+                table = parse_table(_member(archive, base[member]))
+                _, raw = _read_table(table, filename=member, format=kind, units=units)
+                if "gyroscope.csv" in base:
+                    gyro_table = parse_table(_member(archive, base["gyroscope.csv"]))
+                    raw = readers.with_sensorlogger_gyro(raw, table, gyro_table)
+                return _finish("sensorlogger-zip", raw, {**raw.metadata, "member": base[member]})
     raise RecordingError(
         "the zip archive holds no accelerometer recording that this app reads "
         "(expected phyphox 'Raw Data.csv' or Sensor Logger 'TotalAcceleration.csv')"
@@ -278,62 +296,102 @@ def _phyphox_meta(archive: zipfile.ZipFile, names: list[str]) -> dict[str, str]:
     for name in names:
         if name.lower().endswith("meta/device.csv"):
             try:
-                table = parse_table(decode_text(_member(archive, name)))
+                table = parse_table(_member(archive, name))
             except RecordingError:
                 continue
-            for row in table.rows:
+            for i in range(table.n_rows):
+                row = table.row(i)
                 if len(row) >= 2 and row[0] in ("deviceModel", "deviceBrand", "version"):
                     meta[f"phyphox {row[0]}"] = row[1]
     return meta
 
 
-def _renamed(rec: Recording, name: str, meta: Mapping[str, str]) -> Recording:
+# --- cleaning and checks, the same for every format --------------------------------------
+
+
+def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> Recording:
+    """Check and clean ``raw``: structure, then time, then units (each names its fault)."""
+    _check_structure(raw)
+    t = np.asarray(raw.t, dtype=np.float64) * units.time_factor(raw.time_unit)
+    acc = np.asarray(raw.acc, dtype=np.float64)
+    rows = _valid_rows(raw, t, acc)
+    t_used = t[rows]
+    t_used = t_used - t_used[0]
+    _check_span(t_used)
+    acc_used = acc[rows] * _acceleration_factor(raw.acc_units)
+    gyro = _gyro(raw, rows, t_used)
+    gravity = raw.includes_gravity
+    if gravity is None:
+        gravity = _gravity_in_data(acc_used)
+    used = {"rows": str(t.size), "rows used": str(t_used.size)}
     return Recording(
         format=name,
-        t_s=rec.t_s,
-        acc_m_s2=rec.acc_m_s2,
-        includes_gravity=rec.includes_gravity,
-        sample_rate_hz=rec.sample_rate_hz,
-        columns=rec.columns,
-        metadata=MappingProxyType({**rec.metadata, **meta}),
+        t_s=t_used,
+        acc_m_s2=acc_used,
+        includes_gravity=bool(gravity),
+        sample_rate_hz=1.0 / float(np.median(np.diff(t_used))),
+        columns=raw.columns,
+        metadata=MappingProxyType({**metadata, **used}),
+        gyro_rad_s=gyro,
     )
 
 
-# --- cleaning, the same for every format ------------------------------------------------
-
-
-def _finish(name: str, raw: readers.RawSeries, metadata: dict[str, str]) -> Recording:
-    t = np.asarray(raw.t_s, dtype=np.float64)
-    acc = np.asarray(raw.acc_m_s2, dtype=np.float64)
-    n_rows = t.size
-    if n_rows == 0:
+def _check_structure(raw: readers.RawSeries) -> None:
+    """Rows, and numbers in the acceleration and time columns."""
+    if raw.t.size == 0:
         raise RecordingError("the file has a header but no data rows: record again")
-    acc_finite = np.isfinite(acc)
-    if not acc_finite.any():
+    if raw.t.size > MAX_SAMPLES:
+        raise RecordingError(
+            f"the recording has {raw.t.size:,} samples, more than the {MAX_SAMPLES:,} read "
+            "(about an hour at 500 Hz): upload the recording of one set"
+        )
+    if not np.isfinite(raw.acc).any():
         raise RecordingError(
             "the acceleration columns hold no numbers (all empty or NaN): record again"
         )
-    if not np.isfinite(t).any():
+    if not np.isfinite(raw.t).any():
         raise RecordingError("the time column holds no numbers: export the file again")
-    keep = np.isfinite(t) & np.all(acc_finite, axis=1)
-    keep &= np.all(np.abs(acc) < 1e4, axis=1)  # a phone accelerometer saturates far below
-    t, acc = t[keep], acc[keep]
+
+
+def _valid_rows(raw: readers.RawSeries, t: np.ndarray, acc: np.ndarray) -> np.ndarray:
+    """Indices of the rows that are samples, checked to run forwards in time.
+
+    Dropped: rows with a missing number or an impossible value, a sensor's
+    leading zeros, sample-and-hold repeats and repeated times.
+    """
+    rows = np.flatnonzero(
+        np.isfinite(t) & np.all(np.isfinite(acc), axis=1) & np.all(np.abs(acc) < 1e4, axis=1)
+    )  # a phone accelerometer saturates far below 1e4 m/s² (or g)
     if raw.zero_rows_invalid:
-        acc, t = _drop_leading_zeros(acc, t)
-    if raw.sample_and_hold and t.size > 1:
-        fresh = np.concatenate(([True], np.any(np.diff(acc, axis=0) != 0, axis=1)))
-        t, acc = t[fresh], acc[fresh]
-    if t.size == 0:
+        nonzero = np.flatnonzero(np.any(acc[rows] != 0, axis=1))
+        rows = rows[nonzero[0] :] if nonzero.size else rows[:0]
+    if raw.sample_and_hold and rows.size > 1:
+        fresh = np.concatenate(([True], np.any(np.diff(acc[rows], axis=0) != 0, axis=1)))
+        rows = rows[fresh]
+    if rows.size == 0:
         raise RecordingError("the acceleration columns hold only zeros: record again")
-    _check_time(t)
-    distinct = np.concatenate(([True], np.diff(t) > 0))
-    t, acc = t[distinct], acc[distinct]
-    if t.size < MIN_SAMPLES:
+    _check_forwards(t[rows])
+    rows = rows[np.concatenate(([True], np.diff(t[rows]) > 0))]
+    if rows.size < MIN_SAMPLES:
         raise RecordingError(
-            f"the recording has only {t.size} valid samples (at least {MIN_SAMPLES} needed): "
+            f"the recording has only {rows.size} valid samples (at least {MIN_SAMPLES} needed): "
             "record the whole set"
         )
-    t = t - t[0]
+    return rows
+
+
+def _check_forwards(t: np.ndarray) -> None:
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        i = int(back[0])
+        raise RecordingError(
+            f"the time runs backwards (from {t[i]:.6g} s to {t[i + 1]:.6g} s): the file is "
+            "not one continuous recording; export it again without editing it"
+        )
+
+
+def _check_span(t: np.ndarray) -> None:
+    """Duration and rate of times [s] from 0."""
     if t[-1] > MAX_DURATION_S:
         raise RecordingError(
             f"the recording spans {t[-1] / 3600:.3g} h, far longer than a set: "
@@ -345,36 +403,32 @@ def _finish(name: str, raw: readers.RawSeries, metadata: dict[str, str]) -> Reco
             f"the samples are {rate:.3g} per second, not a phone accelerometer's rate "
             f"({MIN_RATE_HZ:g}-{MAX_RATE_HZ:g} Hz): is the time column in seconds?"
         )
-    gravity = raw.includes_gravity
-    if gravity is None:
-        gravity = _gravity_in_data(acc)
-    metadata = {**metadata, "rows": str(n_rows), "rows used": str(t.size)}
-    return Recording(
-        format=name,
-        t_s=t,
-        acc_m_s2=acc,
-        includes_gravity=bool(gravity),
-        sample_rate_hz=rate,
-        columns=raw.columns,
-        metadata=MappingProxyType(metadata),
-    )
 
 
-def _drop_leading_zeros(acc: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sensor Logger's first row, and Physics Toolbox's sensors not yet started, are all zeros."""
-    nonzero = np.flatnonzero(np.any(acc != 0, axis=1))
-    if nonzero.size == 0:
-        return acc[:0], t[:0]
-    return acc[nonzero[0] :], t[nonzero[0] :]
-
-
-def _check_time(t: np.ndarray) -> None:
-    if t.size < 2:
-        return
-    back = np.flatnonzero(np.diff(t) < 0)
-    if back.size:
-        i = int(back[0])
+def _acceleration_factor(stated: tuple[str, ...]) -> float:
+    """Factor [m/s² per file unit] from the units the acceleration columns state."""
+    if not stated:
         raise RecordingError(
-            f"the time runs backwards (from {t[i]:.6g} s to {t[i + 1]:.6g} s): the file is "
-            "not one continuous recording; export it again without editing it"
+            "the acceleration unit is not stated in the column names: state it (m/s^2 or g) "
+            "in the upload form, the API field 'units' or 'legpress analyze --units', "
+            "or name the columns like 'ax_m_s2' or 'ax (g)'"
         )
+    factors = {units.acceleration_factor(unit) for unit in stated}
+    if len(factors) > 1:
+        raise RecordingError(
+            f"the acceleration columns use different units ({', '.join(stated)}): use one unit"
+        )
+    return factors.pop()
+
+
+def _gyro(raw: readers.RawSeries, rows: np.ndarray, t: np.ndarray) -> np.ndarray | None:
+    """The angular rate [rad/s] of the rows used; missing values interpolated in time."""
+    if raw.gyro is None:
+        return None
+    gyro = np.asarray(raw.gyro, dtype=np.float64)[rows] * units.angular_rate_factor(raw.gyro_unit)
+    ok = np.all(np.isfinite(gyro), axis=1)
+    if not ok.any():
+        return None
+    if not ok.all():  # e.g. phyphox pads one sensor's gaps with NaN
+        gyro = readers.resample_hold(t[ok], gyro[ok], t)
+    return gyro

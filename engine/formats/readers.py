@@ -1,9 +1,13 @@
 """Column layouts of the apps' CSV exports.
 
 Each reader takes a parsed :class:`~engine.formats.table.Table`, finds its
-time and acceleration columns and returns a :class:`RawSeries` in SI units
-(seconds, m/s²). Cleaning (NaN rows, duplicate times, monotonic time) is
-done afterwards, the same way for every format, in :mod:`engine.recordings`.
+time, acceleration and (where there is one) gyroscope columns and returns a
+:class:`RawSeries`: the numbers as found in the file, with the units the file
+states. Cleaning (NaN rows, duplicate times, monotonic time) and the units'
+checks are done afterwards, the same way for every format and in the order
+that names the real fault (structure, then time, then units), in
+:mod:`engine.recordings`. The grammar of column names and units is in
+:mod:`engine.formats.units`.
 """
 
 from __future__ import annotations
@@ -11,28 +15,63 @@ from __future__ import annotations
 import datetime as dt
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from engine.errors import RecordingError
 from engine.formats.table import Table, is_number, to_float
+from engine.formats.units import STANDARD_GRAVITY, ColumnName, read_column_name
 
-#: Standard gravity [m/s²], the factor of exports in units of g (ISO 80000-3).
-STANDARD_GRAVITY = 9.80665
+__all__ = ["GRAVITY_PRESENT_M_S2", "STANDARD_GRAVITY", "RawSeries"]
 
 #: A median acceleration magnitude above this [m/s²] means gravity is in the signal.
 GRAVITY_PRESENT_M_S2 = 4.9
 
+#: Longest stretch [s] at either end of a recording over which a gyroscope
+#: recorded apart (Sensor Logger's ``Gyroscope.csv``) is held at its edge value.
+MAX_GYRO_HOLD_S = 1.0
+
 
 @dataclass(frozen=True)
 class RawSeries:
-    """Time and acceleration as found in the file, in SI units, before cleaning."""
+    """Time, acceleration and angular rate as found in the file, before cleaning.
 
-    t_s: np.ndarray
-    acc_m_s2: np.ndarray
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Sample times [``time_unit``].
+    acc : numpy.ndarray, shape (N, 3) or (N, 1)
+        Acceleration [``acc_units``] in the phone's axes.
+    includes_gravity : bool or None
+        Whether the signal holds gravity; None when the format does not say.
+    columns : tuple of str
+        The file's columns used (time first).
+    time_unit : str or None
+        The time unit as written (None: seconds).
+    acc_units : tuple of str
+        The acceleration units stated, one per axis that states one (empty:
+        the file states none).
+    gyro : numpy.ndarray or None, shape (N, 3)
+        Angular rate [``gyro_unit``] at ``t``, where the file carries one.
+    gyro_unit : str or None
+        The gyroscope unit as written (None: rad/s).
+    sample_and_hold : bool
+        Repeated rows are a sensor's held values, not samples.
+    zero_rows_invalid : bool
+        Leading rows of zeros come from a sensor not yet started.
+    metadata : dict
+        What else the file says.
+    """
+
+    t: np.ndarray
+    acc: np.ndarray
     includes_gravity: bool | None
     columns: tuple[str, ...]
+    time_unit: str | None = "s"
+    acc_units: tuple[str, ...] = ("m/s^2",)
+    gyro: np.ndarray | None = None
+    gyro_unit: str | None = "rad/s"
     sample_and_hold: bool = False
     zero_rows_invalid: bool = False
     metadata: dict[str, str] = field(default_factory=dict)
@@ -48,6 +87,12 @@ def _find(header: tuple[str, ...], pattern: str) -> int | None:
         if regex.fullmatch(_norm(name)):
             return i
     return None
+
+
+def _find_all(header: tuple[str, ...], pattern: str) -> list[int] | None:
+    """The columns matching ``pattern`` with ``{axis}`` = x, y, z; None unless all three exist."""
+    found = [_find(header, pattern.format(axis=axis)) for axis in "xyz"]
+    return None if any(i is None for i in found) else found  # type: ignore[return-value]
 
 
 def _require_header(table: Table, fmt: str) -> tuple[str, ...]:
@@ -83,23 +128,28 @@ def is_phyphox(header: tuple[str, ...]) -> bool:
 
 
 def read_phyphox(table: Table) -> RawSeries:
-    """phyphox "Acceleration with g" / "Acceleration without g" (``Time (s)`` first)."""
+    """phyphox "Acceleration with g" / "Acceleration without g" (``Time (s)`` first).
+
+    A table that also carries ``Gyroscope x (rad/s)`` (y, z) columns gives the
+    gyroscope too.
+    """
     header = _require_header(table, "phyphox")
     time = _find(header, r"time \(s\)")
-    with_g = [_find(header, rf"acceleration {axis} \(m/s\^2\)") for axis in "xyz"]
-    without_g = [_find(header, rf"linear acceleration {axis} \(m/s\^2\)") for axis in "xyz"]
-    if time is not None and all(i is not None for i in with_g):
+    with_g = _find_all(header, r"acceleration {axis} \(m/s\^2\)")
+    without_g = _find_all(header, r"linear acceleration {axis} \(m/s\^2\)")
+    if time is not None and with_g is not None:
         axes, gravity = with_g, True
-    elif time is not None and all(i is not None for i in without_g):
+    elif time is not None and without_g is not None:
         axes, gravity = without_g, False
     else:
         raise _not_this_format(table, "phyphox")
-    indices = [time, *axes]
+    gyro = _find_all(header, r"gyroscope {axis} \(rad/s\)")
     return RawSeries(
-        t_s=table.numeric(time),
-        acc_m_s2=_columns(table, axes),
+        t=table.numeric(time),
+        acc=_columns(table, axes),
         includes_gravity=gravity,
-        columns=_names(table, indices),
+        columns=_names(table, [time, *axes, *(gyro or [])]),
+        gyro=None if gyro is None else _columns(table, gyro),
         metadata={"header": "quoted" if table.quoted_header else "unquoted (re-saved)"},
     )
 
@@ -112,7 +162,9 @@ _SENSORLOGGER_HEADER = ("time", "seconds_elapsed", "z", "y", "x")
 def is_sensorlogger(table: Table) -> bool:
     if table.header is not None:
         return tuple(_norm(h) for h in table.header[:5]) == _SENSORLOGGER_HEADER
-    row = table.rows[0]
+    if table.n_rows == 0:
+        return False
+    row = table.row(0)
     if len(row) != 5 or not all(is_number(f) for f in row):
         return False
     return to_float([row[0]])[0] > 1e15  # nanoseconds since the epoch
@@ -127,22 +179,73 @@ def read_sensorlogger(table: Table) -> RawSeries:
     gravity is included is not in the file (only its name tells), so it is
     decided from the data by the caller.
     """
-    if table.header is not None and not is_sensorlogger(table):
-        raise _not_this_format(table, "Sensor Logger")
-    if table.header is None and table.n_columns < 5:
-        raise RecordingError("the file is not a Sensor Logger export: it needs five columns")
-    time_ns = table.numeric(0)
-    acc = _columns(table, [4, 3, 2])  # x, y, z
-    start = time_ns[np.isfinite(time_ns)][:1]
-    t_s = (time_ns - (start[0] if start.size else 0.0)) * 1e-9
+    time_ns, xyz = _sensorlogger_columns(table)
+    start = _first_finite(time_ns)
     return RawSeries(
-        t_s=t_s,
-        acc_m_s2=acc,
+        t=time_ns - start,
+        acc=xyz,
         includes_gravity=None,
         columns=("time", "x", "y", "z"),
+        time_unit="ns",
         zero_rows_invalid=True,
         metadata={"header": "present" if table.header is not None else "absent"},
     )
+
+
+def with_sensorlogger_gyro(raw: RawSeries, acc_table: Table, gyro_table: Table) -> RawSeries:
+    """``raw`` (read from ``acc_table``) with Sensor Logger's ``Gyroscope.csv`` beside it.
+
+    The gyroscope has its own stamps (the same ns epoch), so it is resampled
+    onto the accelerometer's by linear interpolation, holding its first and
+    last values where it starts late or stops early (at most
+    :data:`MAX_GYRO_HOLD_S` at either end; beyond, it is left out and the
+    metadata says why).
+    """
+    t_acc_ns, _ = _sensorlogger_columns(acc_table)
+    t_gyro_ns, rate = _sensorlogger_columns(gyro_table, fmt="Sensor Logger gyroscope")
+    origin = _first_finite(t_acc_ns)
+    t_acc, t_gyro = (t_acc_ns - origin) * 1e-9, (t_gyro_ns - origin) * 1e-9
+    ok = np.isfinite(t_gyro) & np.all(np.isfinite(rate), axis=1)
+    t_gyro, rate = t_gyro[ok], rate[ok]
+    span = t_acc[np.isfinite(t_acc)]
+    if t_gyro.size < 2 or span.size == 0:
+        return _without_gyro(raw, "Gyroscope.csv holds fewer than two samples")
+    held = max(t_gyro.min() - span.min(), span.max() - t_gyro.max(), 0.0)
+    if held > MAX_GYRO_HOLD_S:
+        return _without_gyro(raw, f"Gyroscope.csv misses {held:.3g} s at an end of the recording")
+    order = np.argsort(t_gyro, kind="stable")
+    return replace(
+        raw,
+        gyro=resample_hold(t_gyro[order], rate[order], t_acc),
+        gyro_unit="rad/s",
+        columns=(*raw.columns, "gyro x", "gyro y", "gyro z"),
+        metadata={**raw.metadata, "gyroscope": "Gyroscope.csv, resampled"},
+    )
+
+
+def _without_gyro(raw: RawSeries, why: str) -> RawSeries:
+    return replace(raw, metadata={**raw.metadata, "gyroscope": f"not used: {why}"})
+
+
+def _sensorlogger_columns(
+    table: Table, fmt: str = "Sensor Logger"
+) -> tuple[np.ndarray, np.ndarray]:
+    """``time`` [ns epoch] and the x, y, z columns of a Sensor Logger table (stored z, y, x)."""
+    if table.header is not None and not is_sensorlogger(table):
+        raise _not_this_format(table, fmt)
+    if table.header is None and table.n_columns < 5:
+        raise RecordingError(f"the file is not a {fmt} export: it needs five columns")
+    return table.numeric(0), _columns(table, [4, 3, 2])
+
+
+def _first_finite(values: np.ndarray) -> float:
+    finite = values[np.isfinite(values)]
+    return float(finite[0]) if finite.size else 0.0
+
+
+def resample_hold(t_from: np.ndarray, values: np.ndarray, t_to: np.ndarray) -> np.ndarray:
+    """``values`` (rows at increasing ``t_from``) linearly interpolated at ``t_to``, edges held."""
+    return np.column_stack([np.interp(t_to, t_from, values[:, k]) for k in range(values.shape[1])])
 
 
 # --- Physics Toolbox Sensor Suite ------------------------------------------------------
@@ -167,14 +270,15 @@ def read_physicstoolbox(table: Table, *, linear: bool | None = None) -> RawSerie
     the others' last values, so its repeated rows are marked for removal; rows
     of zeros come from a sensor not yet started. With
     ``linear=None`` the multi-record export's linear columns are used unless
-    they update less than half as often as the g-force columns.
+    they update less than half as often as the g-force columns. Its gyroscope
+    (``wx,wy,wz``, rad/s) is read where present.
     """
     header = _require_header(table, "Physics Toolbox")
     time = _find(header, r"time")
-    gforce = [_find(header, rf"gf{axis}") for axis in "xyz"]
-    lin = [_find(header, rf"a{axis}") for axis in "xyz"]
-    have_g = time is not None and all(i is not None for i in gforce)
-    have_lin = time is not None and all(i is not None for i in lin)
+    gforce = _find_all(header, r"gf{axis}")
+    lin = _find_all(header, r"a{axis}")
+    have_g = time is not None and gforce is not None
+    have_lin = time is not None and lin is not None
     if linear is None:
         linear = have_lin and (not have_g or _updates(table, lin) >= 0.5 * _updates(table, gforce))
     if linear and not have_lin:
@@ -182,14 +286,14 @@ def read_physicstoolbox(table: Table, *, linear: bool | None = None) -> RawSerie
     if not linear and not have_g:
         raise _not_this_format(table, "Physics Toolbox g-force")
     axes = lin if linear else gforce
-    acc = _columns(table, axes)
-    if not linear:
-        acc = acc * STANDARD_GRAVITY
+    gyro = _find_all(header, r"w{axis}")
     return RawSeries(
-        t_s=_physicstoolbox_time(table, time),
-        acc_m_s2=acc,
+        t=_physicstoolbox_time(table, time),
+        acc=_columns(table, axes),
         includes_gravity=not linear,
-        columns=_names(table, [time, *axes]),
+        columns=_names(table, [time, *axes, *(gyro or [])]),
+        acc_units=("m/s^2",) if linear else ("g",),
+        gyro=None if gyro is None else _columns(table, gyro),
         sample_and_hold=have_g and have_lin,
         zero_rows_invalid=True,
         metadata={"export": "multi-record" if (have_g and have_lin) else "single sensor"},
@@ -211,118 +315,121 @@ def is_sensorlog(header: tuple[str, ...]) -> bool:
 
 
 def read_sensorlog(table: Table) -> RawSeries:
-    """SensorLog (iOS): ``accelerometerAcceleration*(G)`` or ``motionUserAcceleration*(G)``."""
+    """SensorLog (iOS): ``accelerometerAcceleration*(G)`` or ``motionUserAcceleration*(G)``.
+
+    The gyroscope is ``gyroRotation*(rad/s)`` (raw) or ``motionRotationRate*(rad/s)``.
+    """
     header = _require_header(table, "SensorLog")
-    raw = [_find(header, rf"accelerometeracceleration{a}\(g\)") for a in "xyz"]
-    user = [_find(header, rf"motionuseracceleration{a}\(g\)") for a in "xyz"]
-    if all(i is not None for i in raw):
+    raw = _find_all(header, r"accelerometeracceleration{axis}\(g\)")
+    user = _find_all(header, r"motionuseracceleration{axis}\(g\)")
+    if raw is not None:
         axes, gravity = raw, True
         time = _find(header, r"accelerometertimestamp_sincereboot\(s\)")
-    elif all(i is not None for i in user):
+    elif user is not None:
         axes, gravity = user, False
         time = _find(header, r"motiontimestamp_sincereboot\(s\)")
     else:
         raise _not_this_format(table, "SensorLog")
     if time is not None:
-        t_s = table.numeric(time)
+        t = table.numeric(time)
     else:
         time = _find(header, r"loggingtime\(txt\)")
         if time is None:
             raise RecordingError("the SensorLog file has no timestamp column: enable it in the app")
-        t_s = parse_datetimes(table.column_strings(time))
+        t = parse_datetimes(table.column_strings(time))
+    gyro = _find_all(header, r"gyrorotation{axis}\(rad/s\)") or _find_all(
+        header, r"motionrotationrate{axis}\(rad/s\)"
+    )
     return RawSeries(
-        t_s=t_s,
-        acc_m_s2=_columns(table, axes) * STANDARD_GRAVITY,
+        t=t,
+        acc=_columns(table, axes),
         includes_gravity=gravity,
-        columns=_names(table, [time, *axes]),
+        columns=_names(table, [time, *axes, *(gyro or [])]),
+        acc_units=("g",),
+        gyro=None if gyro is None else _columns(table, gyro),
     )
 
 
 # --- generic ---------------------------------------------------------------------------
 
-_UNIT_PATTERNS: tuple[tuple[str, float], ...] = (
-    (r"m/s\^?2|m/s²|m s-2|m\*s\^-2|ms\^-2|mps2|m_s2|m_s\^2", 1.0),
-    (r"g|gs|g-force|gforce", STANDARD_GRAVITY),
+#: Names of columns that are not an acceleration, however numeric (other sensors, counters).
+_NOT_ACCELERATION = re.compile(
+    r"(?:^|[\s_\-(])(abs|total|magnitude|norm|grav|mag|orient|quat|roll|pitch|yaw|lat|lon|alt"
+    r"|speed|pressure|light|prox|temp|heading|bearing|time|elapsed|second|stamp|date|index"
+    r"|sample|count|id|logging)|\|a\|"
 )
-_TIME_UNITS = {"s": 1.0, "sec": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "ns": 1e-9}
-_BRACKET = re.compile(r"[\(\[]([^\)\]]*)[\)\]]|_([a-zµ/^²0-9-]+)$")
-
-
-def _unit_of(name: str) -> str | None:
-    match = _BRACKET.search(_norm(name))
-    if not match:
-        return None
-    return (match.group(1) or match.group(2) or "").strip()
-
-
-def acceleration_factor(unit: str) -> float:
-    """Factor from an acceleration unit to m/s²; raises RecordingError for an unknown unit."""
-    text = unit.strip().lower().replace(" ", "")
-    for pattern, factor in _UNIT_PATTERNS:
-        if re.fullmatch(pattern, text):
-            return factor
-    raise RecordingError(
-        f"unknown acceleration unit '{unit}': use m/s^2 or g in the column names, "
-        "or state the unit when uploading"
-    )
 
 
 def read_generic(table: Table, *, units: str | None = None) -> RawSeries:
-    """A time column plus one or three acceleration columns.
+    """A time column, one or three acceleration columns and, optionally, three gyroscope ones.
 
-    The time column is the one named ``t``/``time``/``timestamp`` (unit s, ms,
-    us or ns from the header, seconds otherwise), or the first column. Units of
-    acceleration come from the header (``m/s^2``, ``m/s2``, ``g``) or ``units``.
+    Column names are read with :func:`engine.formats.units.read_column_name`:
+    the time column is the one named ``t``/``time``/``timestamp`` (unit from
+    its name, seconds otherwise), or the first column; the acceleration
+    columns are those named ``ax``/``acc_x``/``accX``/``accel_x``... (else the
+    other numeric columns, in file order), with their unit from their names
+    or ``units``; gyroscope columns (``gx``/``gyro_x``/``gyroX``...) are rad/s
+    unless their names say deg/s, and never taken for acceleration.
     """
     n = table.n_columns
     if n < 2:
         raise RecordingError("the file needs a time column and at least one acceleration column")
     header = table.header or tuple(f"column {i + 1}" for i in range(n))
-    time = _find(header, r"(t|time|timestamp|seconds|elapsed)([ _]?[\(\[_].*)?") or 0
-    rest = [i for i in range(n) if i != time]
-    rest = [i for i in rest if not re.search(r"abs|total|magnitude|norm|\|a\|", _norm(header[i]))]
-    rest = [i for i in rest if np.isfinite(table.numeric(i)).any()]
-    if len(rest) >= 3:
-        axes = rest[:3]
-    elif len(rest) >= 1:
-        axes = rest[:1]
-    else:
+    names = [
+        read_column_name(h) if table.header is not None else ColumnName(None, None, None)
+        for h in header
+    ]
+    time = next((i for i, c in enumerate(names) if c.quantity == "time"), 0)
+    gyro = _named_axes(names, "angular rate")
+    acc = _named_axes(names, "acceleration") or _unnamed_axes(table, header, names, time)
+    if not acc:
         raise RecordingError("the file has no acceleration column with numbers in it")
-    factor = _generic_factor(table, header, axes, units)
-    t_unit = _unit_of(header[time]) if table.header is not None else None
-    t_factor = _TIME_UNITS.get(t_unit or "s")
-    if t_factor is None:
-        raise RecordingError(f"unknown time unit '{t_unit}': write the time in s, ms, us or ns")
+    if len(acc) not in (1, 3):
+        acc = acc[:1]
+    stated = tuple(names[i].unit for i in acc if names[i].unit)
     time_values = table.numeric(time)
     if np.isfinite(time_values).sum() < 0.5 * len(time_values):
-        t_s = parse_datetimes(table.column_strings(time))
+        t, time_unit = parse_datetimes(table.column_strings(time)), "s"
     else:
-        t_s = time_values * t_factor
+        t, time_unit = time_values, names[time].unit
     return RawSeries(
-        t_s=t_s,
-        acc_m_s2=_columns(table, axes) * factor,
+        t=t,
+        acc=_columns(table, acc),
         includes_gravity=None,
-        columns=_names(table, [time, *axes]),
-        metadata={"units": "m/s^2" if factor == 1.0 else "g"},
+        columns=_names(table, [time, *acc, *(gyro if len(gyro) == 3 else [])]),
+        time_unit=time_unit,
+        acc_units=(units,) if units is not None else stated,
+        gyro=_columns(table, gyro) if len(gyro) == 3 else None,
+        gyro_unit=_one_unit([names[i].unit for i in gyro]) if len(gyro) == 3 else None,
     )
 
 
-def _generic_factor(
-    table: Table, header: tuple[str, ...], axes: list[int], units: str | None
-) -> float:
-    if units is not None:
-        return acceleration_factor(units)
-    stated = [_unit_of(header[i]) for i in axes] if table.header is not None else []
-    stated = [u for u in stated if u]
-    if not stated:
-        raise RecordingError(
-            "the acceleration unit is not stated in the column names: "
-            "name the columns like 'ax (m/s^2)' or 'ax (g)', or state the unit when uploading"
-        )
-    factors = {acceleration_factor(u) for u in stated}
-    if len(factors) > 1:
-        raise RecordingError("the acceleration columns use different units: use one unit")
-    return factors.pop()
+def _named_axes(names: list[ColumnName], quantity: str) -> list[int]:
+    """The x, y, z columns of ``quantity`` (first of each), or those named if not all three."""
+    found: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if name.quantity == quantity and name.axis not in found:
+            found[name.axis or ""] = i
+    if all(axis in found for axis in "xyz"):
+        return [found[axis] for axis in "xyz"]
+    return sorted(found.values())
+
+
+def _unnamed_axes(
+    table: Table, header: tuple[str, ...], names: list[ColumnName], time: int
+) -> list[int]:
+    """Columns that no name ties to a quantity, hold numbers, and are no other sensor's."""
+    rest = [i for i, c in enumerate(names) if i != time and c.quantity is None]
+    rest = [
+        i for i in rest if table.header is None or not _NOT_ACCELERATION.search(_norm(header[i]))
+    ]
+    rest = [i for i in rest if np.isfinite(table.numeric(i)).any()]
+    return rest[:3] if len(rest) >= 3 else rest[:1]
+
+
+def _one_unit(units: list[str | None]) -> str | None:
+    """The unit the gyroscope columns state (the first stated; None when none is)."""
+    return next((u for u in units if u), None)
 
 
 # --- timestamps ------------------------------------------------------------------------

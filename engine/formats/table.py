@@ -1,12 +1,26 @@
-"""Turn the bytes of a delimited text export into a header and columns of strings.
+"""Turn the bytes of a delimited text export into a header and numeric columns.
 
 Phone apps write CSV in a handful of dialects: phyphox alone offers five
 separator/decimal choices (``,``/``.``, tab/``.``, ``;``/``.``, tab/``,``,
 ``;``/``,``). :class:`csv.Sniffer` cannot tell a decimal comma from a
 separator (with ``;`` and decimal ``,`` both characters are equally regular on
-every line, and it prefers ``,``), so the separator is chosen here with a
-small rule and the splitting itself (quotes, embedded separators) is left to
-the :mod:`csv` module.
+every line, and it prefers ``,``), so the dialect is chosen here with a small
+rule, on the first lines only, with the :mod:`csv` module splitting them.
+
+The body is then parsed in two ways:
+
+- **numbers only** (nearly every export): in chunks of :data:`CHUNK_BYTES`,
+  each checked to hold the same number of fields on every line and no empty
+  field, its separators and decimal commas translated to ``' '``/``'.'`` in C
+  (:meth:`bytes.translate`) and parsed by :func:`numpy.fromstring`. No Python
+  object per row or field; the memory is the file's bytes, one chunk and the
+  float array.
+- **anything else** (quoted fields, date-time stamps, empty fields, ragged
+  rows): the :mod:`csv` module, row by row, as strings.
+
+pandas' ``read_csv`` parses numbers 3-5 times faster than ``numpy.fromstring``
+but adds a 0.45 s import and about 50 MB to every process, and is not a
+dependency of the project; see ``benchmarks/read_speed.py`` for the figures.
 """
 
 from __future__ import annotations
@@ -27,8 +41,18 @@ SEPARATORS = ("\t", ";", ",")
 #: Lines sampled to choose the dialect.
 SNIFF_LINES = 40
 
+#: Most data rows read: a bit above one hour at 500 Hz (1.8 M samples).
+MAX_SAMPLES = 2_000_000
+
+#: Bytes parsed at a time by the numbers-only path (bounds the memory of a parse).
+CHUNK_BYTES = 4_000_000
+
+#: Bytes of the start of a file decoded to choose the dialect and check for binary data.
+HEAD_BYTES = 65_536
+
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+,\d+([eE][+-]?\d+)?$")
 _NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf)$", re.I)
+_NEWLINE = ord("\n")
 
 
 @dataclass(frozen=True)
@@ -39,8 +63,6 @@ class Table:
     ----------
     header : tuple of str or None
         Column names (stripped), or None when the first line holds data.
-    rows : list of list of str
-        Data rows as strings, trailing empty field (trailing separator) removed.
     separator : str
         Field separator.
     decimal : str
@@ -49,25 +71,52 @@ class Table:
         Whether the header's fields were quoted in the file.
     crlf : bool
         Whether lines end with CR LF.
+    values : numpy.ndarray or None, shape (n_rows, n_fields)
+        The body as float64, where every field of it is a number.
+    cells : list of list of str or None
+        The body as strings (trailing empty fields removed), where it is not.
     """
 
     header: tuple[str, ...] | None
-    rows: list[list[str]]
     separator: str
     decimal: str
     quoted_header: bool
     crlf: bool
+    values: np.ndarray | None = None
+    cells: list[list[str]] | None = None
+
+    @property
+    def n_rows(self) -> int:
+        if self.values is not None:
+            return int(self.values.shape[0])
+        return len(self.cells or ())
 
     @property
     def n_columns(self) -> int:
-        return len(self.header) if self.header is not None else len(self.rows[0])
+        if self.header is not None:
+            return len(self.header)
+        if self.values is not None:
+            return int(self.values.shape[1])
+        return len(self.cells[0]) if self.cells else 0
+
+    def row(self, index: int) -> list[str]:
+        """One data row as strings."""
+        if self.values is not None:
+            return [repr(float(x)) for x in self.values[index]]
+        return list((self.cells or [])[index])
 
     def column_strings(self, index: int) -> list[str]:
         """The strings of one column (missing fields as empty strings)."""
-        return [row[index] if index < len(row) else "" for row in self.rows]
+        if self.values is not None:
+            return [repr(float(x)) for x in self.numeric(index)]
+        return [row[index] if index < len(row) else "" for row in self.cells or ()]
 
     def numeric(self, index: int) -> np.ndarray:
-        """One column as float64; empty or unparsable fields become NaN."""
+        """One column as float64 [its file's unit]; empty or unparsable fields are NaN."""
+        if self.values is not None:
+            if index >= self.values.shape[1]:
+                return np.full(self.values.shape[0], np.nan)
+            return self.values[:, index]
         return to_float(self.column_strings(index), self.decimal)
 
 
@@ -79,58 +128,96 @@ def decode_text(data: bytes) -> str:
     RecordingError
         For empty input or bytes that are not text.
     """
-    if not data or not data.strip():
-        raise RecordingError("the file is empty: export the recording again and upload that file")
-    if b"\x00" in data[:65536]:
-        raise RecordingError(
-            "the file is not a text CSV (it holds binary data): upload the CSV or zip "
-            "that the phone app exported"
-        )
+    check_text(data)
     try:
-        text = data.decode("utf-8-sig")
+        return data.decode("utf-8-sig")
     except UnicodeDecodeError:
-        text = data.decode("cp1252", errors="replace")
-    sample = text[:65536]
-    control = sum(1 for ch in sample if ord(ch) < 32 and ch not in "\r\n\t")
-    if control > 0.01 * len(sample) or sample.count("\ufffd") > 0.01 * len(sample):
-        raise RecordingError(
-            "the file is not a text CSV (it holds binary data): upload the CSV or zip "
-            "that the phone app exported"
-        )
-    return text
+        return data.decode("cp1252", errors="replace")
 
 
-def parse_table(text: str) -> Table:
-    """Split a text export into header and rows, choosing separator and decimal mark.
+def check_text(data: bytes) -> str:
+    """Refuse empty or binary input; return the decoded start of the file (for sniffing).
 
     Raises
     ------
     RecordingError
-        When no separator splits the lines into at least two columns.
+        For empty input or bytes that are not text.
     """
-    crlf = "\r\n" in text[:4096]
-    lines = [line for line in text.splitlines() if line.strip()]
-    if not lines:
+    if not data or not data.strip():
         raise RecordingError("the file is empty: export the recording again and upload that file")
-    separator = _choose_separator(lines[:SNIFF_LINES])
-    rows = list(csv.reader(io.StringIO("\n".join(lines)), delimiter=separator))
-    rows = [_strip_trailing_empty([field.strip() for field in row]) for row in rows]
-    first = lines[0].lstrip()
-    header: tuple[str, ...] | None = None
-    if _is_header(rows[0]):
-        header = tuple(rows[0])
-        rows = rows[1:]
-    decimal = _choose_decimal(rows[:SNIFF_LINES], separator)
-    if header is None and not rows:
-        raise RecordingError("the file holds no data rows")
-    return Table(
-        header=header,
-        rows=rows,
-        separator=separator,
-        decimal=decimal,
-        quoted_header=header is not None and first.startswith('"'),
-        crlf=crlf,
+    head = data[:HEAD_BYTES]
+    binary = RecordingError(
+        "the file is not a text CSV (it holds binary data): upload the CSV or zip "
+        "that the phone app exported"
     )
+    if b"\x00" in head:
+        raise binary
+    try:
+        sample = head.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        # a multi-byte character cut by the head's end is not binary data
+        sample = head[: exc.start].decode("utf-8-sig") if exc.start > len(head) - 4 else None
+        if sample is None:
+            sample = head.decode("cp1252", errors="replace")
+    control = sum(1 for ch in sample if ord(ch) < 32 and ch not in "\r\n\t")
+    if control > 0.01 * len(sample) or sample.count("\ufffd") > 0.01 * len(sample):
+        raise binary
+    return sample
+
+
+def parse_table(data: bytes | str) -> Table:
+    """Split an export into header and body, choosing separator and decimal mark.
+
+    Parameters
+    ----------
+    data : bytes or str
+        The file's content.
+
+    Raises
+    ------
+    RecordingError
+        When no separator splits the lines into at least two columns, or the
+        file holds more than :data:`MAX_SAMPLES` rows.
+    """
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    check_text(data)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    if b"\n" not in data and b"\r" in data:  # old Mac line ends
+        data = data.replace(b"\r", b"\n")
+    n_lines = data.count(b"\n") + 1
+    if n_lines > MAX_SAMPLES + SNIFF_LINES:
+        raise RecordingError(
+            f"the file has {n_lines:,} lines, more than the {MAX_SAMPLES:,} samples read "
+            "(about an hour at 500 Hz): upload the recording of one set"
+        )
+    head_lines = _first_lines(data)
+    if not head_lines:
+        raise RecordingError("the file is empty: export the recording again and upload that file")
+    separator = _choose_separator(head_lines[:SNIFF_LINES])
+    first = _strip_trailing_empty([f.strip() for f in _split(head_lines[0], separator)])
+    header = tuple(first) if _is_header(first) else None
+    body_start = _body_start(data, skip_first=header is not None)
+    sniff_rows = [
+        _strip_trailing_empty([f.strip() for f in _split(line, separator)])
+        for line in head_lines[1 if header is not None else 0 : SNIFF_LINES + 1]
+    ]
+    decimal = _choose_decimal(sniff_rows, separator)
+    if header is None and not sniff_rows:
+        raise RecordingError("the file holds no data rows")
+    common = {
+        "header": header,
+        "separator": separator,
+        "decimal": decimal,
+        "quoted_header": header is not None and head_lines[0].lstrip().startswith('"'),
+        "crlf": b"\r\n" in data[:4096],
+    }
+    n_fields = len(sniff_rows[0]) if sniff_rows else 0
+    values = _parse_numbers(data, body_start, separator, decimal, n_fields)
+    if values is not None:
+        return Table(**common, values=values)
+    return Table(**common, cells=_parse_cells(data, body_start, separator))
 
 
 def to_float(values: list[str], decimal: str = ".") -> np.ndarray:
@@ -153,6 +240,40 @@ def to_float(values: list[str], decimal: str = ".") -> np.ndarray:
 def is_number(field: str) -> bool:
     """Whether a field reads as a number (either decimal mark, E notation, NaN)."""
     return bool(_NUMBER.match(field.strip()))
+
+
+# --- the first lines: dialect --------------------------------------------------------
+
+
+def _first_lines(data: bytes) -> list[str]:
+    """The first non-blank lines (decoded), enough to choose the dialect."""
+    head = data[:HEAD_BYTES]
+    if len(data) > HEAD_BYTES and b"\n" in head:
+        head = head[: head.rindex(b"\n")]  # no line cut in two
+    text = _decode(head)
+    return [line for line in text.splitlines() if line.strip()][: SNIFF_LINES + 1]
+
+
+def _decode(data: bytes) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        return data.decode("cp1252", errors="replace")
+
+
+def _body_start(data: bytes, *, skip_first: bool) -> int:
+    """Byte offset of the first data line (after leading blank lines and the header)."""
+    start = 0
+    while True:
+        end = data.find(b"\n", start)
+        line = data[start:] if end < 0 else data[start:end]
+        if line.strip() or end < 0:
+            break
+        start = end + 1
+    if not skip_first:
+        return start
+    end = data.find(b"\n", start)
+    return len(data) if end < 0 else end + 1
 
 
 def _strip_trailing_empty(row: list[str]) -> list[str]:
@@ -197,3 +318,97 @@ def _choose_decimal(rows: list[list[str]], separator: str) -> str:
     if any(_DECIMAL_COMMA.match(field) for field in fields):
         return ","
     return "."
+
+
+# --- the body: numbers in C, or strings row by row ----------------------------------
+
+
+def _parse_numbers(
+    data: bytes, start: int, separator: str, decimal: str, n_fields: int
+) -> np.ndarray | None:
+    """The body as an (n_rows, n_fields) float64 array, or None where a field is not a number.
+
+    Chunk by chunk (cut at line ends), so that the text copies stay small.
+    """
+    if n_fields < 1 or start >= len(data):
+        return None
+    sep = separator.encode()
+    if decimal == ",":
+        to_space = bytes.maketrans(sep + b",", b" .")
+    else:
+        to_space = bytes.maketrans(sep, b" ")
+    blanks = b" \r" if separator != " " else b"\r"
+    out = np.empty((data.count(b"\n", start) + 1, n_fields))
+    rows = 0
+    for begin, end in _chunks(data, start):
+        chunk = data[begin:end]
+        if b'"' in chunk:
+            return None
+        chunk = chunk.translate(None, blanks)
+        n_rows = _rows_if_regular(chunk, sep[0], n_fields)
+        if n_rows is None:
+            return None
+        try:
+            numbers = np.fromstring(chunk.translate(to_space), sep=" ")
+        except ValueError:  # a field that is not a number
+            return None
+        if numbers.size != n_rows * n_fields:
+            return None
+        out[rows : rows + n_rows] = numbers.reshape(n_rows, n_fields)
+        rows += n_rows
+    return out[:rows]
+
+
+def _chunks(data: bytes, start: int) -> list[tuple[int, int]]:
+    """(begin, end) byte offsets of about :data:`CHUNK_BYTES` each, cut after a line end."""
+    bounds = []
+    while start < len(data):
+        end = min(start + CHUNK_BYTES, len(data))
+        if end < len(data):
+            cut = data.rfind(b"\n", start, end)
+            end = cut + 1 if cut >= start else len(data)
+        bounds.append((start, end))
+        start = end
+    return bounds
+
+
+def _rows_if_regular(chunk: bytes, sep: int, n_fields: int) -> int | None:
+    """The number of non-blank lines of ``chunk`` if each has ``n_fields`` non-empty fields.
+
+    A trailing separator (Physics Toolbox ends every line with one) is allowed;
+    an empty field anywhere else, or another count of fields, is not.
+    """
+    text = np.frombuffer(chunk, dtype=np.uint8)
+    if text.size == 0:
+        return 0
+    line_end = np.flatnonzero(text == _NEWLINE)
+    if line_end.size == 0 or line_end[-1] != text.size - 1:
+        line_end = np.append(line_end, text.size)  # the last line has no line end
+    line_start = np.concatenate(([0], line_end[:-1] + 1))
+    filled = line_end > line_start
+    seps = np.flatnonzero(text == sep)
+    before = np.where(seps > 0, text[np.maximum(seps - 1, 0)], _NEWLINE)
+    if np.any((before == sep) | (before == _NEWLINE) | (seps == 0)):
+        return None  # an empty field (or a line starting with a separator)
+    after = np.where(seps + 1 < text.size, text[np.minimum(seps + 1, text.size - 1)], _NEWLINE)
+    line_of_sep = np.searchsorted(line_end, seps)
+    n_seps = np.bincount(line_of_sep, minlength=line_end.size)
+    trailing = np.bincount(line_of_sep[after == _NEWLINE], minlength=line_end.size)
+    fields = n_seps + 1 - trailing
+    if np.any(fields[filled] != n_fields):
+        return None
+    return int(np.count_nonzero(filled))
+
+
+def _parse_cells(data: bytes, start: int, separator: str) -> list[list[str]]:
+    text = _decode_body(data[start:])
+    lines = [line for line in text.splitlines() if line.strip()]
+    rows = csv.reader(io.StringIO("\n".join(lines)), delimiter=separator)
+    return [_strip_trailing_empty([field.strip() for field in row]) for row in rows]
+
+
+def _decode_body(data: bytes) -> str:
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        return data.decode("cp1252", errors="replace")

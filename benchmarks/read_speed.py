@@ -1,0 +1,143 @@
+"""Read speed and peak memory of a one-hour recording at 500 Hz (issue 11, item 7).
+
+Goal of the issue: analysing a one-hour recording at 500 Hz (1.8 M samples)
+takes <= 3 s and <= 400 MB peak in total, the read being a small fraction of
+that. Two files are written to a temporary folder: a generic CSV (time and
+three axes, six decimals) and a phyphox CSV ("Acceleration with g", quoted
+header, ``E`` notation, five columns). Each measurement runs in a fresh
+subprocess (so peak memory, ``ru_maxrss``, is that one call's process: the
+interpreter, numpy, the file's bytes and the parse), three times; p50 and max
+of wall time and of peak memory are printed. ``engine.signal.analyze_bytes``
+(read + signal stage) is timed on the same files for the record.
+
+The baseline is the reader before this change (``table.py`` building Python
+lists per row), measured on this machine on the same files before the
+change (it is no longer in the tree, so its figures are quoted).
+
+    python benchmarks/read_speed.py            # read, 3 runs each
+    python benchmarks/read_speed.py --analyze  # also analyze_bytes (slower)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+#: Samples of the hour at 500 Hz.
+N_SAMPLES = 3600 * 500
+RATE_HZ = 500.0
+RUNS = 3
+
+#: Before the change (2-core shared machine, 2026-12-17): wall time [s] p50 and peak memory [MB].
+BASELINE = {
+    "generic-csv": {"read_s": 23.25, "read_mb": 1284, "analyze_s": 35.14, "analyze_mb": 1284},
+    "phyphox-csv": {"read_s": 37.24, "read_mb": 2010, "analyze_s": 91.04, "analyze_mb": 2013},
+}
+
+_CHILD = """
+import json, resource, sys, time
+from engine.recordings import read_recording
+from engine.signal import analyze_bytes
+path, what = sys.argv[1], sys.argv[2]
+data = open(path, "rb").read()
+start = time.perf_counter()
+if what == "read":
+    rec = read_recording(data)
+    n = rec.n_samples
+else:
+    result = analyze_bytes(data)
+    n = len(result.reps)
+elapsed = time.perf_counter() - start
+peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps({"s": elapsed, "mb": peak_mb, "n": n}))
+"""
+
+
+def _motion(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """An hour of a phone on a stack: gravity, sensor noise, a set of 8 reps every 3 min."""
+    t = np.arange(N_SAMPLES) / RATE_HZ
+    acc = rng.normal(0.0, 0.03, size=(N_SAMPLES, 3))
+    acc[:, 2] += 9.81
+    phase = t % 180.0
+    in_set = phase < 8 * 2.5
+    acc[in_set, 2] += 2.0 * np.sin(2 * np.pi * phase[in_set] / 2.5)
+    return t, acc
+
+
+def write_generic(path: pathlib.Path, t: np.ndarray, acc: np.ndarray) -> None:
+    with path.open("w") as f:
+        f.write("t (s),ax (m/s^2),ay (m/s^2),az (m/s^2)\n")
+        np.savetxt(
+            f, np.column_stack([t, acc]), fmt=["%.6f", "%.5f", "%.5f", "%.5f"], delimiter=","
+        )
+
+
+def write_phyphox(path: pathlib.Path, t: np.ndarray, acc: np.ndarray) -> None:
+    names = ["Time (s)", *(f"Acceleration {a} (m/s^2)" for a in "xyz")]
+    names.append("Absolute acceleration (m/s^2)")
+    with path.open("w") as f:
+        f.write(",".join(f'"{n}"' for n in names) + "\n")
+        values = np.column_stack([t, acc, np.linalg.norm(acc, axis=1)])
+        np.savetxt(f, values, fmt="%.9E", delimiter=",")
+
+
+def measure(path: pathlib.Path, what: str) -> list[dict[str, float]]:
+    runs = []
+    for _ in range(RUNS):
+        out = subprocess.run(
+            [sys.executable, "-c", _CHILD, str(path), what],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    return runs
+
+
+def _line(label: str, runs: list[dict[str, float]]) -> str:
+    times = [r["s"] for r in runs]
+    mbs = [r["mb"] for r in runs]
+    return (
+        f"{label:<28} p50 {statistics.median(times):6.2f} s  max {max(times):6.2f} s   "
+        f"peak p50 {statistics.median(mbs):6.0f} MB  max {max(mbs):6.0f} MB   (n={runs[0]['n']})"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--analyze", action="store_true", help="also time analyze_bytes")
+    args = parser.parse_args()
+    rng = np.random.default_rng(11)
+    t, acc = _motion(rng)
+    print(f"read speed: 1 h at {RATE_HZ:g} Hz ({N_SAMPLES:,} samples), {RUNS} runs each")
+    with tempfile.TemporaryDirectory() as folder:
+        files = {
+            "generic-csv": pathlib.Path(folder) / "hour.csv",
+            "phyphox-csv": pathlib.Path(folder) / "hour-phyphox.csv",
+        }
+        write_generic(files["generic-csv"], t, acc)
+        write_phyphox(files["phyphox-csv"], t, acc)
+        for name, path in files.items():
+            size_mb = path.stat().st_size / 1e6
+            print(f"\n{name} ({size_mb:.0f} MB)")
+            base = BASELINE[name]
+            if base["read_s"] is not None:
+                print(
+                    f"{'read (before, quoted)':<28} p50 {base['read_s']:6.2f} s"
+                    f"{'':18}peak p50 {base['read_mb']:6.0f} MB"
+                )
+            print(_line("read_recording", measure(path, "read")))
+            if args.analyze:
+                print(_line("analyze_bytes (read+signal)", measure(path, "analyze")))
+    print("\ngoal (whole analysis): <= 3 s and <= 400 MB peak")
+
+
+if __name__ == "__main__":
+    main()
