@@ -33,14 +33,23 @@ Without a gyroscope (:func:`tilt_without_gyro`) only the tilt is observable: the
 direction of the low-passed specific force, which a fixed phone keeps along the
 vertical whatever its vertical acceleration, and the direction at each rest.
 :func:`magnitude_vertical_acceleration` is the rotation-invariant fallback
-``|f| - g``.
+``|f| - g``. On the real squats with a Vicon reference (sensor turning 20-27 deg
+a rep) neither replaces a gyroscope: integrated freely from each rep's start the
+magnitude's median peak error is 4.7 % against the fixed axis's 19 % (gyro 4.0 %),
+but its acceleration is further off (RMS 0.76 against 0.55 m/s², gyro 0.20:
+horizontal sway and folds), and with both ends of each rep anchored its median
+is 5.8 % against 7.8 % with a worst rep at 25 % against 10 % (gyro 0.5 %). So a
+turned rep without a gyroscope is flagged, not silently re-integrated.
 
-Libraries considered: ``imufusion`` (x-io Fusion, C) and ``ahrs`` (pure Python)
-both update one sample per Python call, 2-20 µs a call: 4-40 s for an hour at
-500 Hz against a 3 s budget for the whole analysis, and neither offers a batch
-call; ``scipy.spatial.transform.Rotation`` composes and applies arrays of
-rotations, but at about 10 times the cost of the few numpy lines used here. So
-this module uses numpy and scipy's filters alone, and no new dependency.
+Libraries considered: ``imufusion`` (x-io Fusion, C; Madgwick 2010's revised
+filter) and ``ahrs`` (pure Python) update one sample per Python call and offer
+no batch call. imufusion 1.3.3 took 13-16 µs a sample here, 25 s for an hour at
+500 Hz against a 3 s budget for the whole analysis (on the Vicon reference it is
+as accurate as this module: median peak error 3.1-3.6 % against 4.0 %, free
+integration); ``ahrs`` is slower still. ``scipy.spatial.transform.Rotation``
+composes and applies arrays of rotations, but took several times as long as the
+few numpy lines used here. So this module uses numpy and scipy's filters alone,
+and adds no dependency.
 
 References
 ----------
@@ -123,8 +132,8 @@ class WorldVertical:
         part's magnitude is ``sqrt(|f|² - f_z²)``; its heading is unobservable without a
         magnetometer and nothing here needs it).
     gravity_m_s2 : float
-        Gravity as this accelerometer reads it [m/s²]: the mean vertical specific force
-        over the quiet samples given, else over the whole recording.
+        Gravity as this accelerometer reads it [m/s²]: the median vertical specific force
+        over the quiet samples given, else its mean over the whole recording.
     up_sensor : numpy.ndarray, shape (N, 3)
         Unit vector of up in the phone's axes at each sample.
     tilt_rad : numpy.ndarray, shape (N,)
@@ -174,7 +183,7 @@ class Tilt:
     @property
     def max_deg(self) -> float:
         """Largest tilt [deg] anywhere: over the motion and at the rests."""
-        return max(self.max_between(0, self.angle_deg.size), *self.rest_angles_deg, 0.0)
+        return float(max(self.max_between(0, self.angle_deg.size), *self.rest_angles_deg, 0.0))
 
     def max_between(self, start: int, stop: int) -> float:
         """Largest tilt [deg] over the samples ``start:stop`` (a rep), 0 if none is defined."""
@@ -210,7 +219,7 @@ def vertical_specific_force(
     gyro_rad_s : numpy.ndarray, shape (N, 3)
         Angular rate [rad/s], phone axes, at ``t_s``.
     quiet : numpy.ndarray of bool, shape (N,), optional
-        Samples where the stack is still; gravity is their mean vertical specific
+        Samples where the stack is still; gravity is their median vertical specific
         force. Without it, the mean over the recording (exact when the stack ends
         as still as it started, whatever the accelerometer's gain).
     window_s : float
@@ -251,10 +260,13 @@ def vertical_specific_force(
     angle = 2.0 * np.arctan2(np.linalg.norm(relative[:, :3], axis=1), np.abs(relative[:, 3]))
     # up in the phone's axes varies only as the phone turns: interpolate it to every sample
     # (a chord is shorter than its unit ends by at most θ²/8, θ the turn over one grid step:
-    # 5e-4 at 2 rad/s, left as it is)
+    # 2e-4 at 2 rad/s on a 50 Hz grid, 0.002 m/s² of the vertical while turning: left so)
     every = _interpolate(grid, np.vstack([up_grid.T, tilt, angle]))
     vertical = every[0] * acc[:, 0] + every[1] * acc[:, 1] + every[2] * acc[:, 2]
-    gravity = float(np.mean(vertical[quiet] if quiet is not None and quiet.any() else vertical))
+    if quiet is not None and np.any(quiet):
+        gravity = float(np.median(vertical[quiet]))  # robust to a few moving samples
+    else:
+        gravity = float(np.mean(vertical))  # the mean acceleration of a closed motion is 0
     return WorldVertical(
         vertical_specific_force_m_s2=vertical,
         gravity_m_s2=gravity,
@@ -481,7 +493,7 @@ def tilt_without_gyro(
     lasting horizontal one), and the same direction at every rest. The angle of the
     low-passed specific force from the fixed vertical, and each rest's, measure how
     far the phone has tilted. A turn about the vertical cannot be seen, and does not
-    matter to the projection.
+    matter to the projection. Needs three axes and gravity in the signal.
 
     Parameters
     ----------
@@ -537,8 +549,8 @@ def magnitude_vertical_acceleration(acc_m_s2: np.ndarray, gravity_m_s2: float) -
 
     - a horizontal acceleration a_h adds about a_h² / (2g) (always upwards);
     - it folds where the specific force passes through zero: a stack falling
-      faster than g (thrown at lock-out, a < -g) reads |g + a| - g = -(2g + a) - ...,
-      i.e. -2g - a instead of a;
+      faster than g (thrown at lock-out, a < -g) reads |g + a| - g = -2g - a
+      instead of a;
     - an accelerometer offset β adds its projection on the current vertical, which
       changes as the phone turns (as with any method without calibration);
     - noise does not average to zero in a magnitude: it adds about σ²/g.
