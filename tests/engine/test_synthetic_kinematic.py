@@ -280,3 +280,31 @@ def test_without_gravity_removes_the_rotating_gravity(rotating_set):
     residual = np.linalg.norm(s.linear_acc_m_s2[rests], axis=1)
     assert np.median(residual) < 0.3
     assert rec.acc_m_s2.shape[0] > 0
+
+
+def test_truth_times_are_the_recordings_time_under_batching():
+    phone = replace(KinematicPhone.ideal(100.0), batch=8, batch_latency_s=0.006)
+    s = synthesize_kinematic_set(MOTION, phone, rng=np.random.default_rng(40))
+    lag = s.t_s - s.sample_times_s  # stamp minus true end of interval, per sample
+    assert abs(np.mean(lag)) < 1e-9 and np.ptp(lag) > 0.02
+    assert s.t_s[0] == 0.0 and s.reps[0].start_s > 1.0
+
+
+def test_per_sample_gravity_writes_like_a_constant_one():
+    class Flat:  # a PhoneRecording with gravity as one vector and as one per sample
+        def __init__(self, per_sample: bool) -> None:
+            self.t_s = np.arange(50) / 50.0
+            self.acc_m_s2 = np.tile([0.1, 0.2, 9.8], (50, 1))
+            g = np.array([0.0, 0.1, 9.8])
+            self.gravity_m_s2 = np.tile(g, (50, 1)) if per_sample else g
+            self.linear_acc_m_s2 = self.acc_m_s2 - self.gravity_m_s2
+            self.sample_rate_hz = 50.0
+
+    for fmt, options in [("generic-csv", {"axes": 1}), ("phyphox-csv", {"gravity": False})]:
+        assert write_recording(Flat(True), fmt, **options) == write_recording(
+            Flat(False), fmt, **options
+        )
+    # no gyroscope attribute: no gyroscope columns, members or values
+    assert "gx_rad_s" not in write_recording(Flat(False), "generic-csv").decode()
+    names = zipfile.ZipFile(io.BytesIO(write_recording(Flat(False), "sensorlogger-zip")))
+    assert "Gyroscope.csv" not in names.namelist()
