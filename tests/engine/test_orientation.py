@@ -306,3 +306,24 @@ def test_reference_rotation_is_seen_with_and_without_the_gyroscope(reference):
         inside = np.flatnonzero((t >= rep["start_s"]) & (t <= rep["end_s"]))
         assert 15.0 < np.degrees(result.rotation_rad[inside].max()) < 40.0
         assert tilt.max_between(inside[0], inside[-1] + 1) > TILT_FLAG_DEG
+
+
+def test_reference_tilt_agrees_with_the_sensors_own_orientation(reference):
+    """The K-Move computes its own orientation on board (raw/IMU_averageSquat.csv, columns
+    1-4: quaternion w, x, y, z as uint16, (raw - 32768) / 16384, unit norm to 1e-4): an
+    independent AHRS. The rows are those of imu.csv (its accelerometer matches to 1e-5)."""
+    t, acc, gyro, _, reps = reference
+    raw = np.loadtxt(REFERENCE / "raw" / "IMU_averageSquat.csv", delimiter=",", usecols=range(8))
+    raw = raw[: t.size]
+    assert np.abs((raw[:, 5:8] - 32768) * 8 / 32768 * 9.80665 - acc).max() < 0.01
+    quat = (raw[:, 1:5] - 32768) / 16384.0
+    assert np.abs(np.linalg.norm(quat, axis=1) - 1.0).max() < 1e-3
+    device_up = Rotation.from_quat(quat[:, [1, 2, 3, 0]]).inv().apply([0.0, 0.0, 1.0])
+    device_tilt = np.arccos(np.clip(device_up @ device_up[0], -1.0, 1.0))
+    result = vertical_specific_force(t, acc, gyro, quiet=t < 1.0)
+    for rep in reps:
+        inside = (t >= rep["start_s"]) & (t <= rep["end_s"])
+        # measured: 18-27 deg a rep, within 0.4 deg of the device's
+        ours, theirs = result.tilt_rad[inside].max(), device_tilt[inside].max()
+        assert np.degrees(abs(ours - theirs)) < 1.0
+        assert np.degrees(theirs) > 15.0
