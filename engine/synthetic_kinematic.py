@@ -951,7 +951,34 @@ NUISANCES: dict[str, Callable[[np.random.Generator], tuple[KinematicMotion, Kine
         }
     ),
     "variation": _case(motion={"fatigue": 0.04, "start_angle_jitter_deg": 4.0, "n_reps": 6}),
+    "everything": lambda rng: _everything(rng),
 }
+
+
+def _everything(rng: np.random.Generator) -> tuple[KinematicMotion, KinematicPhone]:
+    """All nuisances at once, each present with a probability, over a random style."""
+    m = KinematicMotion.random(rng)
+    p = KinematicPhone.random(rng)
+    chance = rng.random(8)
+    m = replace(
+        m,
+        partial_reps=int(chance[0] < 0.3 and m.n_reps > 2),
+        handling=bool(chance[1] < 0.5),
+        fatigue=float(rng.uniform(0.0, 0.04)),
+    )
+    p = replace(
+        p,
+        rep_rotation_deg=float(rng.uniform(0.0, 30.0)) if chance[2] < 0.5 else p.rep_rotation_deg,
+        clip_g=2.0 if chance[3] < 0.3 else None,
+        jitter_fraction=float(rng.uniform(0.0, 0.3)),
+        batch=int(rng.integers(3, 11)) if chance[4] < 0.3 else 0,
+        rate_error=float(rng.uniform(-0.015, 0.015)) if chance[5] < 0.3 else p.rate_error,
+        drop_fraction=float(rng.uniform(0.0, 0.02)) if chance[6] < 0.5 else 0.0,
+        sample_rate_hz=float(rng.choice(RATE_BANDS["400-500 Hz"]))
+        if chance[7] < 0.2
+        else p.sample_rate_hz,
+    )
+    return m, p
 
 
 def random_case(rng: np.random.Generator, nuisance: str | None = None) -> tuple[str, KinematicSet]:
