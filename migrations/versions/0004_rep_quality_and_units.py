@@ -25,12 +25,20 @@ branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
 
+UNITS_CHECK = "units IS NULL OR units IN ('m/s^2', 'g')"
+
+
 def upgrade() -> None:
-    with op.batch_alter_table('recordings', schema=None) as batch_op:
-        batch_op.add_column(sa.Column('units', sa.String(length=8), nullable=True))
-        batch_op.create_check_constraint(
-            op.f('ck_recordings_units'), "units IS NULL OR units IN ('m/s^2', 'g')"
+    if op.get_bind().dialect.name == 'sqlite':
+        # Not a batch (table copy): dropping the old recordings table would cascade to every
+        # rep (foreign keys are on). SQLite adds a column with its CHECK in place.
+        op.execute(
+            'ALTER TABLE recordings ADD COLUMN units VARCHAR(8) '
+            f'CONSTRAINT ck_recordings_units CHECK ({UNITS_CHECK})'
         )
+    else:
+        op.add_column('recordings', sa.Column('units', sa.String(length=8), nullable=True))
+        op.create_check_constraint(op.f('ck_recordings_units'), 'recordings', UNITS_CHECK)
 
     with op.batch_alter_table('reps', schema=None) as batch_op:
         batch_op.add_column(
@@ -64,6 +72,8 @@ def downgrade() -> None:
         batch_op.drop_column('flags')
         batch_op.drop_column('start_kind')
 
-    with op.batch_alter_table('recordings', schema=None) as batch_op:
-        batch_op.drop_constraint(op.f('ck_recordings_units'), type_='check')
-        batch_op.drop_column('units')
+    if op.get_bind().dialect.name == 'sqlite':
+        op.execute('ALTER TABLE recordings DROP COLUMN units')  # in place, as upgrade added it
+    else:
+        op.drop_constraint(op.f('ck_recordings_units'), 'recordings', type_='check')
+        op.drop_column('recordings', 'units')
