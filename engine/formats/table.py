@@ -333,10 +333,9 @@ def _parse_numbers(
     if n_fields < 1 or start >= len(data):
         return None
     sep = separator.encode()
-    if decimal == ",":
-        to_space = bytes.maketrans(sep + b",", b" .")
-    else:
-        to_space = bytes.maketrans(sep, b" ")
+    # separators to spaces and, where the decimal mark is a comma, commas to points
+    comma = decimal == ","
+    to_space = bytes.maketrans(sep + b"," * comma, b" " + b"." * comma)
     blanks = b" \r" if separator != " " else b"\r"
     out = np.empty((data.count(b"\n", start) + 1, n_fields))
     rows = 0

@@ -29,6 +29,7 @@ tables :data:`ACCELERATION_UNITS`, :data:`ANGULAR_RATE_UNITS` and
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -39,13 +40,13 @@ STANDARD_GRAVITY = 9.80665
 
 #: Factor to m/s² of each canonical acceleration unit.
 ACCELERATION_UNITS: dict[str, float] = {
-    **dict.fromkeys(("m/s2", "m/s/s", "ms-2", "m/s-2", "mps2", "mpss", "ms2"), 1.0),
+    **dict.fromkeys(("m/s2", "m/s/2", "m/s/s", "ms-2", "m/s-2", "mps2", "mpss", "ms2"), 1.0),
     **dict.fromkeys(("g", "gs", "g-force", "gforce", "gn"), STANDARD_GRAVITY),
 }
 #: Factor to rad/s of each canonical angular-rate unit.
 ANGULAR_RATE_UNITS: dict[str, float] = {
     **dict.fromkeys(("rad/s", "rads-1", "rad/sec", "rads", "radps"), 1.0),
-    **dict.fromkeys(("deg/s", "°/s", "degs-1", "deg/sec", "dps", "degps"), 3.141592653589793 / 180),
+    **dict.fromkeys(("deg/s", "°/s", "degs-1", "deg/sec", "dps", "degps"), math.pi / 180),
 }
 #: Factor to s of each canonical time unit.
 TIME_UNITS: dict[str, float] = {
