@@ -153,24 +153,22 @@ def _at(t_s: np.ndarray, x: np.ndarray, time_s: float) -> float:
 
 
 def clipped_times(
-    t_s: np.ndarray, acc_m_s2: np.ndarray, *, min_run: int = 2, min_level_m_s2: float = 14.0
+    t_s: np.ndarray, acc_m_s2: np.ndarray, *, min_count: int = 3, min_level_m_s2: float = 14.0
 ) -> np.ndarray:
     """Times [s] of samples where an axis sits at the accelerometer's range limit.
 
-    A saturated axis repeats its extreme value: runs of at least ``min_run``
-    samples at an axis's largest (or smallest) value, where that value is
-    beyond ``min_level_m_s2`` (a phone's ranges are ±2, 4, 8 or 16 g; 1.4 g at
-    least, so a still axis reading g is never taken for one).
+    A saturated axis repeats its extreme value exactly, however briefly it is
+    driven past it (a touchdown's ringing clips single samples): an axis whose
+    largest (or smallest) value occurs in at least ``min_count`` samples, and
+    lies beyond ``min_level_m_s2`` (a phone's ranges are ±2, 4, 8 or 16 g; 1.4 g
+    at least, so a still axis reading g is never taken for one), clipped there.
     """
     hits = np.zeros(t_s.size, dtype=bool)
     for axis in acc_m_s2.T:
         for extreme in (axis.max(), axis.min()):
             if abs(extreme) < min_level_m_s2:
                 continue
-            at = np.isclose(axis, extreme, rtol=0, atol=1e-6 * max(1.0, abs(extreme)))
-            run = np.convolve(at, np.ones(min_run, dtype=int), mode="valid") == min_run
-            if run.any():
-                starts = np.flatnonzero(run)
-                for k in range(min_run):
-                    hits[starts + k] = True
+            at = axis == extreme
+            if at.sum() >= min_count:
+                hits |= at
     return t_s[hits]
