@@ -67,6 +67,8 @@ RISE_S = (0.2, 2.5)
 TRAVEL_PER_DEG_M = 0.48 * np.sin(np.radians(55.0)) * np.pi / 180.0
 #: Time [s] in which the deceleration rises to g when the stack leaves the feet.
 DECOUPLE_S = 0.01
+#: Step [s] of the central difference for the velocity of the sensor's lever arm.
+LEVER_STEP_S = 1e-5
 #: Time [s] in which a landing stack stops on the pile.
 LANDING_STOP_S = 0.015
 #: How a set is lifted: every rep from a dead stop, every rep touch-and-go (the set starts
@@ -200,6 +202,9 @@ class KinematicPhone:
         Largest rocking rotation [deg] during a rep (each rep draws up to this).
     rotation_residual : float
         Fraction of each rep's rocking left as a lasting change (the phone slid) [-].
+    pivot_m : float
+        Distance [m] from the sensor to the point the phone rocks about (its edge on the
+        plate): rocking and tilt changes then also move the sensor (lever arm).
     gyro : bool
         Whether the export carries a gyroscope.
     gyro_bias_rad_s, gyro_noise_rad_s : float
@@ -241,6 +246,7 @@ class KinematicPhone:
     tilt_drift_deg: float = 0.0
     rep_rotation_deg: float = 0.0
     rotation_residual: float = 0.2
+    pivot_m: float = 0.0
     gyro: bool = True
     gyro_bias_rad_s: float = 0.005
     gyro_noise_rad_s: float = 0.004
@@ -298,6 +304,7 @@ class KinematicPhone:
             tilt_drift_deg=float(rng.uniform(0.0, 3.0)),
             rep_rotation_deg=float(rng.uniform(0.0, 3.0)),
             rotation_residual=float(rng.uniform(0.0, 0.3)),
+            pivot_m=float(rng.uniform(0.0, 0.08)),
             gyro=bool(rng.random() < 0.5),
             gyro_bias_rad_s=float(rng.uniform(0.0, 0.02)),
             gyro_noise_rad_s=float(rng.uniform(0.001, 0.01)),
@@ -679,7 +686,10 @@ def _phone_path(
             (last, (t[last] - h1) / max(end_s - h1, 1e-9), 1),
         ]
 
-    def rotvec(t: np.ndarray) -> np.ndarray:
+    # the sensor sits off the pivot: mostly sideways in the plate's plane, a little above
+    lever = _random_horizontal(rng) * phone.pivot_m + np.array([0.0, 0.0, 0.004])
+
+    def rocking(t: np.ndarray) -> np.ndarray:
         r = t[:, None] * drift_axis[None, :]
         for t0, t1, axis, keep in rocks:
             u = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
@@ -687,6 +697,10 @@ def _phone_path(
                 axis[None, :]
                 * ((1 - keep) * np.sin(np.pi * u) ** 2 + keep * _smoothstep(u))[:, None]
             )
+        return r
+
+    def rotvec(t: np.ndarray) -> np.ndarray:
+        r = rocking(t)
         for mask, u, k in episodes(t):
             toward = (1 - _smoothstep(u)) if k == 0 else _smoothstep(u)
             window = np.sin(np.pi * u) ** 2
@@ -705,6 +719,11 @@ def _phone_path(
             )
             amp = shake[k] / (2 * np.pi * shake_hz[k])
             v[mask] = window[:, None] * np.einsum("kc,kcn->nc", amp, waves)
+        if phone.pivot_m > 0:  # the lever's velocity, d/dt of R(t) d0 (central difference)
+            h = LEVER_STEP_S
+            ahead = Rotation.from_rotvec(rocking(t + h)).apply(lever)
+            behind = Rotation.from_rotvec(rocking(t - h)).apply(lever)
+            v += (ahead - behind) / (2 * h)
         return v
 
     rep_deg = [float(np.degrees(np.linalg.norm(axis))) for _, _, axis, _ in rocks]

@@ -58,6 +58,18 @@ def test_rotating_phone_still_integrates_in_the_world_frame():
     assert np.ptp(tilt) > 5.0
 
 
+def test_a_phone_rocking_about_its_edge_moves_the_sensor_but_not_the_stack():
+    phone = replace(KinematicPhone.ideal(200.0), rep_rotation_deg=20.0, pivot_m=0.07)
+    s = synthesize_kinematic_set(MOTION, phone, rng=np.random.default_rng(2))
+    truth = _truth_at(s, s.sample_times_s)
+    lever = _vertical_velocity(s) - truth
+    assert np.max(np.abs(lever)) > 0.005  # the lever arm's own velocity during the rocking
+    still = np.ones(truth.size, dtype=bool)
+    for rep in s.reps:  # the rocking spans the push and 0.6 s after it
+        still &= (s.sample_times_s < rep.start_s - 0.01) | (s.sample_times_s > rep.end_s + 0.61)
+    np.testing.assert_allclose(lever[still], 0.0, atol=1e-6)
+
+
 def test_rep_truth_is_consistent_with_the_velocity_table():
     s = synthesize_kinematic_set(MOTION, KinematicPhone.ideal(), rng=np.random.default_rng(3))
     assert len(s.reps) == 3
