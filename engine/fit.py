@@ -24,6 +24,14 @@ Method (no starting guess; every stage is one large call of
    as wide as the conditional uncertainty of M*, at the fine time step (2 ms).
    Per R a parabola gives the profiled minimum p(R), the ridge c(R) and the
    curvature b(R): SSE(R, log M*) ≈ p(R) + b(R)(log M* − c(R))².
+   In stages 2 and 3 a stencil whose parabola has its vertex outside it is
+   moved towards the vertex and evaluated again, until every vertex lies inside
+   (:func:`engine.fit_search._ridge_rows`); and when p(R)'s minimum lies away from
+   the 6 dense rows, 6 more are placed around it
+   (:func:`engine.fit_search._profile_rows`). Without this, heavy loads
+   (90-110 % M*) missed the valley: stage 2's wide parabolas put the ridge
+   ≈ 1 % low in M*, the narrow stencils never reached it, and R̂ was off by up to
+   0.05 with intervals excluding the truth (issue 12).
 4. *Optimum*: R̂ minimises a cubic spline of p(R) (local refinement by
    ``scipy.optimize.minimize_scalar``), M̂* = exp c(R̂).
 5. *Intervals by profile likelihood*: R's is {R : p(R) − p̂ ≤ Δ_R}, M*'s is
@@ -95,9 +103,8 @@ from engine.fit_search import (
     _correlation,
     _global_grid,
     _one_rm_profile,
-    _parabola_vertex,
-    _stencil,
-    _Surface,
+    _profile_rows,
+    _ridge_rows,
 )
 from engine.fit_verdict import (
     POOR_FIT_MIN_RMS_M_S,
@@ -228,32 +235,40 @@ def _fit(
 
     # 1. global grid, 2. ridge
     R_grid, c_grid = _global_grid(setup)
-    ridge_centre = np.interp(_RIDGE_R, R_grid, c_grid)
-    X_b, sse_b, misfit_b, u_b = _stencil(
-        setup, _RIDGE_R, ridge_centre, _RIDGE_STEP, _RIDGE_POINTS, _COARSE_DT_S
+    ridge = _ridge_rows(
+        setup,
+        _RIDGE_R,
+        np.interp(_RIDGE_R, R_grid, c_grid),
+        _RIDGE_STEP,
+        _RIDGE_POINTS,
+        _COARSE_DT_S,
     )
-    a_b, b_b, c_b = _parabola_vertex(X_b, sse_b)
-    ridge = _Surface(_RIDGE_R, a_b, b_b, c_b)
-    r_ridge = _best_r(ridge)
+    r_ridge = _best_r(ridge.surface)
     # provisional noise level from the best ridge point, for the stencil width
     provisional = noise_model(
-        _residuals(setup, misfit_b, u_b, _COARSE_DT_S),
+        _residuals(setup, ridge.misfit, ridge.u, _COARSE_DT_S),
         n_parameters,
         bandwidth_fraction=_STENCIL_BANDWIDTH_FRACTION,
     )
 
-    # 3. profile rows at the fine step
-    R_c = np.unique(np.clip(np.concatenate([_PROFILE_R, r_ridge + _PROFILE_EXTRA_R]), 0.0, 1.0))
-    half_width = np.sqrt(provisional.threshold / np.interp(R_c, _RIDGE_R, b_b))
-    step_c = np.clip(0.5 * half_width, *_PROFILE_STEP_LIMITS)
-    X_c, sse_c, _, _ = _stencil(
-        setup, R_c, np.interp(R_c, _RIDGE_R, c_b), step_c, _PROFILE_POINTS, _FINE_DT_S
+    # 3. profile rows at the fine step, each stencil as wide as M*'s conditional uncertainty
+    def step_of(R: np.ndarray) -> np.ndarray:
+        half_width = np.sqrt(provisional.threshold / np.interp(R, _RIDGE_R, ridge.b))
+        return np.clip(0.5 * half_width, *_PROFILE_STEP_LIMITS)
+
+    rows, r_hat = _profile_rows(
+        setup,
+        _PROFILE_R,
+        r_ridge,
+        _PROFILE_EXTRA_R,
+        lambda R: np.interp(R, _RIDGE_R, ridge.c),
+        step_of,
+        _PROFILE_POINTS,
+        _FINE_DT_S,
     )
-    a_c, b_c, c_c = _parabola_vertex(X_c, sse_c)
-    surface = _Surface(R_c, a_c, b_c, c_c)
+    surface = rows.surface
 
     # 4. optimum and noise
-    r_hat = _best_r(surface)
     a_spline, logb_spline, c_spline = surface.splines()
     x_hat = float(c_spline(r_hat))
     step_r = _SENSITIVITY_STEP_R if r_hat + _SENSITIVITY_STEP_R <= 1.0 else -_SENSITIVITY_STEP_R
