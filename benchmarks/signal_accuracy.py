@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 import time
 from collections import Counter, defaultdict
 from collections.abc import Callable, Iterable
@@ -243,7 +244,8 @@ def score(synthetic: Any, data: bytes, **options: float | bool) -> Tally:
         analysis = analyze(read_recording(data), **options)
     except LegpressError as exc:
         tally.refused = 1
-        tally.messages[str(exc).split(":")[0][:90]] += 1
+        # one line per kind of refusal: its first clause, numbers masked
+        tally.messages[re.sub(r"\d[\d.e+]*", "#", str(exc).split(":")[0])[:100]] += 1
         return tally
     found = list(analysis.reps)
     pairs = match(truth, found)
