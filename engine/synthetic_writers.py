@@ -57,8 +57,6 @@ class PhoneRecording(Protocol):
     def sample_rate_hz(self) -> float: ...
 
 
-SyntheticSet = PhoneRecording  # the writers' historical name for what they read
-
 #: Header spellings of the generic CSV (``units_style``): the time column, the acceleration
 #: columns (``{a}`` the axis), the single-axis column, the factor from m/s² to the unit.
 GENERIC_UNITS_STYLES: dict[str, tuple[str, str, str, float]] = {
@@ -132,7 +130,7 @@ def _phyphox_number(x: float) -> str:
 
 
 def _phyphox_text(
-    s: SyntheticSet,
+    s: PhoneRecording,
     *,
     separator: str = ",",
     decimal: str = ".",
@@ -158,11 +156,11 @@ def _phyphox_text(
     return newline.join(lines) + newline
 
 
-def _write_phyphox_csv(s: SyntheticSet, **options: Any) -> bytes:
+def _write_phyphox_csv(s: PhoneRecording, **options: Any) -> bytes:
     return _phyphox_text(s, **options).encode()
 
 
-def _write_phyphox_zip(s: SyntheticSet, *, gravity: bool = True) -> bytes:
+def _write_phyphox_zip(s: PhoneRecording, *, gravity: bool = True) -> bytes:
     device = '"property","value"\n"version","1.1.12"\n"deviceModel","synthetic"\n'
     duration = float(s.t_s[-1])
     time_csv = (
@@ -182,7 +180,7 @@ def _write_phyphox_zip(s: SyntheticSet, *, gravity: bool = True) -> bytes:
 # --- Sensor Logger ---------------------------------------------------------------------
 
 
-def _sensorlogger_text(s: SyntheticSet, *, gravity: bool, header: bool = True) -> str:
+def _sensorlogger_text(s: PhoneRecording, *, gravity: bool, header: bool = True) -> str:
     acc = s.acc_m_s2 if gravity else s.linear_acc_m_s2
     time_ns = EPOCH_NS + np.round(s.t_s * 1e9).astype(np.int64)
     elapsed = s.t_s + 0.046
@@ -194,15 +192,15 @@ def _sensorlogger_text(s: SyntheticSet, *, gravity: bool, header: bool = True) -
     return "\n".join(lines) + "\n"
 
 
-def _write_sensorlogger_total(s: SyntheticSet, *, header: bool = True) -> bytes:
+def _write_sensorlogger_total(s: PhoneRecording, *, header: bool = True) -> bytes:
     return _sensorlogger_text(s, gravity=True, header=header).encode()
 
 
-def _write_sensorlogger_accelerometer(s: SyntheticSet, *, header: bool = True) -> bytes:
+def _write_sensorlogger_accelerometer(s: PhoneRecording, *, header: bool = True) -> bytes:
     return _sensorlogger_text(s, gravity=False, header=header).encode()
 
 
-def _sensorlogger_gyro_text(s: SyntheticSet, gyro: np.ndarray, *, header: bool = True) -> str:
+def _sensorlogger_gyro_text(s: PhoneRecording, gyro: np.ndarray, *, header: bool = True) -> str:
     """``Gyroscope.csv``: the same time columns as the accelerometer's, axes z, y, x [rad/s]."""
     time_ns = EPOCH_NS + np.round(s.t_s * 1e9).astype(np.int64)
     elapsed = s.t_s + 0.046
@@ -212,7 +210,7 @@ def _sensorlogger_gyro_text(s: SyntheticSet, gyro: np.ndarray, *, header: bool =
     return "\n".join(lines) + "\n"
 
 
-def _write_sensorlogger_zip(s: SyntheticSet, *, header: bool = True, gyro: bool = True) -> bytes:
+def _write_sensorlogger_zip(s: PhoneRecording, *, header: bool = True, gyro: bool = True) -> bytes:
     rates = _gyro(s) if gyro else None
     sensors = "Accelerometer|TotalAcceleration" + ("|Gyroscope" if rates is not None else "")
     metadata = (
@@ -255,7 +253,7 @@ def _toolbox_rows(rows: Iterable[list[str]], sep: str, decimal: str, blank_first
     return out.getvalue().encode()
 
 
-def _write_toolbox_gforce(s: SyntheticSet, *, ios: bool = False, european: bool = False) -> bytes:
+def _write_toolbox_gforce(s: PhoneRecording, *, ios: bool = False, european: bool = False) -> bytes:
     sep, decimal = (";", ",") if european else (",", ".")
     gf = s.acc_m_s2 / STANDARD_GRAVITY
     times = _toolbox_time(s.t_s, ios)
@@ -268,7 +266,7 @@ def _write_toolbox_gforce(s: SyntheticSet, *, ios: bool = False, european: bool 
 
 
 def _write_toolbox_linear(
-    s: SyntheticSet, *, ios: bool = False, european: bool = False, gyro: bool = True
+    s: PhoneRecording, *, ios: bool = False, european: bool = False, gyro: bool = True
 ) -> bytes:
     """Multi-record export: a row whenever g-force or linear acceleration updates, others held.
 
@@ -297,7 +295,7 @@ def _write_toolbox_linear(
 # --- SensorLog -------------------------------------------------------------------------
 
 
-def _write_sensorlog(s: SyntheticSet, *, gravity: bool = True) -> bytes:
+def _write_sensorlog(s: PhoneRecording, *, gravity: bool = True) -> bytes:
     # iOS reports acceleration in g with the opposite sign of the specific force
     raw = -s.acc_m_s2 / STANDARD_GRAVITY
     user = -s.linear_acc_m_s2 / STANDARD_GRAVITY
@@ -324,7 +322,7 @@ def _write_sensorlog(s: SyntheticSet, *, gravity: bool = True) -> bytes:
 
 
 def _write_generic(
-    s: SyntheticSet,
+    s: PhoneRecording,
     *,
     units: str = "m/s^2",
     axes: int = 3,
