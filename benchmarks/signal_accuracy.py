@@ -434,10 +434,12 @@ def main() -> None:
     combined = Tally()
     for gen in generators:
         combined.add(tallies[(gen, "all")])
-    if combined.messages:
-        print("\nrefusals (distinct messages, all generators):")
-        for message, count in combined.messages.most_common():
-            print(f"  {count:>4}  {message}")
+    for gen in generators:
+        messages = tallies[(gen, "all")].messages
+        if messages:
+            print(f"\nrefusals, {gen} generator (recordings, kind of message):")
+            for message, count in messages.most_common():
+                print(f"  {count:>4}  {message}")
     for gen in generators:
         print(f"\ngoals, {gen} generator:")
         print("\n".join(goal_lines(tallies[(gen, "all")])))
