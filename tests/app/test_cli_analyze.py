@@ -140,3 +140,101 @@ def test_synthetic_set_reps_match_the_truth(tmp_path):
     first = table[2].split()
     # the table prints 3 decimals, the JSON 4
     assert first[0] == "1" and abs(float(first[1]) - payload["reps"][0]["start_s"]) <= 5e-4
+
+
+#: Runs the real `legpress` entry point in a fresh process with the reps of the analysis
+#: marked as the signal stage will mark them (argv[1]: JSON {rep index: fields}); every
+#: other rep a sound rep from rest.
+MARKED_CLI = """
+import dataclasses, json, sys
+import engine.signal as signal
+marks = {int(k): v for k, v in json.loads(sys.argv[1]).items()}
+real = signal.analyze_bytes
+sound = {"start_kind": "rest", "flags": (), "confidence": 1.0}
+def analyze_bytes(*args, **kwargs):
+    analysis = real(*args, **kwargs)
+    reps = tuple(
+        dataclasses.replace(rep, **(sound | {k: tuple(v) if k == "flags" else v
+                                             for k, v in marks.get(i, {}).items()}))
+        for i, rep in enumerate(analysis.reps)
+    )
+    return dataclasses.replace(analysis, reps=reps)
+signal.analyze_bytes = analyze_bytes
+from app.cli import main
+main(sys.argv[2:])
+"""
+
+
+def run_marked(marks: dict, *args: str | pathlib.Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", MARKED_CLI, json.dumps(marks), *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+@pytest.fixture(scope="module")
+def synthetic_set(tmp_path_factory) -> pathlib.Path:
+    import numpy as np
+
+    from engine.params import Athlete, Lift, Machine
+    from engine.synthetic import synthesize_set, write_recording
+
+    s = synthesize_set(
+        Athlete(body_mass_kg=75.0, one_rm_kg=180.0, fast_fraction=0.6),
+        Machine(),
+        Lift(load_kg=110.0),
+        n_reps=3,
+        rng=np.random.default_rng(5),
+    )
+    path = tmp_path_factory.mktemp("cli") / "set.csv"
+    path.write_bytes(write_recording(s, "phyphox-csv"))
+    return path
+
+
+def test_each_rep_says_how_it_started_its_flags_and_confidence(synthetic_set):
+    marks = {"0": {"start_kind": "touch_and_go"}, "1": {"flags": ["drift"], "confidence": 0.5}}
+    done = run_marked(marks, "analyze", synthetic_set, "--json")
+    assert done.returncode == 0, done.stderr
+    reps = json.loads(done.stdout)["reps"]
+    assert [
+        (r["start_kind"], r["flags"], r["confidence"], r["fitted_by_default"]) for r in reps
+    ] == [
+        ("touch_and_go", [], 1.0, False),
+        ("rest", ["drift"], 0.5, False),
+        ("rest", [], 1.0, True),
+    ]
+    table = run_marked(marks, "analyze", synthetic_set).stdout.splitlines()
+    assert table[1].split()[-3:] == ["start", "conf", "flags"]
+    assert table[2].endswith("touch-and-go  1.00  -")
+    assert table[3].endswith("from rest     0.50  drift")
+    from engine.signal import REP_FLAGS
+
+    assert f"drift: {REP_FLAGS['drift']}" in table
+    assert table[-1].startswith("not fitted by default: rep 1, 2 (touch-and-go and partial")
+
+
+def test_units_read_a_csv_whose_header_states_none(tmp_path, synthetic_set):
+    import numpy as np
+
+    from engine.recordings import read_recording
+
+    recording = read_recording(synthetic_set.read_bytes(), filename="set.csv")
+    rows = [
+        ",".join(f"{x:.6f}" for x in (t, *(a / 9.80665)))
+        for t, a in zip(recording.t_s, np.asarray(recording.acc_m_s2), strict=True)
+    ]
+    path = tmp_path / "unitless.csv"
+    path.write_text("\n".join(["t,x,y,z", *rows]) + "\n")
+    refused = run(path)
+    assert refused.returncode == 2 and "unit" in refused.stderr
+    assert len(refused.stderr.strip().splitlines()) == 1
+    done = run(path, "--units", "g", "--json")
+    assert done.returncode == 0, done.stderr
+    payload = json.loads(done.stdout)
+    assert payload["format"] == "generic-csv" and len(payload["reps"]) == 3
+    bogus = run(path, "--units", "furlongs")
+    assert bogus.returncode == 2 and "furlongs" in bogus.stderr and "Traceback" not in bogus.stderr
+    assert len(bogus.stderr.strip().splitlines()) == 1

@@ -146,3 +146,27 @@ def test_a_real_export_that_is_not_a_leg_press_never_crashes(real_fixtures) -> N
     else:
         assert result.returncode == 2
         assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_only_reps_from_rest_are_fitted_and_a_flagged_one_only_when_asked(set_files) -> None:
+    from tests.app.test_cli_analyze import run_marked
+
+    one = set_files[0]
+    every = {str(i): {"start_kind": "touch_and_go"} for i in range(8)}
+    refused = run_marked(every, "fit", "--body-mass-kg", "80", one)
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    (line,) = refused.stderr.strip().splitlines()
+    assert line.startswith("legpress: error: no rep to fit") and "starts from rest" in line
+
+    marks = {"0": {"start_kind": "touch_and_go"}, "1": {"flags": ["drift"]}}
+    left_out = run_marked(marks, "fit", "--body-mass-kg", "80", one, "--json")
+    assert left_out.returncode == 0, left_out.stderr
+    (f,) = json.loads(left_out.stdout)["files"]
+    assert [x["rep"] for x in f["reps_not_fitted"]] == [1, 2]
+    assert f["reps"] == len(f["mean_velocity_m_s"]) >= 1
+
+    done = run_marked(marks, "fit", "--body-mass-kg", "80", one, "--include-flagged", "--json")
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    assert [x["rep"] for x in out["files"][0]["reps_not_fitted"]] == [1]  # touch-and-go: never
+    assert out["quality"] != "good" and "used 1 flagged rep (drift)" in out["message"]
