@@ -14,8 +14,9 @@ Each set is written in every export format (variants cycled over the sets), read
 analysed. Found reps are matched to true reps one-to-one by largest time overlap. Printed
 per generator, per format, per rate band (25-60, 100, 200, 400-500 Hz) and per nuisance
 class: recordings, rep count exact (% of recordings: every true rep matched, partial ones
-included, and no extra rep), median / p95 / max of |peak velocity error| (%), |mean
-concentric velocity error| (m/s) and |time-to-peak error| (s) over the matched full reps,
+included, and no extra rep), true reps missed and extra reps found, median / p95 / max of
+|peak velocity error| (%), |mean concentric velocity error| (m/s) and |time-to-peak error|
+(s) over the matched full reps,
 the reps over 10 % peak error and how many of those the pipeline flagged (``Rep.flags``),
 true partial reps found / flagged "partial", the start kind (rest / touch-and-go) agreeing
 with the truth (%), and recordings refused (``LegpressError``), with the distinct refusal
@@ -133,6 +134,8 @@ class Tally:
 
     recordings: int = 0
     exact: int = 0
+    missed: int = 0
+    extra: int = 0
     peak_pct: list[float] = field(default_factory=list)
     mcv_m_s: list[float] = field(default_factory=list)
     ttp_s: list[float] = field(default_factory=list)
@@ -250,6 +253,8 @@ def score(synthetic: Any, data: bytes, **options: float | bool) -> Tally:
     found = list(analysis.reps)
     pairs = match(truth, found)
     tally.exact = int(len(pairs) == len(truth) == len(found))
+    tally.missed = len(truth) - len(pairs)
+    tally.extra = len(found) - len(pairs)
     for true, rep in pairs:
         flags = tuple(getattr(rep, "flags", ()))
         tally.kind_total += 1
@@ -275,6 +280,8 @@ def score(synthetic: Any, data: bytes, **options: float | bool) -> Tally:
 HEADS = (
     ("recs", 5),
     ("count%", 6),
+    ("miss", 4),
+    ("xtra", 4),
     ("peak% med", 9),
     ("p95", 6),
     ("max", 6),
@@ -307,6 +314,8 @@ def line(label: str, t: Tally) -> str:
     cells = [
         str(t.recordings),
         f"{count:.1f}",
+        str(t.missed),
+        str(t.extra),
         *three(t.peak_pct, ".2f"),
         *three(t.mcv_m_s, ".3f"),
         *three(t.ttp_s, ".3f"),
@@ -376,7 +385,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--generator", choices=("both", "project", "kinematic"), default="both")
     args = parser.parse_args()
-    n_sets = args.sets or (160 if args.full else 16)
+    n_sets = args.sets or (150 if args.full else 15)
     generators = ("project", "kinematic") if args.generator == "both" else (args.generator,)
     tallies: dict[tuple[str, str], Tally] = defaultdict(Tally)
     unwired: set[str] = set()
@@ -411,7 +420,8 @@ def main() -> None:
         f"seed {args.seed}; errors over matched full reps; count exact = every true rep "
         f"matched (partials too), no extra"
     )
-    print("columns: |peak err| %, |MCV err| m/s, |ttp err| s as median/p95/max; >10%: reps over")
+    print("columns: miss/xtra: true reps not found / found reps matching none; |peak err| %,")
+    print("|MCV err| m/s, |ttp err| s as median/p95/max; >10%: reps over")
     print("10 % peak error, flagd: of those flagged; part f/fl: true partials found/flagged")
     print("'partial'; kind%: start kind agreeing with the truth")
     for gen in generators:
