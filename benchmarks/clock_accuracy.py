@@ -30,7 +30,7 @@ from engine.clock import sample_grid
 from engine.errors import RecordingError
 
 GOALS = {"peak_median_pct": 1.5, "peak_p95_pct": 5.0, "mean_median": 0.02, "mean_p95": 0.06}
-RATES_HZ = (25.0, 100.0, 200.0, 500.0)
+RATES_HZ = (25.0, 50.0, 100.0, 200.0, 500.0)
 DURATION_S = 30.0
 MAX_RATE_HZ = 500.0
 
@@ -229,7 +229,7 @@ def errors(
         keep = np.ones(true.size, dtype=bool)
     stamps = _stamp(true, 1.0 / rate, stamping, level, rng)[keep]
     if grid_fn is oracle_grid:
-        stamps = true[keep] if clock == "irregular" else np.flatnonzero(keep) / rate
+        stamps = true[keep]
     try:
         grid, a, fs = grid_fn(stamps, acc[keep])
     except RecordingError:

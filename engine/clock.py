@@ -36,13 +36,18 @@ CLOCK_KINDS = ("regular", "batched", "irregular")
 
 #: Samples of the stretch on which the clock's period is searched first.
 CLOCK_SEARCH_SAMPLES = 400
-#: Trial periods of that search, spread over +-:data:`PERIOD_SEARCH_SPAN` of the guess. Their
-#: step (2.5e-4) keeps the drift over the stretch to a tenth of a period; the line fit then
-#: refines the period to ~1e-4 before the fit widens.
-PERIOD_TRIALS = 401
+#: Trial periods of each stage of that search (:func:`_search_period`): steps of 2.5e-3 over
+#: a quarter of the stretch, then of 2.5e-4 over all of it, which keeps a trial's drift over
+#: the stamps it is tried on to a tenth of a period; the line fit then refines the period to
+#: ~1e-4 before the fit widens.
+PERIOD_TRIALS = 41
 #: Half-width of the period search, relative to the guess [-]. The guess is the median
 #: interval, which drops hardly move: a real rate off its nominal value is found anyway.
 PERIOD_SEARCH_SPAN = 0.05
+#: Factor by which the first fit widens at each step [-]: the period's error over the new
+#: stamps stays a fraction of a period even for bursts a whole period late (a burst's
+#: stamps share one error, so a fit over a few hundred stamps knows the period less well).
+FIT_GROWTH = 1.5
 #: Samples per block of the clock's tracking [-]. Each block gets its own straight line, so a
 #: sensor clock that drifts (a random walk of its rate, temperature) is followed over an
 #: hour; 8192 samples fix the period to ~1e-6 under jitter of 0.3 periods, and are few
@@ -58,21 +63,37 @@ PERSISTENT_WINDOW = 16
 PERSISTENT_LIMIT = 0.5
 #: Weight of a dropped-sample run against the squared residual [periods²] in the period
 #: search: a period a little short fits any stamps with a drop every few samples, so the
-#: search prefers the period that needs fewest drops (recordings drop under 1 % of samples).
-#: Stamps of a burst delivered up to a period late fit the right period no better than a
-#: wrong one by their residual alone (both about 1/12).
+#: search prefers the period that needs fewest drops. Not more: a period 2 % long fits
+#: stamps with 2 % of single drops at a cost of 1/12 (the drops absorbing its drift),
+#: against the right period's jitter² plus this weight times the drops per sample.
 DROP_PENALTY = 1.0
 #: An interval shorter than this many periods joins two samples of one burst [-].
 BURST_INTERVAL = 0.25
+#: Largest typical interval within a burst, relative to the period [-]: a batch's stamps
+#: are nearly equal (microseconds apart), where runs of samples between long gaps are a
+#: whole period apart.
+BURST_SPREAD = 0.05
 #: Share of intervals within bursts from which the stamps are read as batched [-]. Jitter of
 #: 0.3 periods gives about 3 % such intervals; bursts of 2 samples already give 50 %.
 BATCHED_SHARE = 0.3
 #: Samples over which the rough period is measured (the median over such spans) [-]; longer
 #: than a burst of batched stamps.
 ROUGH_SPAN = 64
-#: Largest jitter [periods] of stamps with no regular clock found under them that is
-#: integrated as given (set with ``benchmarks/clock_accuracy.py``, see :func:`sample_grid`).
-MAX_IRREGULAR_JITTER = 0.5
+#: Quantile of those spans taken [-] (see :func:`_rough_period`).
+ROUGH_QUANTILE = 0.1
+#: Largest spread [periods] of the stamps about a clock's ticks that are trusted. Up to
+#: 0.4 periods of Gaussian or uniform jitter the ticks are right at every rate (velocity as
+#: exact as on the true ticks, ``benchmarks/clock_accuracy.py``); from about 0.5 the fit at
+#: 25 Hz begins to put runs of samples a tick off (peak errors of 8-12 % at the 95th
+#: percentile), and the stamps as given do better.
+MAX_CLOCK_JITTER = 0.45
+#: Lowest clock rate [Hz] at which stamps with no clock found under them and jittered (their
+#: intervals correlated, :data:`STAMPS_NOT_TIMES_CORRELATION`) are integrated as given. Measured
+#: with ``benchmarks/clock_accuracy.py``: at 100 Hz and above such stamps (a regular clock
+#: under Gaussian jitter of 0.5-1.5 periods, a software timer under jitter of 0.25-1 period)
+#: stay within the goals (peak error 95th percentile under 3.1 %); at 25 Hz a stamp's error
+#: is a large part of a push's few samples and the peak errors reach 10-20 %.
+MIN_JITTERED_RATE_HZ = 50.0
 #: A recording's time span may hold at most this many times its samples' worth of ticks.
 MAX_GRID_FACTOR = 4
 #: Lag-1 correlation of the sample intervals below which the stamps are jittered [-]. Jitter
@@ -80,15 +101,21 @@ MAX_GRID_FACTOR = 4
 #: so neighbouring intervals correlate at -0.5 (about -0.3 once jitter nears half a period);
 #: stamps that are the sample times themselves, however irregular, correlate near 0.
 JITTERED_CORRELATION = -0.2
+#: Least magnitude of the intervals' lag-1 correlation [-] of stamps that are not the sample
+#: times (and at least 4 standard errors of it, 4/sqrt(N)): a software timer's independent
+#: intervals correlate near 0; jitter correlates them at -0.5, and once stamps jittered by
+#: more than a period are sorted into order, positively (+0.3 to +0.4 in the benchmark).
+STAMPS_NOT_TIMES_CORRELATION = 0.1
 #: Intervals longer than this many median intervals (dropped samples) are left out [-].
 DROP_INTERVAL_FACTOR = 1.5
 
-#: Why stamps too far from their samples' times are not analysed.
+#: Why jittered stamps at a low rate with no clock found under them are not analysed.
 TOO_JITTERED = (
-    "the timestamps are too irregular to trust: no regular sensor clock lies under them and "
-    "they stray from the sample times by {jitter:.1f} sample periods, so the velocity "
-    "would be wrong. Record again with the app's sensor rate set to a fixed value (e.g. "
-    "100 Hz, not 'fastest'), the app in the foreground and the phone not busy with other apps"
+    "the timestamps are too irregular to trust: the phone sampled at about {rate:.0f} Hz but "
+    "stamped the samples with so much jitter that its regular clock cannot be found under "
+    "them, and at so low a rate velocities from these stamps would be several percent off. "
+    "Record again with the app's sensor rate set to a fixed value of 100 Hz or more (not "
+    "'fastest'), the app in the foreground and the phone not busy with other apps"
 )
 #: Why a recording whose samples are mostly missing is not analysed.
 MOSTLY_GAPS = (
@@ -172,8 +199,10 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
       jitter that integral's error telescopes and does not accumulate.
     - A clock faster than ``max_rate_hz`` is rebinned onto a grid at ``max_rate_hz``.
 
-    Measured by ``benchmarks/clock_accuracy.py`` (pushes of 0.5-1.5 m/s, velocity error at
-    each peak after a plain cumulative sum): see :data:`MAX_IRREGULAR_JITTER`.
+    Refused only where the benchmark measured the velocity to miss the goals (jittered stamps
+    with no clock under them below :data:`MIN_JITTERED_RATE_HZ`), see
+    ``benchmarks/clock_accuracy.py`` (pushes of 0.5-1.5 m/s, the velocity error at each
+    peak and over each push after a plain cumulative sum).
 
     Parameters
     ----------
@@ -191,8 +220,8 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
     Raises
     ------
     RecordingError
-        When the stamps stray too far from the sample times with no clock under them, or
-        when the recording is mostly gaps.
+        When jittered stamps at a low rate hide the clock under them, or when the recording
+        is mostly gaps.
     """
     t = np.asarray(t_s, dtype=np.float64)
     acc = np.asarray(acc_m_s2, dtype=np.float64)
@@ -200,9 +229,14 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
     if t.size < 3 or t[-1] <= t[0]:
         raise RecordingError("the recording has fewer than 3 distinct timestamps: record the set")
     clock = find_clock(t)
-    if clock.kind == "irregular" and clock.jitter_periods > MAX_IRREGULAR_JITTER:
-        raise RecordingError(TOO_JITTERED.format(jitter=clock.jitter_periods))
-    fs = min(1.0 / clock.period_s, max_rate_hz)
+    rate = 1.0 / clock.period_s
+    if (
+        clock.kind == "irregular"
+        and rate < MIN_JITTERED_RATE_HZ
+        and abs(interval_correlation(t)) > max(STAMPS_NOT_TIMES_CORRELATION, 4.0 / np.sqrt(t.size))
+    ):
+        raise RecordingError(TOO_JITTERED.format(rate=rate))
+    fs = min(rate, max_rate_hz)
     span = clock.times_s[-1]
     if span * fs > MAX_GRID_FACTOR * t.size + 1000:
         raise RecordingError(MOSTLY_GAPS.format(missing=1.0 - t.size / (span * fs)))
@@ -226,12 +260,15 @@ def _on_ticks(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The samples on their ticks, dropped ones filled; rebinned when ``fs`` is lower."""
     n = int(ticks[-1]) + 1
-    index = np.arange(n)
-    full = np.column_stack([np.interp(index, ticks, values[:, c]) for c in range(values.shape[1])])
     missing = np.ones(n, dtype=bool)
     missing[ticks] = False
+    full = np.empty((n, values.shape[1]))
+    full[ticks] = values
+    gaps = np.flatnonzero(missing)
+    for c in range(values.shape[1]):  # only the dropped ticks are interpolated
+        full[gaps, c] = np.interp(gaps, ticks, values[:, c])
     if fs * period_s > 1.0 - 1e-9:
-        return index * period_s, full, missing
+        return np.arange(n) * period_s, full, missing
     grid = np.arange(0.0, (n - 1) * period_s + 0.5 / fs, 1.0 / fs)
     edges = (np.arange(n + 1) - 0.5) * period_s
     cells = np.concatenate((grid - 0.5 / fs, [grid[-1] + 0.5 / fs]))
@@ -306,9 +343,9 @@ def find_clock(t_s: np.ndarray) -> Clock:
        from the one before, so the period's error never slips a tick and a drifting clock
        is followed.
     4. The check: the residual averaged over :data:`PERSISTENT_WINDOW` samples stays under
-       :data:`PERSISTENT_LIMIT` periods (jitter averages out, wrong ticks do not). Else the
-       stamps are taken as the sample times, and their jitter is estimated from the
-       intervals (:func:`stamp_jitter`).
+       :data:`PERSISTENT_LIMIT` periods (jitter averages out, wrong ticks do not), and its
+       spread under :data:`MAX_CLOCK_JITTER`. Else the stamps are taken as the sample
+       times, and their jitter is estimated from the intervals (:func:`stamp_jitter`).
 
     Parameters
     ----------
@@ -318,27 +355,34 @@ def find_clock(t_s: np.ndarray) -> Clock:
     t = np.asarray(t_s, dtype=np.float64) - t_s[0]
     d = np.diff(t)
     rough = _rough_period(t)
-    batched = bool(np.mean(d < BURST_INTERVAL * rough) >= BATCHED_SHARE)
-    stamps = _unbatch(t, rough) if batched else t
-    guess = rough if batched else float(np.median(d))
+    short = d < BURST_INTERVAL * rough
+    stamps, guess = t, float(np.median(d))
+    batched = bool(np.mean(short) >= BATCHED_SHARE)
+    if batched:
+        unbatched, period = _unbatch(t, rough)
+        # a burst's stamps are nearly equal; runs of samples a tick apart between gaps are not
+        batched = float(np.median(d[short])) < BURST_SPREAD * period
+        if batched:
+            stamps, guess = unbatched, period
     if t.size >= 3 and guess > 0:
-        ticks, fitted = _track(stamps, guess)
+        ticks, fitted = _track(stamps, guess, search=not batched)
         period = _line(ticks, stamps)[0]
         residual = (stamps - fitted) / period
         # a burst's stamps share one delivery delay: average over as many bursts as stamps
         burst = t.size / (1 + np.count_nonzero(d >= BURST_INTERVAL * rough)) if batched else 1
         window = min(round(PERSISTENT_WINDOW * burst), t.size)
         persistent = np.convolve(residual, np.ones(window) / window, mode="valid")
-        if np.max(np.abs(persistent)) <= PERSISTENT_LIMIT:
+        jitter = float(np.std(residual))
+        if np.max(np.abs(persistent)) <= PERSISTENT_LIMIT and jitter <= MAX_CLOCK_JITTER:
             return Clock(
                 kind="batched" if batched else "regular",
                 period_s=period,
                 ticks=ticks - ticks[0],
                 times_s=fitted - fitted[0],
-                jitter_periods=float(np.std(residual)),
+                jitter_periods=jitter,
             )
     typical = rough if batched else float(np.median(d))
-    return Clock("irregular", typical, None, t, stamp_jitter(t) if not batched else np.inf)
+    return Clock("irregular", typical, None, t, np.inf if batched else stamp_jitter(t))
 
 
 def stamp_jitter(t_s: np.ndarray) -> float:
@@ -359,15 +403,18 @@ def stamp_jitter(t_s: np.ndarray) -> float:
 
 
 def _rough_period(t: np.ndarray) -> float:
-    """The median over spans of :data:`ROUGH_SPAN` samples of their mean interval [s]
-    (bursts and single drops hardly move it, a long gap spoils one span)."""
+    """A low quantile (:data:`ROUGH_QUANTILE`) over spans of :data:`ROUGH_SPAN` samples of
+    their mean interval [s]: bursts move it by at most a burst over a span, and gaps, which
+    only lengthen spans, not at all unless nearly every span holds one."""
     if t.size <= 2 * ROUGH_SPAN:
         return float((t[-1] - t[0]) / (t.size - 1))
-    return float(np.median(t[ROUGH_SPAN::ROUGH_SPAN] - t[:-ROUGH_SPAN:ROUGH_SPAN]) / ROUGH_SPAN)
+    spans = t[ROUGH_SPAN::ROUGH_SPAN] - t[:-ROUGH_SPAN:ROUGH_SPAN]
+    return float(np.quantile(spans, ROUGH_QUANTILE) / ROUGH_SPAN)
 
 
-def _unbatch(t: np.ndarray, rough_s: float) -> np.ndarray:
-    """Stamps of batches moved back by whole periods from each burst's last one.
+def _unbatch(t: np.ndarray, rough_s: float) -> tuple[np.ndarray, float]:
+    """Stamps of batches moved back by whole periods from each burst's last one, and the
+    period [s] between the bursts' last stamps.
 
     A burst is delivered after its last sample was taken, so the last stamp is the
     freshest; the samples before it were taken a period apart. A drop inside a burst
@@ -382,14 +429,16 @@ def _unbatch(t: np.ndarray, rough_s: float) -> np.ndarray:
         period = float(np.median((t[ends[span:]] - t[ends[:-span]]) / (ends[span:] - ends[:-span])))
     else:
         period = rough_s
-    return t[last] - (last - np.arange(t.size)) * period
+    return t[last] - (last - np.arange(t.size)) * period, period
 
 
 def _line(k: np.ndarray, t: np.ndarray) -> tuple[float, float]:
     """Least-squares straight line t = start + period * k: (period, start) [s]."""
-    dk = k - k.mean()
-    period = float(np.dot(dk, t - t.mean()) / np.dot(dk, dk))
-    return period, float(t.mean() - period * k.mean())
+    # elementwise sums, not np.dot: BLAS threads cost milliseconds per call on a busy machine
+    k_mean, t_mean = float(np.mean(k)), float(np.mean(t))
+    dk = k - k_mean
+    period = float(np.sum(dk * (t - t_mean)) / np.sum(dk * dk))
+    return period, t_mean - period * k_mean
 
 
 def _nearest_ticks(
@@ -410,55 +459,87 @@ def _nearest_ticks(
 
 
 def _search_period(t: np.ndarray, guess_s: float) -> tuple[float, float]:
-    """(period, start) [s] of the trial period whose ticks fit the stamps ``t`` best."""
+    """(period, start) [s] of the trial period whose ticks fit the stamps ``t`` best.
+
+    Coarse to fine: :data:`PERIOD_TRIALS` trials over +-:data:`PERIOD_SEARCH_SPAN` on the
+    first quarter of the stamps (a trial's error then drifts at most a tenth of a period
+    over them), then as many around the best on all of them.
+    """
+    step = 2 * PERIOD_SEARCH_SPAN / (PERIOD_TRIALS - 1)
+    coarse = guess_s * (1.0 + np.linspace(-PERIOD_SEARCH_SPAN, PERIOD_SEARCH_SPAN, PERIOD_TRIALS))
+    best = _best_trial(t[: max(t.size // 4, 3)], coarse)
+    fine = best * (1.0 + np.linspace(-step, step, PERIOD_TRIALS))
+    return _line(_trial_ticks(t, _best_trial(t, fine))[1], t)
+
+
+def _best_trial(t: np.ndarray, trials: np.ndarray) -> float:
+    return float(trials[int(np.argmin([_trial_ticks(t, p)[0] for p in trials]))])
+
+
+def _trial_ticks(t: np.ndarray, period_s: float) -> tuple[float, np.ndarray]:
+    """(cost, ticks) of the stamps ``t`` on a trial period [s]: the mean squared residual
+    [periods²] plus :data:`DROP_PENALTY` per run of drops and sample."""
     index = np.arange(t.size)
-    best = (np.inf, guess_s, index)
-    for period in guess_s * (
-        1.0 + np.linspace(-PERIOD_SEARCH_SPAN, PERIOD_SEARCH_SPAN, PERIOD_TRIALS)
-    ):
-        y = (t - t[0]) / period - index
-        pooled = isotonic_regression(y).x
-        # the clock's phase from the pooled means (precise where single stamps are not)
-        phase = np.angle(np.mean(np.exp(2j * np.pi * pooled))) / (2 * np.pi)
-        dropped = np.round(pooled - phase)
-        runs = np.count_nonzero(np.diff(dropped))
-        cost = float(np.mean((y - phase - dropped) ** 2)) + DROP_PENALTY * runs / t.size
-        if cost < best[0]:
-            best = (cost, period, index + dropped)
-    return _line(best[2], t)
+    y = (t - t[0]) / period_s - index
+    pooled = isotonic_regression(y).x
+    # the clock's phase from the pooled means (precise where single stamps are not)
+    phase = np.angle(np.mean(np.exp(2j * np.pi * pooled))) / (2 * np.pi)
+    dropped = np.round(pooled - phase)
+    runs = np.count_nonzero(np.diff(dropped))
+    cost = float(np.mean((y - phase - dropped) ** 2)) + DROP_PENALTY * runs / t.size
+    return cost, index + dropped
 
 
-def _track(t: np.ndarray, guess_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Ticks of the samples and their times [s] on the clock's local lines."""
+def _track(t: np.ndarray, guess_s: float, *, search: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Ticks of the samples and their times [s] on the clock's local lines.
+
+    Without ``search`` the guess is taken as the period (the bursts' last stamps give it to
+    ~1e-4 over the whole recording, better than a search over the first few hundred
+    stamps, each burst a whole period late or not).
+
+    Each stretch's ticks come from an isotonic fit reaching :data:`TICK_MARGIN` samples
+    beyond it on both sides: near the end of its data an isotonic fit follows the last
+    stamps' jitter (a false drop), inside it does not.
+    """
     n = t.size
     stop = min(n, CLOCK_SEARCH_SAMPLES)
-    period, start = _search_period(t[:stop], guess_s)
+    if search:
+        period, start = _search_period(t[:stop], guess_s)
+    else:
+        period, start = _line(_trial_ticks(t[:stop], guess_s)[1], t[:stop])
     first = min(n, CLOCK_BLOCK_SAMPLES)
     while True:  # widen the first fit step by step, so that the period's error never slips a tick
-        ticks = _nearest_ticks(t[:stop], np.arange(stop), start, period)
+        ticks = _ticks_within(t, 0, stop, start, period)
         period, start = _line(ticks, t[:stop])
         if stop == first:
             break
-        stop = min(2 * stop, first)
-    ticks = np.concatenate(
-        (_nearest_ticks(t[:stop], np.arange(stop), start, period), np.zeros(n - stop, np.int64))
-    )
+        stop = min(round(FIT_GROWTH * stop), first)
+    ticks = np.concatenate((_ticks_within(t, 0, stop, start, period), np.zeros(n - stop, np.int64)))
     period, start = _line(ticks[:stop], t[:stop])
     fitted = np.empty(n)
     fitted[:stop] = start + period * ticks[:stop]
     a = stop
     while a < n:
         b = n if n - a < 1.5 * CLOCK_BLOCK_SAMPLES else a + CLOCK_BLOCK_SAMPLES
-        index = np.arange(a, b)
         overlap = max(0, a - CLOCK_BLOCK_SAMPLES // 2)
         for _ in range(2):  # predicted from the block before, then refitted with this one
-            k = _nearest_ticks(t[a:b], index, start, period)
+            k = _ticks_within(t, a, b, start, period)
             k = np.maximum(k, ticks[a - 1] + 1 + np.arange(b - a))  # continue after the last tick
             period, start = _line(np.concatenate((ticks[overlap:a], k)), t[overlap:b])
         ticks[a:b] = k
         fitted[a:b] = start + period * k
         a = b
     return ticks, fitted
+
+
+#: Samples beyond a stretch that its ticks' isotonic fit reaches on each side [-].
+TICK_MARGIN = 256
+
+
+def _ticks_within(t: np.ndarray, a: int, b: int, start_s: float, period_s: float) -> np.ndarray:
+    """The ticks of samples ``a:b`` on a clock, fitted with :data:`TICK_MARGIN` around them."""
+    lo, hi = max(0, a - TICK_MARGIN), min(t.size, b + TICK_MARGIN)
+    return _nearest_ticks(t[lo:hi], np.arange(lo, hi), start_s, period_s)[a - lo : b - lo]
 
 
 # --- the interfaces engine.signal used before sample_grid -------------------------------
