@@ -94,6 +94,9 @@ HANDLING_HORIZONTAL_M = (0.01, 0.05)
 HANDLING_VERTICAL_M = (0.005, 0.025)
 #: Amplitude range [rad] of each handling rotation sinusoid, per axis (30-60° in total).
 HANDLING_ROTATION_RAD = (0.1, 0.35)
+#: Frequencies [Hz] of the handling rotation's sinusoids: a hand turns a phone at up to a
+#: few rad/s.
+HANDLING_ROTATION_HZ = (0.3, 1.5)
 
 
 def stack_deceleration_limit_m_s2(machine: Machine) -> float:
@@ -449,6 +452,10 @@ class SyntheticSet:
         The set-time intervals [s] in which the phone is in the hand.
     timing : SetTiming or None
         The timing the set was drawn with.
+    gyro_rad_s : numpy.ndarray or None, shape (N, 3)
+        The phone's gyroscope [rad/s] in its axes when it is handled (0 while
+        it lies on the stack, noiseless); None when it lies still throughout.
+        The writers that can write a gyroscope write it.
     """
 
     athlete: Athlete
@@ -465,6 +472,7 @@ class SyntheticSet:
     gravity_samples_m_s2: np.ndarray | None = field(default=None, repr=False)
     handling_intervals_s: tuple[tuple[float, float], ...] = ()
     timing: SetTiming | None = None
+    gyro_rad_s: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def sample_rate_hz(self) -> float:
@@ -607,10 +615,10 @@ def synthesize_set(
     noise = rng.normal(0.0, artifacts.noise_m_s2, size=(t_phone.size, 3))
     removal_error = _random_unit(rng) * artifacts.gravity_removal_error_m_s2
     intervals: tuple[tuple[float, float], ...] = ()
-    gravity_samples = None
+    gravity_samples = gyro = None
     if handling:
         intervals = ((0.0, handling[0]), (t[-1] - handling[1], t[-1]))
-        specific, gravity_samples = _handled_phone(t_true, a_up, up, intervals, window, rng)
+        specific, gravity_samples, gyro = _handled_phone(t_true, a_up, up, intervals, window, rng)
         acc = specific + offset + noise
         gravity_samples = gravity_samples + removal_error
     else:
@@ -633,6 +641,7 @@ def synthesize_set(
         gravity_samples_m_s2=gravity_samples,
         handling_intervals_s=intervals,
         timing=timing,
+        gyro_rad_s=gyro,
     )
 
 
@@ -966,7 +975,7 @@ def _handled_phone(
     intervals: tuple[tuple[float, float], ...],
     window_s: float,
     rng: np.random.Generator,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The specific force [m/s²] of a phone put down at the start and picked up at the end.
 
     In each handling interval the phone moves in the world by a sum of
@@ -974,13 +983,16 @@ def _handled_phone(
     same way, both faded by w(s) = (1 − s)³ as it comes to rest on the stack
     (put down) or s³ as it leaves it (picked up), so that motion and rotation
     meet the lying phone smoothly. Returns the specific force in the phone's
-    axes, f = Pᵀ (a_world + g ẑ) with P the phone's orientation, and gravity
-    in the phone's axes per sample.
+    axes, f = Pᵀ (a_world + g ẑ) with P the phone's orientation, gravity in
+    the phone's axes per sample, and the gyroscope's reading [rad/s] (the body
+    angular rate, averaged over the sample interval like the accelerometer's;
+    0 while the phone lies on the stack, which does not turn; noiseless).
     """
     lying = _lying_orientation(up)
     a_world = np.zeros((t_sample.size, 3))
     a_world[:, 2] = a_up
     turn = np.zeros((t_sample.size, 3))
+    rate = np.zeros((t_sample.size, 3))
     for k, (t0, t1) in enumerate(intervals):
         amp = np.concatenate(
             [
@@ -991,7 +1003,7 @@ def _handled_phone(
         hz = rng.uniform(*HANDLING_HZ, size=(3, HANDLING_TERMS))
         phase = rng.uniform(0.0, 2.0 * np.pi, size=(3, HANDLING_TERMS))
         rot_amp = rng.uniform(*HANDLING_ROTATION_RAD, size=(3, HANDLING_TERMS))
-        rot_hz = rng.uniform(*HANDLING_HZ, size=(3, HANDLING_TERMS))
+        rot_hz = rng.uniform(*HANDLING_ROTATION_HZ, size=(3, HANDLING_TERMS))
         rot_phase = rng.uniform(0.0, 2.0 * np.pi, size=(3, HANDLING_TERMS))
         put_down = k == 0
         inside = (t_sample > t0 - window_s) & (t_sample < t1 + window_s)
@@ -1009,11 +1021,19 @@ def _handled_phone(
         a_world[inside] += (
             velocity(ts + 0.5 * window_s) - velocity(ts - 0.5 * window_s)
         ) / window_s
-        s = np.clip((ts - t0) / (t1 - t0), 0.0, 1.0)[:, None]
-        w = (1 - s) ** 3 if put_down else s**3
-        arg = 2 * np.pi * rot_hz[None] * ts[:, None, None] + rot_phase[None]
-        turn[inside] = w * (rot_amp[None] * np.sin(arg)).sum(axis=2)
+
+        def rotation(tq, amp=rot_amp, hz=rot_hz, phase=rot_phase, t0=t0, t1=t1, put_down=put_down):
+            s = np.clip((tq - t0) / (t1 - t0), 0.0, 1.0)[:, None]
+            w = (1 - s) ** 3 if put_down else s**3
+            arg = 2 * np.pi * hz[None] * tq[:, None, None] + phase[None]
+            return w * (amp[None] * np.sin(arg)).sum(axis=2)
+
+        turn[inside] = rotation(ts)
+        # the gyroscope's interval mean: the body rotation over the sample interval
+        early = Rotation.from_rotvec(rotation(ts - 0.5 * window_s))
+        late = Rotation.from_rotvec(rotation(ts + 0.5 * window_s))
+        rate[inside] = (early.inv() * late).as_rotvec() / window_s
     orientation = lying * Rotation.from_rotvec(turn)  # phone -> world, per sample
     gravity = orientation.inv().apply(np.array([0.0, 0.0, G_M_S2]))
     specific = orientation.inv().apply(a_world) + gravity
-    return specific, gravity
+    return specific, gravity, rate

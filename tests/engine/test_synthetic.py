@@ -487,3 +487,32 @@ def test_seed_reproduces_a_set_with_every_nuisance_exactly():
     assert [r.start_s for r in a.reps] == [r.start_s for r in b.reps]
     assert [r.partial for r in a.reps] == [r.partial for r in b.reps]
     assert a.acc_m_s2.shape != c.acc_m_s2.shape or not np.array_equal(a.acc_m_s2, c.acc_m_s2)
+
+
+def test_handled_phone_gyroscope_turns_its_gravity():
+    artifacts = PhoneArtifacts(
+        handling_s=(1.5, 2.0), jitter_fraction=0.0, gravity_removal_error_m_s2=0.0
+    )
+    s = synthesize_set(
+        ATHLETE,
+        MACHINE,
+        LIFT,
+        n_reps=1,
+        artifacts=artifacts,
+        timing=NO_JITTER,
+        rng=np.random.default_rng(17),
+    )
+    gyro, grav, t = s.gyro_rad_s, s.gravity_samples_m_s2, s.sensor_t_s
+    in_hand = np.zeros(t.size, dtype=bool)
+    for t0, t1 in s.handling_intervals_s:
+        in_hand |= (t >= t0) & (t <= t1)
+    assert np.abs(gyro[~in_hand]).max() < 1e-9  # the stack does not turn
+    assert np.linalg.norm(gyro[in_hand], axis=1).max() > 1.0
+    # a vector fixed in the world turns in the phone's axes as dg/dt = -ω × g
+    i = np.flatnonzero(in_hand[1:-1] & in_hand[2:] & in_hand[:-2]) + 1
+    dg = (grav[i + 1] - grav[i - 1]) / (t[i + 1] - t[i - 1])[:, None]
+    expected = -np.cross(gyro[i], grav[i])
+    assert np.abs(dg - expected).max() < 0.05 * np.abs(expected).max()
+    # and the writers that can carry a gyroscope carry it
+    rec = read_recording(write_recording(s, "generic-csv"))
+    assert rec.gyro_rad_s is not None and rec.gyro_rad_s.shape == (s.t_s.size, 3)
