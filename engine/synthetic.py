@@ -311,7 +311,7 @@ class SetTiming:
     ease_off_deceleration_m_s2: tuple[float, float] = (3.0, 8.0)
     partial_probability: float = 0.0
     partial_fraction: tuple[float, float] = (0.2, 0.6)
-    partial_deceleration_m_s2: tuple[float, float] = (2.0, 6.0)
+    partial_deceleration_m_s2: tuple[float, float] = (4.0, 9.0)
     fatigue_fraction: float = 0.0
     deceleration_limit_m_s2: float | None = None
 
@@ -693,8 +693,10 @@ def _concentric(
       before the decoupling from which that stop decelerates at most
       ``ease_m_s2``; where none can, the stack coasts;
     - partial (fraction f, deceleration a_p): the same Hermite stop, to rest at
-      f of the model's lock-out travel with a deceleration of at most a_p;
-      where none can, the rep is not made partial.
+      f of the model's lock-out travel with a deceleration of at most a_p, or
+      failing that at most the limit; where even that cannot be (a light load
+      moving too fast to stop so soon: its stack would fly), the rep is not
+      made partial.
 
     The Hermite stop is C¹: the acceleration is continuous where the model ends.
     """
@@ -705,7 +707,10 @@ def _concentric(
     kind = "coast" if t_lim < t[-1] else "stall"
     stop = None
     if partial is not None:
-        stop = _gentle_stop(t, v, z, a, t_lim, partial[1], partial[0] * z[-1])
+        z_stop = partial[0] * z[-1]
+        stop = _gentle_stop(t, v, z, a, t_lim, partial[1], z_stop) or _gentle_stop(
+            t, v, z, a, t_lim, limit, z_stop
+        )
         kind = "partial" if stop is not None else kind
     if stop is None and ease_m_s2 is not None and kind == "coast":
         stop = _gentle_stop(t, v, z, a, t_lim, ease_m_s2, float(z[-1]))
