@@ -7,8 +7,11 @@ three axes, six decimals) and a phyphox CSV ("Acceleration with g", quoted
 header, ``E`` notation, five columns). Each measurement runs in a fresh
 subprocess (so peak memory, ``ru_maxrss``, is that one call's process: the
 interpreter, numpy, the file's bytes and the parse), three times; p50 and max
-of wall time and of peak memory are printed. ``engine.signal.analyze_bytes``
-(read + signal stage) is timed on the same files for the record.
+of wall time, CPU time (``time.process_time``: the machine is shared, so CPU
+time is the fairer figure) and peak memory are printed, with the memory the
+process held before the call (interpreter, numpy, scipy, the file's bytes).
+``engine.signal.analyze_bytes`` (read + signal stage) is timed on the same
+files for the record.
 
 The baseline is the reader before this change (``table.py`` building Python
 lists per row), measured on this machine on the same files before the
@@ -16,6 +19,7 @@ change (it is no longer in the tree, so its figures are quoted).
 
     python benchmarks/read_speed.py            # read, 3 runs each
     python benchmarks/read_speed.py --analyze  # also analyze_bytes (slower)
+    PYTHONPATH=<old checkout> python benchmarks/read_speed.py --runs 1  # another tree's reader
 """
 
 from __future__ import annotations
@@ -47,16 +51,17 @@ from engine.recordings import read_recording
 from engine.signal import analyze_bytes
 path, what = sys.argv[1], sys.argv[2]
 data = open(path, "rb").read()
-start = time.perf_counter()
+base_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+start, cpu = time.perf_counter(), time.process_time()
 if what == "read":
     rec = read_recording(data)
     n = rec.n_samples
 else:
     result = analyze_bytes(data)
     n = len(result.reps)
-elapsed = time.perf_counter() - start
+elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
 peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps({"s": elapsed, "mb": peak_mb, "n": n}))
+print(json.dumps({"s": elapsed, "cpu": cpu, "mb": peak_mb, "base": base_mb, "n": n}))
 """
 
 
@@ -88,9 +93,9 @@ def write_phyphox(path: pathlib.Path, t: np.ndarray, acc: np.ndarray) -> None:
         np.savetxt(f, values, fmt="%.9E", delimiter=",")
 
 
-def measure(path: pathlib.Path, what: str) -> list[dict[str, float]]:
+def measure(path: pathlib.Path, what: str, n_runs: int) -> list[dict[str, float]]:
     runs = []
-    for _ in range(RUNS):
+    for _ in range(n_runs):
         out = subprocess.run(
             [sys.executable, "-c", _CHILD, str(path), what],
             check=True,
@@ -103,20 +108,25 @@ def measure(path: pathlib.Path, what: str) -> list[dict[str, float]]:
 
 def _line(label: str, runs: list[dict[str, float]]) -> str:
     times = [r["s"] for r in runs]
+    cpus = [r["cpu"] for r in runs]
     mbs = [r["mb"] for r in runs]
+    base = statistics.median(r["base"] for r in runs)
     return (
-        f"{label:<28} p50 {statistics.median(times):6.2f} s  max {max(times):6.2f} s   "
-        f"peak p50 {statistics.median(mbs):6.0f} MB  max {max(mbs):6.0f} MB   (n={runs[0]['n']})"
+        f"{label:<28} wall p50 {statistics.median(times):6.2f} s max {max(times):6.2f} s | "
+        f"CPU p50 {statistics.median(cpus):5.2f} s max {max(cpus):5.2f} s | "
+        f"peak p50 {statistics.median(mbs):5.0f} MB max {max(mbs):5.0f} MB "
+        f"(before the call {base:.0f} MB) | n={runs[0]['n']}"
     )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--analyze", action="store_true", help="also time analyze_bytes")
+    parser.add_argument("--runs", type=int, default=RUNS, help="runs per measurement")
     args = parser.parse_args()
     rng = np.random.default_rng(11)
     t, acc = _motion(rng)
-    print(f"read speed: 1 h at {RATE_HZ:g} Hz ({N_SAMPLES:,} samples), {RUNS} runs each")
+    print(f"read speed: 1 h at {RATE_HZ:g} Hz ({N_SAMPLES:,} samples), {args.runs} runs each")
     with tempfile.TemporaryDirectory() as folder:
         files = {
             "generic-csv": pathlib.Path(folder) / "hour.csv",
@@ -129,13 +139,14 @@ def main() -> None:
             print(f"\n{name} ({size_mb:.0f} MB)")
             base = BASELINE[name]
             if base["read_s"] is not None:
-                print(
-                    f"{'read (before, quoted)':<28} p50 {base['read_s']:6.2f} s"
-                    f"{'':18}peak p50 {base['read_mb']:6.0f} MB"
-                )
-            print(_line("read_recording", measure(path, "read")))
+                for what in ("read", "analyze"):
+                    print(
+                        f"{what + ' before (quoted)':<28} wall p50 {base[what + '_s']:6.2f} s"
+                        f"{'':31}| peak p50 {base[what + '_mb']:5.0f} MB"
+                    )
+            print(_line("read_recording", measure(path, "read", args.runs)))
             if args.analyze:
-                print(_line("analyze_bytes (read+signal)", measure(path, "analyze")))
+                print(_line("analyze_bytes (read+signal)", measure(path, "analyze", args.runs)))
     print("\ngoal (whole analysis): <= 3 s and <= 400 MB peak")
 
 

@@ -154,8 +154,8 @@ def read_recording(
         return _read_zip(data, format=format, units=units)
     if format in ("phyphox-zip", "sensorlogger-zip"):
         raise RecordingError(f"the file is not a zip archive, so it is not a {format} export")
-    table = parse_table(data)
-    name, raw = _read_table(table, filename=filename, format=format, units=units)
+    # the table is not kept while cleaning: only the columns used stay in memory
+    name, raw = _read_table(parse_table(data), filename=filename, format=format, units=units)
     return _finish(name, raw, raw.metadata)
 
 
@@ -316,9 +316,10 @@ def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> R
     acc = np.asarray(raw.acc, dtype=np.float64)
     rows = _valid_rows(raw, t, acc)
     t_used = t[rows]
-    t_used = t_used - t_used[0]
+    t_used -= t_used[0]
     _check_span(t_used)
-    acc_used = acc[rows] * _acceleration_factor(raw.acc_units)
+    acc_used = acc[rows]  # a copy, scaled in place (an hour at 500 Hz is 43 MB)
+    acc_used *= _acceleration_factor(raw.acc_units)
     gyro = _gyro(raw, rows, t_used)
     gravity = raw.includes_gravity
     if gravity is None:

@@ -271,7 +271,7 @@ def read_physicstoolbox(table: Table, *, linear: bool | None = None) -> RawSerie
     of zeros come from a sensor not yet started. With
     ``linear=None`` the multi-record export's linear columns are used unless
     they update less than half as often as the g-force columns. Its gyroscope
-    (``wx,wy,wz``, rad/s) is read where present.
+    (``wx,wy,wz``, rad/s; any name of :mod:`engine.formats.units`) is read where present.
     """
     header = _require_header(table, "Physics Toolbox")
     time = _find(header, r"time")
@@ -286,7 +286,7 @@ def read_physicstoolbox(table: Table, *, linear: bool | None = None) -> RawSerie
     if not linear and not have_g:
         raise _not_this_format(table, "Physics Toolbox g-force")
     axes = lin if linear else gforce
-    gyro = _find_all(header, r"w{axis}")
+    gyro, gyro_unit = _gyroscope(header)
     return RawSeries(
         t=_physicstoolbox_time(table, time),
         acc=_columns(table, axes),
@@ -294,6 +294,7 @@ def read_physicstoolbox(table: Table, *, linear: bool | None = None) -> RawSerie
         columns=_names(table, [time, *axes, *(gyro or [])]),
         acc_units=("m/s^2",) if linear else ("g",),
         gyro=None if gyro is None else _columns(table, gyro),
+        gyro_unit=gyro_unit,
         sample_and_hold=have_g and have_lin,
         zero_rows_invalid=True,
         metadata={"export": "multi-record" if (have_g and have_lin) else "single sensor"},
@@ -380,7 +381,7 @@ def read_generic(table: Table, *, units: str | None = None) -> RawSeries:
         for h in header
     ]
     time = next((i for i, c in enumerate(names) if c.quantity == "time"), 0)
-    gyro = _named_axes(names, "angular rate")
+    gyro, gyro_unit = _gyroscope(header) if table.header is not None else (None, None)
     acc = _named_axes(names, "acceleration") or _unnamed_axes(table, header, names, time)
     if not acc:
         raise RecordingError("the file has no acceleration column with numbers in it")
@@ -396,11 +397,11 @@ def read_generic(table: Table, *, units: str | None = None) -> RawSeries:
         t=t,
         acc=_columns(table, acc),
         includes_gravity=None,
-        columns=_names(table, [time, *acc, *(gyro if len(gyro) == 3 else [])]),
+        columns=_names(table, [time, *acc, *(gyro or [])]),
         time_unit=time_unit,
         acc_units=(units,) if units is not None else stated,
-        gyro=_columns(table, gyro) if len(gyro) == 3 else None,
-        gyro_unit=_one_unit([names[i].unit for i in gyro]) if len(gyro) == 3 else None,
+        gyro=None if gyro is None else _columns(table, gyro),
+        gyro_unit=gyro_unit,
     )
 
 
@@ -427,9 +428,13 @@ def _unnamed_axes(
     return rest[:3] if len(rest) >= 3 else rest[:1]
 
 
-def _one_unit(units: list[str | None]) -> str | None:
-    """The unit the gyroscope columns state (the first stated; None when none is)."""
-    return next((u for u in units if u), None)
+def _gyroscope(header: tuple[str, ...]) -> tuple[list[int] | None, str | None]:
+    """The x, y, z angular-rate columns and their unit (None: rad/s); None unless all three."""
+    names = [read_column_name(h) for h in header]
+    axes = _named_axes(names, "angular rate")
+    if len(axes) != 3:
+        return None, None
+    return axes, next((names[i].unit for i in axes if names[i].unit), None)
 
 
 # --- timestamps ------------------------------------------------------------------------

@@ -116,53 +116,33 @@ class Table:
         if self.values is not None:
             if index >= self.values.shape[1]:
                 return np.full(self.values.shape[0], np.nan)
-            return self.values[:, index]
+            # a copy: a reader that keeps one column must not keep the whole table alive
+            return np.ascontiguousarray(self.values[:, index])
         return to_float(self.column_strings(index), self.decimal)
 
 
-def decode_text(data: bytes) -> str:
-    """Decode an export to text, refusing binary data.
+def check_text(data: bytes) -> None:
+    """Refuse empty input and binary data (judged on the file's start).
 
     Raises
     ------
     RecordingError
         For empty input or bytes that are not text.
     """
-    check_text(data)
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        return data.decode("cp1252", errors="replace")
-
-
-def check_text(data: bytes) -> str:
-    """Refuse empty or binary input; return the decoded start of the file (for sniffing).
-
-    Raises
-    ------
-    RecordingError
-        For empty input or bytes that are not text.
-    """
-    if not data or not data.strip():
+    if not data or data.isspace():  # isspace: no copy of a large file, unlike strip
         raise RecordingError("the file is empty: export the recording again and upload that file")
     head = data[:HEAD_BYTES]
-    binary = RecordingError(
-        "the file is not a text CSV (it holds binary data): upload the CSV or zip "
-        "that the phone app exported"
-    )
-    if b"\x00" in head:
-        raise binary
-    try:
-        sample = head.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        # a multi-byte character cut by the head's end is not binary data
-        sample = head[: exc.start].decode("utf-8-sig") if exc.start > len(head) - 4 else None
-        if sample is None:
-            sample = head.decode("cp1252", errors="replace")
+    sample = _decode(head[: head.rfind(b"\n") + 1] or head)  # no character cut at the end
     control = sum(1 for ch in sample if ord(ch) < 32 and ch not in "\r\n\t")
-    if control > 0.01 * len(sample) or sample.count("\ufffd") > 0.01 * len(sample):
-        raise binary
-    return sample
+    if (
+        b"\x00" in head
+        or control > 0.01 * len(sample)
+        or sample.count("\ufffd") > 0.01 * len(sample)
+    ):
+        raise RecordingError(
+            "the file is not a text CSV (it holds binary data): upload the CSV or zip "
+            "that the phone app exported"
+        )
 
 
 def parse_table(data: bytes | str) -> Table:
@@ -387,8 +367,8 @@ def _rows_if_regular(chunk: bytes, sep: int, n_fields: int) -> int | None:
     filled = line_end > line_start
     seps = np.flatnonzero(text == sep)
     before = np.where(seps > 0, text[np.maximum(seps - 1, 0)], _NEWLINE)
-    if np.any((before == sep) | (before == _NEWLINE) | (seps == 0)):
-        return None  # an empty field (or a line starting with a separator)
+    if np.any((before == sep) | (before == _NEWLINE)):
+        return None  # an empty field (two separators in a row, or one starting a line)
     after = np.where(seps + 1 < text.size, text[np.minimum(seps + 1, text.size - 1)], _NEWLINE)
     line_of_sep = np.searchsorted(line_end, seps)
     n_seps = np.bincount(line_of_sep, minlength=line_end.size)
@@ -400,14 +380,7 @@ def _rows_if_regular(chunk: bytes, sep: int, n_fields: int) -> int | None:
 
 
 def _parse_cells(data: bytes, start: int, separator: str) -> list[list[str]]:
-    text = _decode_body(data[start:])
+    text = _decode(data[start:])
     lines = [line for line in text.splitlines() if line.strip()]
     rows = csv.reader(io.StringIO("\n".join(lines)), delimiter=separator)
     return [_strip_trailing_empty([field.strip() for field in row]) for row in rows]
-
-
-def _decode_body(data: bytes) -> str:
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError:
-        return data.decode("cp1252", errors="replace")

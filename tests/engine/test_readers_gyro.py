@@ -197,3 +197,11 @@ def test_physicstoolbox_multi_record_gyroscope(real_fixtures):
     rec = read_recording((real_fixtures / "physicstoolbox-android-gestures.csv").read_bytes())
     assert rec.gyro_rad_s is not None and rec.gyro_rad_s.shape == (rec.n_samples, 3)
     assert np.abs(rec.gyro_rad_s).max() > 0.1  # the phone turned during the gestures
+
+
+def test_plain_axis_names_with_a_gyroscope_keep_it():
+    # 'time,ax,ay,az' is Physics Toolbox's linear layout; its gx columns are still the gyroscope
+    rows = [f"{i * 0.01:.2f},0.1,0.2,0.3,0.5,0.6,{i}" for i in range(40)]
+    rec = read_recording(_csv("time,ax,ay,az,gx (deg/s),gy (deg/s),gz (deg/s)", rows))
+    np.testing.assert_allclose(rec.acc_m_s2[0], [0.1, 0.2, 0.3])
+    np.testing.assert_allclose(rec.gyro_rad_s[3], np.radians([0.5, 0.6, 3.0]))
