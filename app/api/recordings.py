@@ -91,7 +91,9 @@ def list_recordings(session_id: PathId, actor: CurrentActor, db: DbSession) -> l
 def reprocess_session(session_id: PathId, actor: CurrentActor, db: DbSession) -> list[RecordingOut]:
     """Find the reps again in the session's stored files with the current analysis, and re-fit.
 
-    A rep excluded before stays excluded where the same rep is found again.
+    The file is read with the unit stated at upload. A rep you excluded or included keeps
+    your choice where a rep is found again at its index (a touch-and-go or partial rep is
+    never fitted); every other rep follows its new flags.
     """
     recordings = ingest.reprocess_session(db, actor.team_id, session_id)
     return [RecordingOut.model_validate(r) for r in recordings]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import math
 import unicodedata
 import zipfile
 from dataclasses import dataclass
@@ -257,10 +258,16 @@ def _rep_row(index: int, rep: Any) -> Rep:
         v_m_s=rep.v_m_s,
         start_kind=rep.start_kind,
         flags=list(rep.flags),
-        confidence=float(rep.confidence),
+        confidence=_unit_interval(rep.confidence),
         excluded=not rep.fitted_by_default,
         coach_decided=False,
     )
+
+
+def _unit_interval(value: float) -> float:
+    """A confidence within 0-1 (the column's CHECK), a non-number as no confidence at all."""
+    value = float(value)
+    return min(1.0, max(0.0, value)) if math.isfinite(value) else 0.0
 
 
 def not_fittable_reason(rep: Rep) -> str:

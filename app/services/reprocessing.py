@@ -2,8 +2,10 @@
 
 Every upload is kept verbatim (its bytes and sha256), so when the engine reads
 recordings better, or a recording was stored before the velocity trace was kept,
-its reps can be found again from the file itself. Rep exclusions are kept by
-index where the same reps are found again (:func:`app.services.ingest.reprocess_session`).
+its reps can be found again from the file itself, with the acceleration unit stated at
+upload. The coach's own exclusions and inclusions are kept by rep index; every other rep
+takes its default from its new start kind and flags
+(:func:`app.services.ingest.reprocess_session`).
 """
 
 from __future__ import annotations
