@@ -21,8 +21,8 @@ says where the model's curve ends; the truth's figures cover the whole phase.
 The nuisances of issue 11 item 7 are switched on by fields of
 :class:`SetTiming` (touch-and-go and mixed sets, partial reps, fatigue, start
 angle variation) and :class:`PhoneArtifacts` (handling of the phone at the
-start and end, Android batch delivery, a real rate off the nominal one, 400-500
-Hz, clipping at ±2 g); ``SetTiming.random`` and ``PhoneArtifacts.random(...,
+start and end, with its gyroscope, Android batch delivery, a real rate off the
+nominal one, 400-500 Hz, clipping at ±2 g); ``SetTiming.random`` and ``PhoneArtifacts.random(...,
 nuisances=True)`` draw them. The defaults keep the plain set of before (from
 rest, no handling, no batching, no clipping), with the coast.
 
