@@ -52,7 +52,7 @@ FIT_GROWTH = 1.5
 #: sensor clock that drifts (a random walk of its rate, temperature) is followed over an
 #: hour; 8192 samples fix the period to ~1e-6 under jitter of 0.3 periods, and are few
 #: enough blocks (220 for 1.8 M samples) to keep the Python loop cheap.
-CLOCK_BLOCK_SAMPLES = 8192
+CLOCK_BLOCK_SAMPLES = 4096
 #: Samples over which the residual of a found clock is averaged to see whether the ticks
 #: follow the stamps [-]: jitter averages out, a run of samples on the wrong ticks does not.
 PERSISTENT_WINDOW = 16
@@ -291,12 +291,14 @@ def _on_stamps(
     out = rebin(edges, values, cells)
     d = np.diff(times_s)
     typical = float(np.median(d[d > 0]))
-    gap = np.flatnonzero(d > 2.0 * typical)
-    missing = np.zeros(grid.size, dtype=bool)
-    for i in gap:  # few: a gap is an interval of two typical ones and more
-        inside = (grid > times_s[i] + 0.5 * typical) & (grid < times_s[i + 1] - 0.5 * typical)
-        missing |= inside
-    return grid, out, missing
+    gap = np.flatnonzero(d > 2.0 * typical)  # an interval of two typical ones and more
+    # grid points inside a gap, half a typical interval clear of the samples on either side
+    first = np.searchsorted(grid, times_s[gap] + 0.5 * typical, side="right")
+    stop = np.searchsorted(grid, times_s[gap + 1] - 0.5 * typical, side="left")
+    change = np.zeros(grid.size + 1, dtype=np.int64)
+    np.add.at(change, first, 1)
+    np.add.at(change, np.maximum(stop, first), -1)
+    return grid, out, np.cumsum(change[:-1]) > 0
 
 
 def rebin(edges_s: np.ndarray, values: np.ndarray, cells_s: np.ndarray) -> np.ndarray:
@@ -371,7 +373,8 @@ def find_clock(t_s: np.ndarray) -> Clock:
         # a burst's stamps share one delivery delay: average over as many bursts as stamps
         burst = t.size / (1 + np.count_nonzero(d >= BURST_INTERVAL * rough)) if batched else 1
         window = min(round(PERSISTENT_WINDOW * burst), t.size)
-        persistent = np.convolve(residual, np.ones(window) / window, mode="valid")
+        running = np.concatenate(([0.0], np.cumsum(residual)))
+        persistent = (running[window:] - running[:-window]) / window
         jitter = float(np.std(residual))
         if np.max(np.abs(persistent)) <= PERSISTENT_LIMIT and jitter <= MAX_CLOCK_JITTER:
             return Clock(
@@ -522,9 +525,18 @@ def _track(t: np.ndarray, guess_s: float, *, search: bool) -> tuple[np.ndarray, 
     while a < n:
         b = n if n - a < 1.5 * CLOCK_BLOCK_SAMPLES else a + CLOCK_BLOCK_SAMPLES
         overlap = max(0, a - CLOCK_BLOCK_SAMPLES // 2)
+        lo, hi = max(0, a - TICK_MARGIN), min(n, b + TICK_MARGIN)
+        index = np.arange(lo, hi)
+        k = None
         for _ in range(2):  # predicted from the block before, then refitted with this one
-            k = _ticks_within(t, a, b, start, period)
-            k = np.maximum(k, ticks[a - 1] + 1 + np.arange(b - a))  # continue after the last tick
+            found = _nearest_ticks(t[lo:hi], index, start, period)
+            # continue the count of the ticks already set: a line a little off must not slip
+            # the whole block by a tick (the next fit would carry the slip on)
+            found = found[a - lo : b - lo] + int(np.median(ticks[lo:a] - found[: a - lo]))
+            found = np.maximum(found, ticks[a - 1] + 1 + np.arange(b - a))
+            if k is not None and np.array_equal(found, k):
+                break  # the refitted line keeps the ticks: it is their fit already
+            k = found
             period, start = _line(np.concatenate((ticks[overlap:a], k)), t[overlap:b])
         ticks[a:b] = k
         fitted[a:b] = start + period * k
