@@ -35,6 +35,7 @@ def verdict(quality: str, message: str, flags_used: Sequence[Sequence[str]]) -> 
     used = f"used {n} flagged rep{'s' if n != 1 else ''} ({kinds})"
     if quality == "good":
         summary = message.removeprefix("Good fit: ").strip()
+        summary = summary[:1].upper() + summary[1:]
         it = "it" if n == 1 else "them"
         return FLAGGED_QUALITY, (
             f"Not called a good fit: it {used}. {summary} "

@@ -173,7 +173,7 @@ def test_the_verdict_names_the_flagged_reps_and_ignores_those_the_engine_left_ou
     quality, text = verdict.verdict("good", message, [(), ("drift",), ()])
     assert quality == verdict.FLAGGED_QUALITY
     assert text.startswith("Not called a good fit: it used 1 flagged rep (drift).")
-    assert "fast-twitch fraction 0.50" in text and "Good fit" not in text
+    assert "(drift). Fast-twitch fraction 0.50" in text and "Good fit" not in text
     quality, text = verdict.verdict("good", message, [("clipped",), ("drift", "clipped")])
     assert "used 2 flagged reps (clipped, drift)" in text
     assert verdict.verdict("good", message, [(), ()]) == ("good", message)
