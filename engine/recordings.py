@@ -318,7 +318,9 @@ def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> R
     t_used = t[rows]
     t_used -= t_used[0]
     _check_span(t_used)
-    acc_used = acc[rows]  # a copy, scaled in place (an hour at 500 Hz is 43 MB)
+    # scaled in place, without a copy where every row is used (an hour at 500 Hz is 43 MB);
+    # raw is this reader's own and dropped afterwards
+    acc_used = acc if rows.size == acc.shape[0] else acc[rows]
     acc_used *= _acceleration_factor(raw.acc_units)
     gyro = _gyro(raw, rows, t_used)
     gravity = raw.includes_gravity

@@ -110,7 +110,7 @@ def _not_this_format(table: Table, fmt: str) -> RecordingError:
 
 
 def _columns(table: Table, indices: list[int]) -> np.ndarray:
-    return np.column_stack([table.numeric(i) for i in indices])
+    return table.numeric_columns(indices)
 
 
 def _names(table: Table, indices: list[int]) -> tuple[str, ...]:

@@ -111,6 +111,12 @@ class Table:
             return [repr(float(x)) for x in self.numeric(index)]
         return [row[index] if index < len(row) else "" for row in self.cells or ()]
 
+    def numeric_columns(self, indices: list[int]) -> np.ndarray:
+        """Columns as an (n_rows, len(indices)) float64 array [their file's units]."""
+        if self.values is not None and max(indices) < self.values.shape[1]:
+            return self.values[:, indices]  # one copy, no column-by-column intermediates
+        return np.column_stack([self.numeric(i) for i in indices])
+
     def numeric(self, index: int) -> np.ndarray:
         """One column as float64 [its file's unit]; empty or unparsable fields are NaN."""
         if self.values is not None:
