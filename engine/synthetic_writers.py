@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import datetime as dt
 import io
+import re
 import zipfile
 from collections.abc import Callable, Iterable
 from typing import Any, Protocol
@@ -129,6 +130,21 @@ def _phyphox_number(x: float) -> str:
     return f"{mantissa}E{int(exponent)}"
 
 
+#: An exponent as Python writes it (``E+01``) and a non-finite number (``nan``, ``-INF``).
+_EXPONENT = re.compile(r"E[+-]\d+")
+_NON_FINITE = re.compile(r"-?(?:nan|inf|NAN|INF)")
+
+
+def _phyphox_rows(values: np.ndarray, separator: str, resaved: bool, newline: str) -> str:
+    """The data lines: what :func:`_phyphox_number` gives per cell, formatted a row at a time
+    and the exponents rewritten in one pass (the writers' time goes here)."""
+    row = separator.join(["{:.9g}" if resaved else "{:.9E}"] * values.shape[1])
+    body = newline.join(row.format(*r) for r in values.tolist())
+    if not resaved:
+        body = _EXPONENT.sub(lambda m: f"E{int(m.group(0)[1:])}", body)
+    return _NON_FINITE.sub("NaN", body)
+
+
 def _phyphox_text(
     s: PhoneRecording,
     *,
@@ -144,16 +160,14 @@ def _phyphox_text(
     names = ["Time (s)", *(f"{prefix} {a} (m/s^2)" for a in "xyz"), "Absolute acceleration (m/s^2)"]
     values = np.column_stack([s.t_s, acc, np.linalg.norm(acc, axis=1)])
     values[5::700, 1:] = np.nan  # phyphox pads a sensor's gaps with NaN
-    number = (lambda x: "NaN" if not np.isfinite(x) else f"{x:.9g}") if resaved else _phyphox_number
     header = separator.join(names if resaved else (f'"{n}"' for n in names))
-    lines = [header]
-    for row in values:
-        cells = [number(float(x)) for x in row]
-        if decimal == ",":
-            cells = [c.replace(".", ",") for c in cells]
-        lines.append(separator.join(cells))
     newline = "\r\n" if resaved else "\n"
-    return newline.join(lines) + newline
+    if not len(values):
+        return header + newline
+    body = _phyphox_rows(values, separator, resaved, newline)
+    if decimal == ",":
+        body = body.replace(".", ",")
+    return header + newline + body + newline
 
 
 def _write_phyphox_csv(s: PhoneRecording, **options: Any) -> bytes:
@@ -187,8 +201,8 @@ def _sensorlogger_text(s: PhoneRecording, *, gravity: bool, header: bool = True)
     lines = ["time,seconds_elapsed,z,y,x"] if header else []
     if not gravity:  # Accelerometer.csv starts with a row of zeros
         lines.append(f"{EPOCH_NS - 10_000_000},{0.036:.15g},0,0,0")
-    for ns, e, (x, y, z) in zip(time_ns, elapsed, acc, strict=True):
-        lines.append(f"{ns},{float(e)!r},{float(z)!r},{float(y)!r},{float(x)!r}")
+    rows = zip(time_ns.tolist(), elapsed.tolist(), np.asarray(acc).tolist(), strict=True)
+    lines += [f"{ns},{e!r},{z!r},{y!r},{x!r}" for ns, e, (x, y, z) in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -205,8 +219,8 @@ def _sensorlogger_gyro_text(s: PhoneRecording, gyro: np.ndarray, *, header: bool
     time_ns = EPOCH_NS + np.round(s.t_s * 1e9).astype(np.int64)
     elapsed = s.t_s + 0.046
     lines = ["time,seconds_elapsed,z,y,x"] if header else []
-    for ns, e, (x, y, z) in zip(time_ns, elapsed, gyro, strict=True):
-        lines.append(f"{ns},{float(e)!r},{float(z)!r},{float(y)!r},{float(x)!r}")
+    rows = zip(time_ns.tolist(), elapsed.tolist(), gyro.tolist(), strict=True)
+    lines += [f"{ns},{e!r},{z!r},{y!r},{x!r}" for ns, e, (x, y, z) in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -234,10 +248,11 @@ def _write_sensorlogger_zip(s: PhoneRecording, *, header: bool = True, gyro: boo
 
 def _toolbox_time(t_s: np.ndarray, ios: bool) -> list[str]:
     if not ios:
-        return [f"{t:.6f}" for t in t_s]
+        return [f"{t:.6f}" for t in t_s.tolist()]
     start = dt.datetime(2018, 10, 3, 17, 23, 55)
     return [
-        (start + dt.timedelta(seconds=float(t))).strftime("%Y-%m-%d %H:%M:%S.%f")[:-2] for t in t_s
+        (start + dt.timedelta(seconds=t)).strftime("%Y-%m-%d %H:%M:%S.%f")[:-2]
+        for t in t_s.tolist()
     ]
 
 
@@ -259,8 +274,8 @@ def _write_toolbox_gforce(s: PhoneRecording, *, ios: bool = False, european: boo
     times = _toolbox_time(s.t_s, ios)
     rows = [["time", "gFx", "gFy", "gFz", "TgF"]]
     rows += [
-        [tt, *(f"{x:.4f}" for x in g), f"{np.linalg.norm(g):.4f}"]
-        for tt, g in zip(times, gf, strict=True)
+        [tt, *(f"{x:.4f}" for x in g), f"{np.linalg.norm(row):.4f}"]
+        for tt, g, row in zip(times, gf.tolist(), gf, strict=True)
     ]
     return _toolbox_rows(rows, sep, decimal, blank_first=False)
 
@@ -282,12 +297,14 @@ def _write_toolbox_linear(
     held_lin = ["0.0000"] * 3
     t_rows = np.column_stack([s.t_s, s.t_s + 1e-4]).ravel()
     times = _toolbox_time(t_rows, ios)
+    gf_rows, lin_rows = gf.tolist(), np.asarray(lin).tolist()
+    rate_rows = rates.tolist() if rates is not None else None
     for k in range(s.t_s.size):
-        g = [f"{x:.4f}" for x in gf[k]]
-        if rates is not None:
-            w = [f"{x:.4f}" for x in rates[k]]
+        g = [f"{x:.4f}" for x in gf_rows[k]]
+        if rate_rows is not None:
+            w = [f"{x:.4f}" for x in rate_rows[k]]
         rows.append([times[2 * k], *g, *held_lin, *w])
-        held_lin = [f"{x:.4f}" for x in lin[k]]
+        held_lin = [f"{x:.4f}" for x in lin_rows[k]]
         rows.append([times[2 * k + 1], *g, *held_lin, *w])
     return _toolbox_rows(rows, sep, decimal, blank_first=True)
 
@@ -308,12 +325,13 @@ def _write_sensorlog(s: PhoneRecording, *, gravity: bool = True) -> bytes:
         ]
     names += ["motionTimestamp_sinceReboot(s)"] + [f"motionUserAcceleration{a}(G)" for a in "XYZ"]
     lines = [",".join(names)]
-    for k, t in enumerate(s.t_s):
-        stamp = (start + dt.timedelta(seconds=float(t))).strftime("%Y-%m-%d %H:%M:%S.%f")[:-3]
+    raw_rows, user_rows = raw.tolist(), np.asarray(user).tolist()
+    for k, t in enumerate(s.t_s.tolist()):
+        stamp = (start + dt.timedelta(seconds=t)).strftime("%Y-%m-%d %H:%M:%S.%f")[:-3]
         cells = [f"{stamp} +0100", str(k), "5A3B9C1D-0000-4000-8000-000000000000"]
         if gravity:
-            cells += [f"{boot + t:.6f}", *(f"{x:.6f}" for x in raw[k])]
-        cells += [f"{boot + t:.6f}", *(f"{x:.6f}" for x in user[k])]
+            cells += [f"{boot + t:.6f}", *(f"{x:.6f}" for x in raw_rows[k])]
+        cells += [f"{boot + t:.6f}", *(f"{x:.6f}" for x in user_rows[k])]
         lines.append(",".join(cells))
     return ("\n".join(lines) + "\n").encode()
 
@@ -356,10 +374,8 @@ def _write_generic(
         acc = np.column_stack([acc, rates])
         names = [*names, *GENERIC_GYRO_COLUMNS]
     lines = [",".join([time_name, *names])]
-    lines += [
-        ",".join([f"{t:.6f}", *(f"{x:.6f}" for x in row)])
-        for t, row in zip(s.t_s, acc, strict=True)
-    ]
+    row = ",".join(["{:.6f}"] * (1 + acc.shape[1]))
+    lines += [row.format(t, *r) for t, r in zip(s.t_s.tolist(), acc.tolist(), strict=True)]
     return ("\n".join(lines) + "\n").encode()
 
 
