@@ -6,10 +6,11 @@ against reps that no muscle model made (issue 11, item 7):
 
 - **push**: from zero to the peak ``v_p`` (0.3-2.0 m/s) in the rise time ``t_p`` as
   ``v_p sin(pi t / (2 t_p))^p``; the shape exponent ``p`` >= 1 sets how abruptly it starts;
-- **easing off**: after the peak the deceleration grows smoothly (smoothstep) from 0 to g
-  while the stack loses a fraction of its peak velocity;
-- **coast**: the stack leaves the feet and decelerates at g to zero at the top
-  (``MODEL.md``, lock-out paragraph: a real stack is not stopped at 15-45 g).
+- **easing off**: after the peak the deceleration grows smoothly (smoothstep) to a level
+  of 0.1-1 g and holds while the stack loses a fraction of its peak velocity;
+- **coast**: the stack leaves the feet (the deceleration reaches g within
+  :data:`DECOUPLE_S`) and decelerates at g to zero at the top (``MODEL.md``, lock-out
+  paragraph: a real stack is not stopped at 15-45 g).
 
 ``t_p`` is solved so that the rep travels its drawn travel (0.25-0.6 m); where that would
 need a rise time outside :data:`RISE_S`, the peak is moved instead. The lowering is its
@@ -19,7 +20,8 @@ own profile: a sine bump that lands on the stack pile at a small speed and stops
 and the peak falls with fatigue (up to 4 % over the set).
 
 The phone is its own model too: base orientation (face up or down, yaw, tilt), a slow
-tilt change over the set, a rocking rotation during each rep, handling (picked up / put
+tilt change over the set, a rocking rotation during each rep about the phone's edge (so
+the sensor also moves on a lever arm), handling (picked up / put
 down: seconds of large, rotating, irregular motion), touchdown ringing of the plate,
 per-axis gain (1-3 %) and offset errors, white and coloured (AR(1)) noise, optional
 clipping at +-2 g, a true rate off the nominal one, Gaussian or uniform timestamp
@@ -47,6 +49,7 @@ from scipy.spatial.transform import Rotation
 
 __all__ = [
     "NUISANCES",
+    "RATE_BANDS",
     "SET_STYLES",
     "KinematicMotion",
     "KinematicPhone",
