@@ -7,6 +7,8 @@ import io
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from engine.errors import RecordingError
 from engine.formats.table import CHUNK_BYTES, MAX_SAMPLES, parse_table
@@ -113,3 +115,39 @@ def test_samples_are_capped_at_a_named_limit():
 def test_an_hour_at_500_hz_is_read():
     # the cap is above an hour at 500 Hz (1.8 M samples), so such a recording is read
     assert MAX_SAMPLES >= 3600 * 500
+
+
+_DIALECTS = [(",", "."), ("\t", "."), (";", "."), ("\t", ","), (";", ",")]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    dialect=st.sampled_from(_DIALECTS),
+    newline=st.sampled_from(["\n", "\r\n"]),
+    trailing=st.booleans(),
+    values=st.lists(
+        st.lists(
+            st.floats(
+                allow_nan=False, allow_infinity=False, width=64, min_value=-1e9, max_value=1e9
+            ),
+            min_size=3,
+            max_size=3,
+        ),
+        min_size=2,
+        max_size=60,
+    ),
+    style=st.sampled_from(["{:.9E}", "{:.6f}", "{!r}", "{:.3g}"]),
+)
+def test_any_numeric_table_parses_as_the_csv_module_reads_it(
+    dialect, newline, trailing, values, style
+):
+    separator, decimal = dialect
+    end = separator if trailing else ""
+    lines = [separator.join(["t", "ax", "ay"]) + end]
+    for i, row in enumerate(values):
+        cells = [f"{i * 0.01:.2f}", *(style.format(v) for v in row[1:])]
+        lines.append(separator.join(c.replace(".", decimal) for c in cells) + end)
+    text = newline.join(lines) + newline
+    table = parse_table(text.encode())
+    assert table.values is not None
+    np.testing.assert_array_equal(table.values, _reference(text, separator, decimal))
