@@ -62,10 +62,10 @@ ANCHOR_LIMIT_S = 20.0
 def start_kind(t_s: np.ndarray, v_m_s: np.ndarray, start_s: float) -> str:
     """``"rest"`` when the stack was still over :data:`START_WINDOW_S` before ``start_s``,
     ``"touch_and_go"`` otherwise."""
-    before = (t_s >= start_s - START_WINDOW_S) & (t_s < start_s)
-    if not before.any() or start_s - t_s[0] < 0.5 * START_WINDOW_S:
+    lo, hi = np.searchsorted(t_s, (start_s - START_WINDOW_S, start_s))
+    if hi <= lo or start_s - t_s[0] < 0.5 * START_WINDOW_S:
         return "rest"  # the recording starts with the rep: nothing says it moved before
-    return "rest" if float(np.max(np.abs(v_m_s[before]))) < STILL_BEFORE_M_S else "touch_and_go"
+    return "rest" if float(np.max(np.abs(v_m_s[lo:hi]))) < STILL_BEFORE_M_S else "touch_and_go"
 
 
 def typical_travel_m(travels: np.ndarray) -> float:

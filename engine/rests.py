@@ -75,21 +75,21 @@ def trim_rests(
             trimmed += trim_rests(v_raw, [(start, core_lo), (core_hi, stop)], tolerance)
             continue
         level = float(np.mean(v_raw[core_lo:core_hi]))
-        off = np.abs(v_raw[start:stop] - level) > tolerance
+        deviation = v_raw[start:stop] - level  # indexed from the run's start
+        off = np.abs(deviation) > tolerance
         after = np.flatnonzero(off[core_hi - start :])
         before = np.flatnonzero(off[: core_lo - start])
-        deviation = v_raw - level
         new_stop, new_start = stop, start
         if after.size:  # back to where the velocity last crossed the rest's level
-            exceed = core_hi + int(after[0])
+            exceed = core_hi - start + int(after[0])
             sign = np.sign(deviation[exceed])
-            same = np.flatnonzero(np.sign(deviation[core_hi:exceed]) != sign)
+            same = np.flatnonzero(np.sign(deviation[core_hi - start : exceed]) != sign)
             new_stop = core_hi + int(same[-1]) + 1 if same.size else core_hi
         if before.size:
-            exceed = start + int(before[-1])
+            exceed = int(before[-1])
             sign = np.sign(deviation[exceed])
-            same = np.flatnonzero(np.sign(deviation[exceed:core_lo]) != sign)
-            new_start = exceed + int(same[0]) if same.size else core_lo
+            same = np.flatnonzero(np.sign(deviation[exceed : core_lo - start]) != sign)
+            new_start = start + exceed + int(same[0]) if same.size else core_lo
         if new_stop - new_start >= 2:
             trimmed.append((new_start, new_stop))
     return trimmed

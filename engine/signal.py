@@ -621,7 +621,10 @@ def find_segments(
     """
     height = opts.min_peak_velocity_m_s
     peaks, _ = sps.find_peaks(v, height=height, prominence=height)
-    excursion = np.cumsum(np.diff((v > 0).astype(np.int8), prepend=0) == 1)
+    edges = np.diff((v > 0).astype(np.int8), prepend=0, append=0)
+    excursion = np.cumsum(edges[:-1] == 1)
+    # each excursion's first and last index: the onset searches stay inside (linear time)
+    run_first, run_last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     highest: dict[int, int] = {}
     for peak in peaks:
         run = int(excursion[peak])
@@ -630,10 +633,11 @@ def find_segments(
     reps = []
     for peak in sorted(highest.values()):
         threshold = opts.onset_fraction * v[peak]
-        below = np.flatnonzero(v[:peak] < threshold)
-        lo = int(below[-1]) + 1 if below.size else 0
-        above = np.flatnonzero(v[peak:] < threshold)
-        hi = peak + int(above[0]) - 1 if above.size else v.size - 1
+        first, last = run_first[excursion[peak] - 1], run_last[excursion[peak] - 1]
+        below = np.flatnonzero(v[first:peak] < threshold)
+        lo = first + int(below[-1]) + 1 if below.size else first
+        above = np.flatnonzero(v[peak : last + 1] < threshold)
+        hi = peak + int(above[0]) - 1 if above.size else last
         rep = _measure(t, v, a, lo, hi, peak, opts)
         if (
             rep is not None
@@ -696,7 +700,7 @@ def _measure(
     end = _crossing_time(t, v, hi, rising=False)
     if lo == 0 or hi == v.size - 1:
         return None  # the recording starts or stops mid-rep
-    inside = (t > start) & (t < end)
+    inside = slice(np.searchsorted(t, start, "right"), np.searchsorted(t, end, "left"))
     t_rel = np.concatenate(([0.0], t[inside] - start, [end - start]))
     v_rep = np.concatenate(([0.0], v[inside], [0.0]))
     t_peak = _refined_peak_time(t, v, peak, dt)
@@ -734,11 +738,11 @@ def _crossing_time(t: np.ndarray, v: np.ndarray, i: int, *, rising: bool) -> flo
         return float(t[i])
     slope = (v[i] - v[j]) / (t[i] - t[j])
     if rising:
-        below = np.flatnonzero(v[: i + 1] <= 0.0)
-        bound = t[below[-1]] if below.size else t[0]
+        k = _nearest_at_or_below_zero(v, i, -1)
+        bound = t[k] if k is not None else t[0]
         return float(max(t[i] - v[i] / slope, bound)) if slope > 0 else float(t[i])
-    below = np.flatnonzero(v[i:] <= 0.0)
-    bound = t[i + below[0]] if below.size else t[-1]
+    k = _nearest_at_or_below_zero(v, i, +1)
+    bound = t[k] if k is not None else t[-1]
     if slope >= 0:
         return float(t[i])
     shift = -v[i] / slope
@@ -748,6 +752,20 @@ def _crossing_time(t: np.ndarray, v: np.ndarray, i: int, *, rising: bool) -> flo
         # would put it at the interval's end; half the secant's reach is unbiased
         shift *= 0.5
     return float(min(t[i] + shift, bound))
+
+
+def _nearest_at_or_below_zero(v: np.ndarray, i: int, direction: int) -> int | None:
+    """The nearest index from ``i`` (inclusive) in ``direction`` (-1 or +1) where v <= 0,
+    searched in growing windows so that a long recording costs no more per rep."""
+    width = 64
+    while True:
+        lo, hi = (max(0, i + 1 - width), i + 1) if direction < 0 else (i, min(v.size, i + width))
+        hits = np.flatnonzero(v[lo:hi] <= 0.0)
+        if hits.size:
+            return lo + int(hits[-1] if direction < 0 else hits[0])
+        if (direction < 0 and lo == 0) or (direction > 0 and hi == v.size):
+            return None
+        width *= 4
 
 
 def _refined_peak_time(t: np.ndarray, v: np.ndarray, i: int, dt: float) -> float:
