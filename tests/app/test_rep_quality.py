@@ -112,6 +112,9 @@ def test_an_upload_with_no_fittable_rep_queues_no_fit(app, team_a, recordings, m
     body = upload(api, sid, recordings[load], load).json()
     assert body["fit_job_id"] is None  # a fit with nothing to fit would only fail
     assert api.get(f"/api/v1/sessions/{sid}/fit").json()["status"] is None
+    page = team_a.browser.get(f"/sessions/{sid}").text
+    assert "No rep left to fit" in page and "(below: why reps were left out)" in page
+    assert "3 touch-and-go reps are shown but not fitted: the model starts from rest." in page
 
 
 def test_reading_the_files_again_keeps_the_coachs_choices_and_follows_new_flags(
