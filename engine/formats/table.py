@@ -53,6 +53,8 @@ HEAD_BYTES = 65_536
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+,\d+([eE][+-]?\d+)?$")
 _NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf)$", re.I)
 _NEWLINE = ord("\n")
+#: Bytes that text holds hardly ever (ASCII control characters other than tab and line ends).
+_CONTROL_BYTES = bytes(c for c in range(32) if c not in b"\t\n\r")
 
 
 @dataclass(frozen=True)
@@ -139,12 +141,8 @@ def check_text(data: bytes) -> None:
         raise RecordingError("the file is empty: export the recording again and upload that file")
     head = data[:HEAD_BYTES]
     sample = _decode(head[: head.rfind(b"\n") + 1] or head)  # no character cut at the end
-    control = sum(1 for ch in sample if ord(ch) < 32 and ch not in "\r\n\t")
-    if (
-        b"\x00" in head
-        or control > 0.01 * len(sample)
-        or sample.count("\ufffd") > 0.01 * len(sample)
-    ):
+    control = len(head) - len(head.translate(None, _CONTROL_BYTES))
+    if b"\x00" in head or control > 0.01 * len(head) or sample.count("\ufffd") > 0.01 * len(sample):
         raise RecordingError(
             "the file is not a text CSV (it holds binary data): upload the CSV or zip "
             "that the phone app exported"
@@ -366,19 +364,17 @@ def _rows_if_regular(chunk: bytes, sep: int, n_fields: int) -> int | None:
     text = np.frombuffer(chunk, dtype=np.uint8)
     if text.size == 0:
         return 0
-    line_end = np.flatnonzero(text == _NEWLINE)
+    is_sep, is_end = text == sep, text == _NEWLINE
+    if is_sep[0] or np.any(is_sep[1:] & (is_sep[:-1] | is_end[:-1])):
+        return None  # an empty field: a separator first on a line or after another
+    line_end = np.flatnonzero(is_end)
     if line_end.size == 0 or line_end[-1] != text.size - 1:
         line_end = np.append(line_end, text.size)  # the last line has no line end
     line_start = np.concatenate(([0], line_end[:-1] + 1))
+    seps_before = np.concatenate(([0], np.cumsum(is_sep, dtype=np.int32)))
+    n_seps = seps_before[line_end] - seps_before[line_start]
     filled = line_end > line_start
-    seps = np.flatnonzero(text == sep)
-    before = np.where(seps > 0, text[np.maximum(seps - 1, 0)], _NEWLINE)
-    if np.any((before == sep) | (before == _NEWLINE)):
-        return None  # an empty field (two separators in a row, or one starting a line)
-    after = np.where(seps + 1 < text.size, text[np.minimum(seps + 1, text.size - 1)], _NEWLINE)
-    line_of_sep = np.searchsorted(line_end, seps)
-    n_seps = np.bincount(line_of_sep, minlength=line_end.size)
-    trailing = np.bincount(line_of_sep[after == _NEWLINE], minlength=line_end.size)
+    trailing = is_sep[np.maximum(line_end - 1, 0)] & filled
     fields = n_seps + 1 - trailing
     if np.any(fields[filled] != n_fields):
         return None
