@@ -25,9 +25,11 @@ __all__ = [
     "SampleGrid",
     "find_clock",
     "interval_correlation",
+    "rebin",
     "regular_times",
     "resample",
     "sample_grid",
+    "stamp_jitter",
 ]
 
 #: What :func:`find_clock` can find under the stamps: a regular clock stamped with jitter,
@@ -37,9 +39,9 @@ CLOCK_KINDS = ("regular", "batched", "irregular")
 #: Samples of the stretch on which the clock's period is searched first.
 CLOCK_SEARCH_SAMPLES = 400
 #: Trial periods of each stage of that search (:func:`_search_period`): steps of 2.5e-3 over
-#: a quarter of the stretch, then of 2.5e-4 over all of it, which keeps a trial's drift over
-#: the stamps it is tried on to a tenth of a period; the line fit then refines the period to
-#: ~1e-4 before the fit widens.
+#: a quarter of the stretch, then of 1.25e-4 over all of it, which keeps a trial's drift over
+#: the stamps it is tried on to a tenth of a period or less; the line fit then refines the
+#: period before the fit widens.
 PERIOD_TRIALS = 41
 #: Half-width of the period search, relative to the guess [-]. The guess is the median
 #: interval, which drops hardly move: a real rate off its nominal value is found anyway.
@@ -48,10 +50,13 @@ PERIOD_SEARCH_SPAN = 0.05
 #: stamps stays a fraction of a period even for bursts a whole period late (a burst's
 #: stamps share one error, so a fit over a few hundred stamps knows the period less well).
 FIT_GROWTH = 1.5
-#: Samples per block of the clock's tracking [-]. Each block gets its own straight line, so a
-#: sensor clock that drifts (a random walk of its rate, temperature) is followed over an
-#: hour; 8192 samples fix the period to ~1e-6 under jitter of 0.3 periods, and are few
-#: enough blocks (220 for 1.8 M samples) to keep the Python loop cheap.
+#: Samples per block of the clock's tracking [-]. Each block gets its own straight line
+#: (fitted with half the block before it), so a sensor clock that drifts (a random walk of
+#: its rate, temperature) is followed over an hour: the line predicted from the block
+#: before must stay within a fraction of a period over the next block. Blocks of 8192 lost
+#: a drift of 0.05 % per hour at 500 Hz (0.3 periods off by a block's end); 4096 fix the
+#: period to ~3e-6 under jitter of 0.3 periods and are few enough (440 for 1.8 M samples)
+#: to keep the Python loop cheap.
 CLOCK_BLOCK_SAMPLES = 4096
 #: Samples over which the residual of a found clock is averaged to see whether the ticks
 #: follow the stamps [-]: jitter averages out, a run of samples on the wrong ticks does not.
@@ -76,24 +81,25 @@ BURST_SPREAD = 0.05
 #: Share of intervals within bursts from which the stamps are read as batched [-]. Jitter of
 #: 0.3 periods gives about 3 % such intervals; bursts of 2 samples already give 50 %.
 BATCHED_SHARE = 0.3
-#: Samples over which the rough period is measured (the median over such spans) [-]; longer
-#: than a burst of batched stamps.
+#: Samples over which the rough period is measured [-]; longer than a burst of batched
+#: stamps.
 ROUGH_SPAN = 64
 #: Quantile of those spans taken [-] (see :func:`_rough_period`).
 ROUGH_QUANTILE = 0.1
-#: Largest spread [periods] of the stamps about a clock's ticks that are trusted. Up to
-#: 0.4 periods of Gaussian or uniform jitter the ticks are right at every rate (velocity as
-#: exact as on the true ticks, ``benchmarks/clock_accuracy.py``); from about 0.5 the fit at
-#: 25 Hz begins to put runs of samples a tick off (peak errors of 8-12 % at the 95th
-#: percentile), and the stamps as given do better.
+#: Largest spread [periods] of the stamps about a clock's ticks that are trusted. Measured
+#: with ``benchmarks/clock_accuracy.py`` (4 recordings of 6 pushes per cell): up to 0.4
+#: periods of Gaussian, uniform or exponential-delay jitter the velocity is as exact as on
+#: the true ticks at every rate from 25 to 500 Hz; at 0.5 periods a fit at 25 Hz begins to
+#: put runs of samples a tick off (peak errors 8-9 % at the 95th percentile, 2-3 % median,
+#: which this bound does not all catch), at 50 Hz and above it stays within the goals.
 MAX_CLOCK_JITTER = 0.45
 #: Lowest clock rate [Hz] at which stamps with no clock found under them and jittered (their
-#: intervals correlated, :data:`STAMPS_NOT_TIMES_CORRELATION`) are integrated as given. Measured
-#: with ``benchmarks/clock_accuracy.py``: at 100 Hz and above such stamps (a regular clock
-#: under Gaussian jitter of 0.5-1.5 periods, a software timer under jitter of 0.25-1 period)
-#: stay within the goals (peak error 95th percentile under 3.1 %); at 25 Hz a stamp's error
-#: is a large part of a push's few samples and the peak errors reach 10-20 %.
-MIN_JITTERED_RATE_HZ = 50.0
+#: intervals correlated, :data:`STAMPS_NOT_TIMES_CORRELATION`) are integrated as given.
+#: Measured with ``benchmarks/clock_accuracy.py``, such stamps (a regular clock under
+#: Gaussian jitter of 0.75-1.5 periods, a software timer under jitter of 0.25-1 period) give
+#: peak errors at the 95th percentile of 12-25 % at 25 Hz and 4-9 % at 50 Hz, 2.6-5.4 % at
+#: 100 Hz and under 1.3 % at 200-500 Hz (medians under 1.1 % from 100 Hz).
+MIN_JITTERED_RATE_HZ = 75.0
 #: A recording's time span may hold at most this many times its samples' worth of ticks.
 MAX_GRID_FACTOR = 4
 #: Lag-1 correlation of the sample intervals below which the stamps are jittered [-]. Jitter
@@ -286,7 +292,11 @@ def _on_stamps(
     cells = np.concatenate((grid - 0.5 / fs, [grid[-1] + 0.5 / fs]))
     mid = 0.5 * (times_s[1:] + times_s[:-1])
     edges = np.concatenate(
-        ([min(cells[0], -mid[0])], mid, [max(cells[-1], 2 * times_s[-1] - mid[-1])])
+        (
+            [min(cells[0], 2 * times_s[0] - mid[0])],
+            mid,
+            [max(cells[-1], 2 * times_s[-1] - mid[-1])],
+        )
     )
     out = rebin(edges, values, cells)
     d = np.diff(times_s)

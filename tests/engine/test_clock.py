@@ -176,10 +176,10 @@ def test_batch_delivery_is_read_on_the_clock_under_it(rate, late):
 def test_an_hour_at_500_hz_is_fast_and_followed_through_drift():
     """1.8 M samples at 500 Hz, jitter 0.3 periods, 1 % dropped, and a clock whose rate walks
     randomly by ~0.05 % over the hour: a straight line through the hour would be many
-    periods off. Every tick is found; the clock step takes about 0.3 s on an idle machine
-    (1-1.5 s on this busy one), and pushes at the start and the end are measured within
-    the goals (on the ticks' own times: the grid's uniform time runs off the true time
-    by the drift, as the sensor's does)."""
+    periods off. Every tick is found; the grid takes about 0.5 s of CPU (1-3 s of wall time
+    on a machine shared by seven), and pushes at the start and the end are measured within
+    the goals (on the ticks' own times: the grid's uniform time runs off the true time by
+    the drift, as the sensor's does)."""
     rate = 500.0
     rng = np.random.default_rng(8)
     n = int(3600 * rate)
@@ -192,10 +192,9 @@ def test_an_hour_at_500_hz_is_fast_and_followed_through_drift():
     acc = np.zeros((n, 1))
     for part in (slice(0, 10000), slice(n - 10000, n)):  # the rest of the hour is still
         acc[part] = _phone(true[part], pushes=pushes)
-    started = time.perf_counter()
+    started = time.process_time()  # CPU time: the machine running the tests may be busy
     grid = sample_grid(stamps, acc[keep], max_rate_hz=500.0)
-    elapsed = time.perf_counter() - started
-    assert elapsed < 3.0
+    assert time.process_time() - started < 2.0
     assert grid.clock == "regular" and grid.t_s.size == n
     assert grid.missing.sum() == np.count_nonzero(~keep)
     assert np.mean(grid.missing == ~keep) > 0.995  # a drop may land a sample or two off
