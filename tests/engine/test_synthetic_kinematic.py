@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import io
 import zipfile
 from dataclasses import replace
@@ -320,3 +321,56 @@ def test_per_sample_gravity_writes_like_a_constant_one():
     assert "gx_rad_s" not in write_recording(Flat(False), "generic-csv").decode()
     names = zipfile.ZipFile(io.BytesIO(write_recording(Flat(False), "sensorlogger-zip")))
     assert "Gyroscope.csv" not in names.namelist()
+
+
+class _FixedRecording:
+    """A small PhoneRecording without a gyroscope, the same on every run."""
+
+    def __init__(self) -> None:
+        rng = np.random.default_rng(0)
+        self.t_s = np.arange(40) / 50.0 + rng.normal(scale=1e-4, size=40)
+        self.acc_m_s2 = np.array([0.3, -0.2, 9.7]) + rng.normal(scale=0.5, size=(40, 3))
+        self.gravity_m_s2 = np.array([0.25, -0.15, 9.78])
+        self.sample_rate_hz = 50.0
+
+    @property
+    def linear_acc_m_s2(self) -> np.ndarray:
+        return self.acc_m_s2 - self.gravity_m_s2
+
+
+#: Digests of what the writers wrote before they learnt gyroscopes and header spellings
+#: (zips by their members: a zip's headers carry the time it was written).
+WRITTEN_BEFORE = [
+    ("phyphox-csv", {"separator": ",", "decimal": "."}, "75cc96da0a7c298a"),
+    ("phyphox-csv", {"separator": "\t", "decimal": "."}, "0b2be10e3bff1f5f"),
+    ("phyphox-csv", {"separator": ";", "decimal": "."}, "018f387655a0c89b"),
+    ("phyphox-csv", {"separator": "\t", "decimal": ","}, "7771eb57071b22a2"),
+    ("phyphox-csv", {"separator": ";", "decimal": ","}, "10c8fce4148a7e81"),
+    ("phyphox-csv", {"resaved": True}, "d1278ae18f93bc15"),
+    ("phyphox-csv", {"gravity": False}, "fc3c7327cd2dd2b1"),
+    ("phyphox-zip", {"gravity": True}, "5ebdaeb2b26406ab"),
+    ("phyphox-zip", {"gravity": False}, "da324af0ec4b4ecc"),
+    ("sensorlogger-accelerometer", {"header": True}, "c915b6ca87f630f2"),
+    ("sensorlogger-accelerometer", {"header": False}, "3d9ac4c56959a6c7"),
+    ("sensorlogger-total", {"header": True}, "9c29f4984758a5f5"),
+    ("sensorlogger-total", {"header": False}, "8315459ab45ad4cd"),
+    ("sensorlogger-zip", {}, "2415eb265b9825a1"),
+    ("physicstoolbox-gforce", {}, "00d88ae289241bd7"),
+    ("physicstoolbox-gforce", {"ios": True, "european": True}, "5b3715febeb74f38"),
+    ("physicstoolbox-linear", {}, "4a6e4f6231d3d754"),
+    ("physicstoolbox-linear", {"european": True}, "8b6036d17e5d6351"),
+    ("sensorlog-ios", {"gravity": True}, "acb1dc78847afdee"),
+    ("sensorlog-ios", {"gravity": False}, "89d166b6928cc15c"),
+    ("generic-csv", {"units": "m/s^2"}, "dd503159253f3de6"),
+    ("generic-csv", {"units": "g"}, "feb9c6d939494933"),
+    ("generic-csv", {"axes": 1}, "e3c59a3174d78aa6"),
+]
+
+
+@pytest.mark.parametrize(("fmt", "options", "digest"), WRITTEN_BEFORE)
+def test_existing_writers_write_the_same_bytes(fmt, options, digest):
+    data = write_recording(_FixedRecording(), fmt, **options)
+    if data[:2] == b"PK":
+        archive = zipfile.ZipFile(io.BytesIO(data))
+        data = b"".join(i.filename.encode() + archive.read(i) for i in archive.infolist())
+    assert hashlib.sha256(data).hexdigest()[:16] == digest
