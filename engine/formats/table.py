@@ -45,7 +45,7 @@ SNIFF_LINES = 40
 MAX_SAMPLES = 2_000_000
 
 #: Bytes parsed at a time by the numbers-only path (bounds the memory of a parse).
-CHUNK_BYTES = 4_000_000
+CHUNK_BYTES = 1_000_000
 
 #: Bytes of the start of a file decoded to choose the dialect and check for binary data.
 HEAD_BYTES = 65_536
