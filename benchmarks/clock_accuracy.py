@@ -20,7 +20,9 @@ spans +-0.52 periods). Goals per rep: peak 1.5 % median / 5 % p95, mean 0.02 / 0
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
+import tracemalloc
 from collections.abc import Callable
 
 import numpy as np
@@ -267,6 +269,33 @@ CLASSES = [
 ]
 
 
+def hour_throughput() -> None:
+    """Time (CPU and wall) and peak memory of the clock step on an hour at 500 Hz."""
+    rng = np.random.default_rng(0)
+    n = int(3600 * 500.0)
+    true = np.arange(n) / 500.0
+    keep = rng.uniform(size=n) >= 0.01
+    stamps = np.sort(true + rng.normal(0.0, 0.3 / 500.0, n))[keep]
+    acc = rng.normal(size=(stamps.size, 3))
+    for name, fn in (("baseline", baseline_grid), ("new", new_grid)):
+        cpu, wall = time.process_time(), time.perf_counter()
+        try:
+            fn(stamps, acc[:, 0] if name == "baseline" else acc)
+            outcome = "analysed"
+        except RecordingError:
+            outcome = "refused"
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+        tracemalloc.start()
+        with contextlib.suppress(RecordingError):
+            fn(stamps, acc[:, 0] if name == "baseline" else acc)
+        peak = tracemalloc.get_traced_memory()[1] / 1e6
+        tracemalloc.stop()
+        print(
+            f"1 h at 500 Hz ({stamps.size} samples x 3 axes, jitter 0.3, 1 % dropped) {name}: "
+            f"{outcome}, {cpu:.2f} s CPU, {wall:.2f} s wall, {peak:.0f} MB peak (tracemalloc)"
+        )
+
+
 def _row(label: str, values: list[float], refused: int, total: int, scale: str) -> str:
     if not values:
         return f"{label:<44} {'-':>7} {'-':>7} {'-':>7}   refused {refused}/{total}"
@@ -303,6 +332,7 @@ def main() -> None:
                     head = f"{label} {level:g} @{rate:g} Hz {name}"
                     print(_row(head + " peak %", peaks, refused, total, ".2f"))
                     print(_row(head + " mean m/s", means, refused, total, ".3f"))
+    hour_throughput()
     print(f"goals: {GOALS}; {time.perf_counter() - started:.0f} s")
 
 
