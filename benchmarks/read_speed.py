@@ -39,10 +39,18 @@ N_SAMPLES = 3600 * 500
 RATE_HZ = 500.0
 RUNS = 3
 
-#: Before the change (2-core shared machine, 2026-12-17): wall time [s] p50 and peak memory [MB].
+#: The reader before this change (commit 00e900d), measured with this script on the 2-core
+#: machine shared with six other sessions (load average 6-9), 2026-12-17: wall p50 of 3 runs,
+#: CPU of 1 run (``PYTHONPATH=<that checkout> ... --runs 1``) [s], peak memory [MB].
 BASELINE = {
-    "generic-csv": {"read_s": 23.25, "read_mb": 1284, "analyze_s": 35.14, "analyze_mb": 1284},
-    "phyphox-csv": {"read_s": 37.24, "read_mb": 2010, "analyze_s": 91.04, "analyze_mb": 2013},
+    "generic-csv": {
+        "read": {"wall": 23.25, "cpu": 11.59, "mb": 1284},
+        "analyze": {"wall": 35.14, "cpu": 15.78, "mb": 1284},
+    },
+    "phyphox-csv": {
+        "read": {"wall": 37.24, "cpu": 19.00, "mb": 2010},
+        "analyze": {"wall": 91.04, "cpu": 20.85, "mb": 2022},
+    },
 }
 
 _CHILD = """
@@ -137,13 +145,11 @@ def main() -> None:
         for name, path in files.items():
             size_mb = path.stat().st_size / 1e6
             print(f"\n{name} ({size_mb:.0f} MB)")
-            base = BASELINE[name]
-            if base["read_s"] is not None:
-                for what in ("read", "analyze"):
-                    print(
-                        f"{what + ' before (quoted)':<28} wall p50 {base[what + '_s']:6.2f} s"
-                        f"{'':31}| peak p50 {base[what + '_mb']:5.0f} MB"
-                    )
+            for what, before in BASELINE[name].items():
+                print(
+                    f"{what + ' before (quoted)':<28} wall p50 {before['wall']:6.2f} s{'':11}| "
+                    f"CPU     {before['cpu']:5.2f} s{'':10}| peak     {before['mb']:5.0f} MB"
+                )
             print(_line("read_recording", measure(path, "read", args.runs)))
             if args.analyze:
                 print(_line("analyze_bytes (read+signal)", measure(path, "analyze", args.runs)))

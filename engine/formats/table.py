@@ -18,9 +18,15 @@ The body is then parsed in two ways:
 - **anything else** (quoted fields, date-time stamps, empty fields, ragged
   rows): the :mod:`csv` module, row by row, as strings.
 
-pandas' ``read_csv`` parses numbers 3-5 times faster than ``numpy.fromstring``
-but adds a 0.45 s import and about 50 MB to every process, and is not a
-dependency of the project; see ``benchmarks/read_speed.py`` for the figures.
+Why numpy and not pandas: ``numpy.fromstring`` is the fastest number parser
+numpy has (``loadtxt`` and ``float`` over ``bytes.split`` are slower), about
+0.2 µs a field, so an hour at 500 Hz (7-9 M fields) takes 1.5-2.5 s of CPU.
+``pandas.read_csv`` (C tokenizer, ``xstrtod``) measured 3-6 times faster on
+the same text (0.3 s generic, 0.8 s phyphox for that hour) but is not a
+dependency: it would add a 0.45 s import and ~50 MB to every process, for
+files that are rare (a set of 1-2 min reads in 15-130 ms here). If hour-long
+files become common, :func:`_parse_numbers` is the one place to swap in
+``pandas.read_csv`` (whitespace-separated, no header, float) per chunk.
 """
 
 from __future__ import annotations
