@@ -384,6 +384,12 @@ def main() -> None:
     parser.add_argument("--sets", type=int, default=None, help="sets per generator")
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--generator", choices=("both", "project", "kinematic"), default="both")
+    parser.add_argument(
+        "--nuisance",
+        action="append",
+        default=None,
+        help="only this nuisance class (repeatable; names of either generator)",
+    )
     args = parser.parse_args()
     n_sets = args.sets or (150 if args.full else 15)
     generators = ("project", "kinematic") if args.generator == "both" else (args.generator,)
@@ -393,6 +399,10 @@ def main() -> None:
     for gen in generators:
         rng = np.random.default_rng([args.seed, generators.index(gen)])
         classes = list(PROJECT_NUISANCES if gen == "project" else NUISANCES)
+        if args.nuisance:
+            classes = [c for c in classes if c in args.nuisance]
+            if not classes:
+                continue
         for i in range(n_sets):
             nuisance = classes[i % len(classes)]
             if gen == "project":
