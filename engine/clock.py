@@ -93,13 +93,18 @@ ROUGH_QUANTILE = 0.1
 #: put runs of samples a tick off (peak errors 8-9 % at the 95th percentile, 2-3 % median,
 #: which this bound does not all catch), at 50 Hz and above it stays within the goals.
 MAX_CLOCK_JITTER = 0.45
-#: Lowest clock rate [Hz] at which stamps with no clock found under them and jittered (their
-#: intervals correlated, :data:`STAMPS_NOT_TIMES_CORRELATION`) are integrated as given.
+#: Lowest clock rate [Hz] at which stamps with no clock found under them and jittered
+#: (:func:`_jittered`) are integrated as given.
 #: Measured with ``benchmarks/clock_accuracy.py``, such stamps (a regular clock under
 #: Gaussian jitter of 0.75-1.5 periods, a software timer under jitter of 0.25-1 period) give
 #: peak errors at the 95th percentile of 12-25 % at 25 Hz and 4-9 % at 50 Hz, 2.6-5.4 % at
 #: 100 Hz and under 1.3 % at 200-500 Hz (medians under 1.1 % from 100 Hz).
 MIN_JITTERED_RATE_HZ = 75.0
+#: Largest straying from the best regular clock (:attr:`Clock.straying_periods`) of stamps
+#: read as a regular clock hidden by jitter [periods]. In ``benchmarks/clock_accuracy.py``
+#: a regular clock under sorted Gaussian or uniform jitter of 0.5-1 period strays 0.35-0.7
+#: periods; a software timer (intervals of 0.5-1.5 periods) 0.9-9.
+HIDDEN_CLOCK_STRAYING = 0.8
 #: A recording's time span may hold at most this many times its samples' worth of ticks.
 MAX_GRID_FACTOR = 4
 #: Lag-1 correlation of the sample intervals below which the stamps are jittered [-]. Jitter
@@ -149,6 +154,10 @@ class Clock:
     jitter_periods : float
         Spread (standard deviation) of the stamps about the sample times [periods]: about
         the ticks, or estimated from the intervals when irregular.
+    straying_periods : float
+        Largest mean residual [periods] over :data:`PERSISTENT_WINDOW` samples of the best
+        regular clock fitted through the stamps (found or not): how far the stamps stray
+        from any regular clock.
     """
 
     kind: str
@@ -156,6 +165,7 @@ class Clock:
     ticks: np.ndarray | None
     times_s: np.ndarray
     jitter_periods: float
+    straying_periods: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -236,11 +246,7 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
         raise RecordingError("the recording has fewer than 3 distinct timestamps: record the set")
     clock = find_clock(t)
     rate = 1.0 / clock.period_s
-    if (
-        clock.kind == "irregular"
-        and rate < MIN_JITTERED_RATE_HZ
-        and abs(interval_correlation(t)) > max(STAMPS_NOT_TIMES_CORRELATION, 4.0 / np.sqrt(t.size))
-    ):
+    if clock.kind == "irregular" and rate < MIN_JITTERED_RATE_HZ and _jittered(t, clock):
         raise RecordingError(TOO_JITTERED.format(rate=rate))
     fs = min(rate, max_rate_hz)
     span = clock.times_s[-1]
@@ -259,6 +265,20 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
         clock_rate_hz=1.0 / clock.period_s,
         jitter_periods=clock.jitter_periods,
     )
+
+
+def _jittered(t_s: np.ndarray, clock: Clock) -> bool:
+    """Whether stamps with no clock found are jittered, not the sample times themselves.
+
+    Either they hug a regular clock too closely for a software timer's (a timer's times
+    wander off any regular clock by a period or more, :data:`HIDDEN_CLOCK_STRAYING`) while
+    too jittered for its ticks to be found, or their intervals are correlated
+    (:data:`STAMPS_NOT_TIMES_CORRELATION`).
+    """
+    if clock.straying_periods <= HIDDEN_CLOCK_STRAYING:
+        return True
+    limit = max(STAMPS_NOT_TIMES_CORRELATION, 4.0 / np.sqrt(t_s.size))
+    return abs(interval_correlation(t_s)) > limit
 
 
 def _on_ticks(
@@ -386,16 +406,21 @@ def find_clock(t_s: np.ndarray) -> Clock:
         running = np.concatenate(([0.0], np.cumsum(residual)))
         persistent = (running[window:] - running[:-window]) / window
         jitter = float(np.std(residual))
-        if np.max(np.abs(persistent)) <= PERSISTENT_LIMIT and jitter <= MAX_CLOCK_JITTER:
+        straying = float(np.max(np.abs(persistent)))
+        if straying <= PERSISTENT_LIMIT and jitter <= MAX_CLOCK_JITTER:
             return Clock(
                 kind="batched" if batched else "regular",
                 period_s=period,
                 ticks=ticks - ticks[0],
                 times_s=fitted - fitted[0],
                 jitter_periods=jitter,
+                straying_periods=straying,
             )
+    else:
+        straying = np.inf
     typical = rough if batched else float(np.median(d))
-    return Clock("irregular", typical, None, t, np.inf if batched else stamp_jitter(t))
+    jitter = np.inf if batched else stamp_jitter(t)
+    return Clock("irregular", typical, None, t, jitter, straying)
 
 
 def stamp_jitter(t_s: np.ndarray) -> float:
