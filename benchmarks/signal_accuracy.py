@@ -16,14 +16,14 @@ per generator, per format, per rate band (25-60, 100, 200, 400-500 Hz) and per n
 class: recordings, rep count exact (% of recordings: every true rep matched, partial ones
 included, and no extra rep), true reps missed and extra reps found, median / p95 / max of
 |peak velocity error| (%), |mean concentric velocity error| (m/s) and |time-to-peak error|
-(s) over the matched full reps,
-the reps over 10 % peak error and how many of those the pipeline flagged (``Rep.flags``),
-true partial reps found / flagged "partial", the start kind (rest / touch-and-go) agreeing
-with the truth (%), and recordings refused (``LegpressError``), with the distinct refusal
-messages. Then the figures of all recordings against the issue's "Done when" goals, one
-PASS/FAIL line each. The baseline in the same run is the project generator's sets without
-zero-velocity updates between reps (velocity zero only in the first and last rest, the
-drift removed as one ramp over the whole recording).
+(s) over the matched full reps, the reps over 10 % peak error and how many of those the
+pipeline flagged (``Rep.flags``), true partial reps found / flagged "partial", clipped
+reps found / flagged "clipped", the start kind (rest / touch-and-go) agreeing with the
+truth (%), and recordings refused (``LegpressError``), with the distinct refusal messages.
+Then the figures of all recordings against the issue's "Done when" goals, one PASS/FAIL
+line each. The baseline in the same run is the project generator's sets without zero-
+velocity updates between reps (velocity zero only in the first and last rest, the drift
+removed as one ramp over the whole recording).
 
     .venv/bin/python benchmarks/signal_accuracy.py          # ~2-3 min
     .venv/bin/python benchmarks/signal_accuracy.py --full   # 10x the sets
@@ -144,6 +144,8 @@ class Tally:
     partial_true: int = 0
     partial_found: int = 0
     partial_flagged: int = 0
+    clipped_found: int = 0
+    clipped_flagged: int = 0
     kind_agree: int = 0
     kind_total: int = 0
     refused: int = 0
@@ -261,6 +263,9 @@ def score(synthetic: Any, data: bytes, **options: float | bool) -> Tally:
         tally.kind_agree += getattr(rep, "start_kind", "rest") == getattr(
             true, "start_kind", "rest"
         )
+        if getattr(true, "clipped", False):  # the kinematic truth knows its clipped reps
+            tally.clipped_found += 1
+            tally.clipped_flagged += "clipped" in flags
         if getattr(true, "partial", False):
             tally.partial_found += 1
             tally.partial_flagged += "partial" in flags
@@ -294,6 +299,7 @@ HEADS = (
     (">10%", 5),
     ("flagd", 5),
     ("part f/fl", 9),
+    ("clip f/fl", 9),
     ("kind%", 6),
     ("refused", 7),
 )
@@ -322,6 +328,7 @@ def line(label: str, t: Tally) -> str:
         str(t.over),
         str(t.over_flagged),
         f"{partial}" + (f" of {t.partial_true}" if t.partial_true else ""),
+        f"{t.clipped_found}/{t.clipped_flagged}" if t.clipped_found else "-",
         f"{kind:.0f}",
         str(t.refused),
     ]
@@ -433,7 +440,8 @@ def main() -> None:
     print("columns: miss/xtra: true reps not found / found reps matching none; |peak err| %,")
     print("|MCV err| m/s, |ttp err| s as median/p95/max; >10%: reps over")
     print("10 % peak error, flagd: of those flagged; part f/fl: true partials found/flagged")
-    print("'partial'; kind%: start kind agreeing with the truth")
+    print("'partial'; clip f/fl: matched reps with clipped samples (kinematic truth) / flagged")
+    print("'clipped'; kind%: start kind agreeing with the truth")
     for gen in generators:
         print(f"\n== generator: {gen} ==")
         print(header())
