@@ -114,9 +114,10 @@ MAX_GRID_FACTOR = 4
 JITTERED_CORRELATION = -0.2
 #: Least magnitude of the intervals' lag-1 correlation [-] of stamps that are not the sample
 #: times (and at least 4 standard errors of it, 4/sqrt(N)): a software timer's independent
-#: intervals correlate near 0; jitter correlates them at -0.5, and once stamps jittered by
-#: more than a period are sorted into order, positively (+0.3 to +0.4 in the benchmark).
-STAMPS_NOT_TIMES_CORRELATION = 0.1
+#: intervals correlate near 0 (-0.13 with 0.25 periods of jitter besides, which the
+#: benchmark measured harmless); once stamps jittered by a period or more are sorted into
+#: order, +0.3 to +0.4.
+STAMPS_NOT_TIMES_CORRELATION = 0.2
 #: Intervals longer than this many median intervals (dropped samples) are left out [-].
 DROP_INTERVAL_FACTOR = 1.5
 
@@ -236,14 +237,20 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
     Raises
     ------
     RecordingError
-        When jittered stamps at a low rate hide the clock under them, or when the recording
-        is mostly gaps.
+        When jittered stamps at a low rate hide the clock under them, when the recording is
+        mostly gaps, or when its time runs backwards.
     """
     t = np.asarray(t_s, dtype=np.float64)
     acc = np.asarray(acc_m_s2, dtype=np.float64)
     values = acc.reshape(acc.shape[0], -1)
     if t.size < 3 or t[-1] <= t[0]:
         raise RecordingError("the recording has fewer than 3 distinct timestamps: record the set")
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        raise RecordingError(
+            f"the time runs backwards (from {t[back[0]]:.6g} s to {t[back[0] + 1]:.6g} s): the "
+            "file is not one continuous recording; export it again without editing it"
+        )
     clock = find_clock(t)
     rate = 1.0 / clock.period_s
     if clock.kind == "irregular" and rate < MIN_JITTERED_RATE_HZ and _jittered(t, clock):

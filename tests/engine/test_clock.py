@@ -249,6 +249,13 @@ def test_a_recording_of_mostly_gaps_is_refused():
         sample_grid(true[keep], _phone(true, keep), max_rate_hz=500.0)
 
 
+def test_time_running_backwards_is_refused():
+    stamps = np.arange(1000) / 100.0
+    stamps[500:] -= 2.0
+    with pytest.raises(RecordingError, match=r"time runs backwards"):
+        sample_grid(stamps, np.zeros((1000, 3)), max_rate_hz=500.0)
+
+
 def test_other_columns_are_carried_alike_and_a_fast_clock_is_rebinned():
     """A gyroscope's columns beside the acceleration come out on the same grid; at 1 kHz
     with a 500 Hz cap the samples are rebinned, the velocity kept."""
