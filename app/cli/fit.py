@@ -133,13 +133,15 @@ def fit(
                 "file": str(set_file.path),
                 "load_kg": set_file.load_kg,
                 "format": analysis.format,
-                "reps": len(used),
+                "reps": len(analysis.reps),
+                "reps_fitted": len(used),
                 "reps_not_fitted": [
                     {"rep": i + 1, "start_kind": rep.start_kind, "flags": list(rep.flags)}
                     for i, (rep, keep) in enumerate(zip(analysis.reps, fitted, strict=True))
                     if not keep
                 ],
-                "mean_velocity_m_s": [round(r.mean_velocity_m_s, 4) for r in used],
+                # velocity figures of every rep found, fitted or not
+                "mean_velocity_m_s": [round(r.mean_velocity_m_s, 4) for r in analysis.reps],
             }
         )
     if not lifts:

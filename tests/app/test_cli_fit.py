@@ -163,7 +163,7 @@ def test_only_reps_from_rest_are_fitted_and_a_flagged_one_only_when_asked(set_fi
     assert left_out.returncode == 0, left_out.stderr
     (f,) = json.loads(left_out.stdout)["files"]
     assert [x["rep"] for x in f["reps_not_fitted"]] == [1, 2]
-    assert f["reps"] == len(f["mean_velocity_m_s"]) >= 1
+    assert f["reps_fitted"] == f["reps"] - 2 and f["reps"] == len(f["mean_velocity_m_s"])
 
     done = run_marked(marks, "fit", "--body-mass-kg", "80", one, "--include-flagged", "--json")
     assert done.returncode == 0, done.stderr
