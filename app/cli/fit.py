@@ -187,8 +187,7 @@ def _print_summary(result, per_file, profile, quality: str, message: str) -> Non
     r, m, s = result.fast_fraction, result.one_rm_kg, result.one_rm_at_start_angle_kg
     for f in per_file:
         left_out = "".join(
-            f"; rep {x['rep']} not fitted ({', '.join([x['start_kind'], *x['flags']])})"
-            for x in f["reps_not_fitted"]
+            f"; rep {x['rep']} not fitted ({', '.join(_why_not(x))})" for x in f["reps_not_fitted"]
         )
         click.echo(
             f"{f['file']}: {f['reps']} rep(s) at {f['load_kg']:g} kg ({f['format']}){left_out}"
@@ -213,3 +212,8 @@ def _print_summary(result, per_file, profile, quality: str, message: str) -> Non
     )
     click.echo(f"quality                 {quality}")
     click.echo(message)
+
+
+def _why_not(rep: dict[str, Any]) -> list[str]:
+    """A rep left out, in words: touch-and-go, and its flags."""
+    return (["touch-and-go"] if rep["start_kind"] != "rest" else []) + rep["flags"]
