@@ -373,18 +373,22 @@ def find_clock(t_s: np.ndarray) -> Clock:
     """The regular sensor clock under the stamps, or why there is none (:class:`Clock`).
 
     1. Bursts: where a third of the intervals or more are far shorter than the typical
-       period, the stamps are delivery times of batches; each burst's stamps are moved
-       back from its last (the freshest sample's) by whole periods.
+       period and nearly zero (:data:`BURST_SPREAD`), the stamps are delivery times of
+       batches; each burst's stamps are moved back from its last (the freshest sample's)
+       by whole periods of the bursts' ends. This is exact when a full FIFO loses its
+       oldest samples; a drop inside a burst cannot be placed from the stamps.
     2. The period: the trial within +-5 % of the median interval on which the first
        stamps fit a strictly increasing run of ticks best (:func:`_nearest_ticks`; a
-       periodogram of the stamps fails once jitter nears half a period).
+       periodogram of the stamps fails once jitter nears half a period); for batches, the
+       period of the bursts' ends.
     3. The ticks: a straight line per block of :data:`CLOCK_BLOCK_SAMPLES`, each refitted
        from the one before, so the period's error never slips a tick and a drifting clock
        is followed.
     4. The check: the residual averaged over :data:`PERSISTENT_WINDOW` samples stays under
        :data:`PERSISTENT_LIMIT` periods (jitter averages out, wrong ticks do not), and its
        spread under :data:`MAX_CLOCK_JITTER`. Else the stamps are taken as the sample
-       times, and their jitter is estimated from the intervals (:func:`stamp_jitter`).
+       times, and their jitter is estimated from the intervals (:func:`stamp_jitter`),
+       with how far they stray from the best regular clock (``straying_periods``).
 
     Parameters
     ----------
