@@ -172,6 +172,7 @@ def test_a_refusal_is_the_same_one_line_in_the_cli_the_page_and_the_api(
     world, tmp_path, unitless, content
 ):
     _, client, ours = world
+    field = "units" if content is None else "file"  # the input that answers the fault
     content = unitless if content is None else content
     in_cli = cli_error(tmp_path, content)
     page = _post(client, ours, [("upload.csv", content)])
@@ -185,6 +186,6 @@ def test_a_refusal_is_the_same_one_line_in_the_cli_the_page_and_the_api(
     )
     assert api.status_code == 422
     error = api.json()["error"]
-    assert error["field"] in ("file", "units")
+    assert error["field"] == field
     assert in_cli == in_page == error["message"]
     assert "\n" not in in_cli and len(in_cli) > 20
