@@ -219,10 +219,10 @@ def _sensorlogger_kind(
 
 
 def _gravity_in_data(acc: np.ndarray) -> bool:
-    finite = acc[np.all(np.isfinite(acc), axis=1)]
-    if finite.size == 0:
-        return False
-    return bool(np.median(np.linalg.norm(finite, axis=1)) > readers.GRAVITY_PRESENT_M_S2)
+    """Whether the median magnitude [m/s²] of the rows with numbers is gravity's."""
+    magnitude = np.sqrt(np.einsum("ij,ij->i", acc, acc))  # no (N, 3) temporary
+    magnitude = magnitude[np.isfinite(magnitude)]
+    return magnitude.size > 0 and bool(np.median(magnitude) > readers.GRAVITY_PRESENT_M_S2)
 
 
 _READERS = {
@@ -362,9 +362,9 @@ def _valid_rows(raw: readers.RawSeries, t: np.ndarray, acc: np.ndarray) -> np.nd
     Dropped: rows with a missing number or an impossible value, a sensor's
     leading zeros, sample-and-hold repeats and repeated times.
     """
-    rows = np.flatnonzero(
-        np.isfinite(t) & np.all(np.isfinite(acc), axis=1) & np.all(np.abs(acc) < 1e4, axis=1)
-    )  # a phone accelerometer saturates far below 1e4 m/s² (or g)
+    # a phone accelerometer saturates far below 1e4 m/s² (or g); NaN fails both comparisons
+    plausible = np.all((acc > -1e4) & (acc < 1e4), axis=1)
+    rows = np.flatnonzero(np.isfinite(t) & plausible)
     if raw.zero_rows_invalid:
         nonzero = np.flatnonzero(np.any(acc[rows] != 0, axis=1))
         rows = rows[nonzero[0] :] if nonzero.size else rows[:0]
