@@ -30,6 +30,14 @@ OFFSET_MARGIN_S = 0.4
 #: measurement shows and that real athletes soften; fitting it would make the misfit a
 #: kinked (V-shaped) function of the start time and of M*.
 FIT_END_FRACTION = 0.9
+#: The fitted window also ends where the measured stack, past its peak, first decelerates
+#: faster than this fraction of g: the stack is leaving the feet and coasting (MODEL.md,
+#: "What a real stack does near lock-out"), and the model describes it only up to there.
+#: Before the decoupling the model's deceleration stays below g; 0.7 g keeps clear of the
+#: noise of one finite difference at 100 Hz (0.1 m/s² noise gives ~1.4 m/s² per step).
+DECOUPLING_FRACTION = 0.7
+#: Gravity [m/s²] (MODEL.md).
+G_M_S2 = 9.81
 
 
 @dataclass(frozen=True)
@@ -73,7 +81,7 @@ class RepData:
         condition: Sequence[int],
     ) -> RepData:
         """Pad the series, each cut to its fitted window (:func:`fitted_window`)."""
-        ends = [fitted_window(v) for v in velocities]
+        ends = [fitted_window(v, t) for t, v in zip(times, velocities, strict=True)]
         times = [t[:end] for t, end in zip(times, ends, strict=True)]
         velocities = [v[:end] for v, end in zip(velocities, ends, strict=True)]
         n_max = max(t.size for t in times)
@@ -109,12 +117,23 @@ class Misfit:
     offsets_s: NDArray[np.float64]
 
 
-def fitted_window(v: NDArray[np.float64], end_fraction: float = FIT_END_FRACTION) -> int:
+def fitted_window(
+    v: NDArray[np.float64],
+    t: NDArray[np.float64] | None = None,
+    end_fraction: float = FIT_END_FRACTION,
+) -> int:
     """Number of leading samples fitted: those before the first one past the peak below
-    ``end_fraction`` of the peak."""
+    ``end_fraction`` of the peak, and (given the times ``t`` [s]) before the stack first
+    decelerates faster than :data:`DECOUPLING_FRACTION` of g past its peak."""
     k_peak = int(np.argmax(v))
     below = np.flatnonzero(v[k_peak:] < end_fraction * v[k_peak])
-    return int(k_peak + below[0]) if below.size else int(v.size)
+    end = int(k_peak + below[0]) if below.size else int(v.size)
+    if t is not None and end - k_peak > 1:
+        slope = np.diff(v[k_peak:end]) / np.diff(t[k_peak:end])
+        coasting = np.flatnonzero(slope < -DECOUPLING_FRACTION * G_M_S2)
+        if coasting.size:
+            end = k_peak + int(coasting[0]) + 1  # the sample where the coast begins is kept
+    return max(end, k_peak + 1)
 
 
 def _half_rise_time(t: NDArray[np.float64], v: NDArray[np.float64]) -> float:
