@@ -27,11 +27,10 @@ Method (no starting guess; every stage is one large call of
    In stages 2 and 3 a stencil whose parabola has its vertex outside it is
    moved towards the vertex and evaluated again, until every vertex lies inside
    (:func:`engine.fit_search._ridge_rows`); and when p(R)'s minimum lies away from
-   the 6 dense rows, 6 more are placed around it
-   (:func:`engine.fit_search._profile_rows`). Without this, heavy loads
-   (90-110 % M*) missed the valley: stage 2's wide parabolas put the ridge
-   ≈ 1 % low in M*, the narrow stencils never reached it, and R̂ was off by up to
-   0.05 with intervals excluding the truth (issue 12).
+   the 6 dense rows, they are moved to it (:func:`engine.fit_search._profile_rows`).
+   Without this, heavy loads (90-110 % M*) missed the valley: stage 2's wide
+   parabolas put the ridge ≈ 1 % low in M*, the narrow stencils never reached
+   it, and R̂ was off by up to 0.05 with intervals excluding the truth (issue 12).
 4. *Optimum*: R̂ minimises a cubic spline of p(R) (local refinement by
    ``scipy.optimize.minimize_scalar``), M̂* = exp c(R̂).
 5. *Intervals by profile likelihood*: R's is {R : p(R) − p̂ ≤ Δ_R}, M*'s is

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,8 +29,10 @@ from engine.fit_problem import _COARSE_DT_S, _Setup
 _GRID_R = np.linspace(0.0, 1.0, 11)
 _GRID_M_POINTS = 14
 _GRID_M_SPAN = 8.0
-#: Most re-evaluations of the stencil rows whose parabola vertex lies outside them.
-RECENTRE_MAX_ITERATIONS = 8
+#: Most re-evaluations of the stencil rows whose parabola vertex lies outside them (with
+#: the doubling moves, enough to cross 60 steps; rough SSE rows far from the optimum
+#: would otherwise be chased at the cost of a full simulation call each).
+RECENTRE_MAX_ITERATIONS = 6
 #: A stencil moves at most this many of its steps towards an extrapolated vertex at once
 #: (doubled for each further move the same way).
 RECENTRE_MAX_MOVE_STEPS = 4.0
@@ -42,8 +44,9 @@ RECENTRE_REACH_STEPS = 0.5
 BAND_TOLERANCE_R = 0.015
 #: Most placements of the dense rows after the first.
 BAND_MAX_MOVES = 3
-#: Rows closer in R than this [-] are not added (the splines need distinct, spaced knots).
-_MIN_ROW_SPACING_R = 1e-3
+#: Dense rows closer in R than this [-] to a grid row are left out (the splines need
+#: spaced knots; half the dense rows' own spacing).
+_MIN_ROW_SPACING_R = 0.005
 
 
 def _row_parabola(x: NDArray[np.float64], y: NDArray[np.float64], reach: float = 0.0):
@@ -188,6 +191,10 @@ class _Rows:
     def surface(self) -> _Surface:
         return _Surface(self.R, self.a, self.b, self.c)
 
+    def subset(self, keep: NDArray[np.bool_]) -> _Rows:
+        """The rows where ``keep`` is true (the best candidate kept)."""
+        return replace(self, R=self.R[keep], a=self.a[keep], b=self.b[keep], c=self.c[keep])
+
     def merged(self, other: _Rows) -> _Rows:
         """Both sets of rows, sorted by R (the better best candidate kept)."""
         order = np.argsort(np.concatenate([self.R, other.R]), kind="stable")
@@ -236,7 +243,8 @@ def _ridge_rows(
     Raises
     ------
     SolverError
-        Some row is still unsettled after ``max_iterations`` moves.
+        The row holding the lowest SSE is still unsettled after ``max_iterations``
+        moves (other unsettled rows keep their best sample, as the search did before).
     """
     R = np.asarray(R, float)
     step = np.broadcast_to(np.asarray(step, float), R.shape).copy()
@@ -247,11 +255,17 @@ def _ridge_rows(
     calls = 1
     while pending.any():
         if calls > max_iterations:
-            raise SolverError(
-                f"the fit's search did not find the SSE valley in M* for R = "
-                f"{', '.join(f'{r:.2f}' for r in R[pending])} within {max_iterations} moves; "
-                "the lifts may not be lifts of this model (check the loads and the start angle)"
-            )
+            # A row still moving after the cap keeps its best sample, as a bound on its
+            # minimum: harmless away from the optimum (a rough SSE far up the valley's
+            # side), but an optimum resting on such a row is not a result.
+            best_row = int(np.argmin(np.nanmin(np.where(np.isfinite(sse), sse, np.nan), axis=1)))
+            if pending[best_row]:
+                raise SolverError(
+                    f"the fit's search did not find the SSE valley in M* at its best R "
+                    f"({R[best_row]:.2f}) within {max_iterations} moves; the lifts may not be "
+                    "lifts of this model (check the loads and the start angle)"
+                )
+            break
         rows = np.flatnonzero(pending)
         # An extrapolated vertex is only a direction: move at most a few steps, doubling
         # the allowance while the row keeps moving the same way (a far valley, or a
@@ -303,6 +317,16 @@ def _best_r(surface: _Surface) -> float:
     return float(res.x) if res.fun <= surface.a[k] else float(surface.R[k])
 
 
+def _dense_rows(
+    r_centre: float, offsets: NDArray[np.float64], base: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Values of R [-] at ``r_centre + offsets`` in [0, 1], none within
+    :data:`_MIN_ROW_SPACING_R` of a row of ``base``."""
+    dense = np.unique(np.clip(r_centre + offsets, 0.0, 1.0))
+    gap = np.min(np.abs(dense[:, None] - base[None, :]), axis=1)
+    return dense[gap >= _MIN_ROW_SPACING_R]
+
+
 def _profile_rows(
     setup: _Setup,
     R_base: NDArray[np.float64],
@@ -317,8 +341,8 @@ def _profile_rows(
 
     The dense rows are what resolve p(R) near its minimum. They are placed around
     stage 2's best R; when the profile's own minimum R̂ lies further than
-    :data:`BAND_TOLERANCE_R` from where they were placed (stage 2 misled), rows
-    are added around R̂, centred on the settled ridge, until it does not.
+    :data:`BAND_TOLERANCE_R` from where they were placed (stage 2 misled), they are
+    placed again around R̂, centred on the settled ridge, until it does not.
 
     Parameters
     ----------
@@ -328,27 +352,27 @@ def _profile_rows(
     Raises
     ------
     SolverError
-        R̂ still moves after :data:`BAND_MAX_MOVES` placements, or a row does not settle.
+        The best row does not settle (:func:`_ridge_rows`). (When R̂ still moves after
+        :data:`BAND_MAX_MOVES` placements the last one stands.)
     """
-    R = np.unique(np.clip(np.concatenate([R_base, r_centre + offsets]), 0.0, 1.0))
+    base = np.clip(np.asarray(R_base, float), 0.0, 1.0)
+    R = np.unique(np.concatenate([base, _dense_rows(r_centre, offsets, base)]))
     rows = _ridge_rows(setup, R, centre_of(R), step_of(R), points, dt_s)
     r_hat = _best_r(rows.surface)
     for _ in range(BAND_MAX_MOVES):
         if abs(r_hat - r_centre) <= BAND_TOLERANCE_R:
             return rows, r_hat
+        # the dense rows move to R̂ (replaced, not added: rows a few thousandths apart
+        # from two placements would make the splines oscillate wherever the SSE is rough)
         r_centre = r_hat
-        new = np.unique(np.clip(r_centre + offsets, 0.0, 1.0))
-        new = new[np.min(np.abs(new[:, None] - rows.R[None, :]), axis=1) > _MIN_ROW_SPACING_R]
-        if new.size:
-            ridge = CubicSpline(rows.R, rows.c)  # the settled ridge, closer than stage 2's
-            rows = rows.merged(_ridge_rows(setup, new, ridge(new), step_of(new), points, dt_s))
+        new = _dense_rows(r_centre, offsets, base)
+        ridge = CubicSpline(rows.R, rows.c)  # the settled ridge, closer than stage 2's
+        kept = rows.subset(np.isin(rows.R, base))
+        rows = kept.merged(_ridge_rows(setup, new, ridge(new), step_of(new), points, dt_s))
         r_hat = _best_r(rows.surface)
-    if abs(r_hat - r_centre) <= BAND_TOLERANCE_R:
-        return rows, r_hat
-    raise SolverError(
-        f"the fit's search did not settle on a fast-twitch fraction (last {r_centre:.3f}, then "
-        f"{r_hat:.3f}); the lifts may not be lifts of this model"
-    )
+    # R̂ still hopping: a rough profile (its rows disagree by more than their spacing
+    # explains); the last placement stands, its intervals show the roughness.
+    return rows, r_hat
 
 
 def _one_rm_profile(surface: _Surface, threshold: float, p_hat: float):

@@ -111,3 +111,49 @@ def test_intervals_cover_the_truth_on_heavy_and_wide_sets(protocol) -> None:
     assert not worse, f"{protocol}: " + "; ".join(worse)
     assert len(r_misses) <= 1, f"{protocol}: " + "; ".join(r_misses)
     assert len(m_misses) <= 1, f"{protocol}: " + "; ".join(m_misses)
+
+
+class _Bowl:
+    """A stand-in objective: SSE = (log M* − c(R))² · curvature, exactly quadratic, with
+    its valley far from where the stencils start; ``sse`` counts its calls."""
+
+    def __init__(self, valley, log_m_low=-10.0, curvature=100.0):
+        self.valley, self.log_m_low, self.curvature, self.calls = valley, log_m_low, curvature, 0
+
+    def sse(self, R, M, dt_s):
+        from engine.alignment import Misfit
+
+        self.calls += 1
+        sse = self.curvature * (np.log(M) - self.valley(R)) ** 2
+        misfit = Misfit(sse, sse[:, None], np.zeros((sse.size, 1)))
+        return sse, misfit, np.zeros((sse.size, 1, 2))
+
+
+def test_stencils_move_until_the_vertex_lies_inside() -> None:
+    from engine.fit_search import _ridge_rows
+
+    R = np.linspace(0.0, 1.0, 5)
+    bowl = _Bowl(lambda r: 5.0 + 0.1 * r)  # valley 5-10 % above the start, at 0.2 % steps
+    rows = _ridge_rows(bowl, R, np.full(R.size, 5.0), 0.002, np.arange(-2, 3), 1e-3)
+    assert rows.c == pytest.approx(5.0 + 0.1 * R, abs=1e-9)
+    assert rows.a == pytest.approx(0.0, abs=1e-12)
+    assert rows.b == pytest.approx(100.0)
+    assert 2 < rows.stencil_calls == bowl.calls <= 8
+
+
+def test_a_valley_below_the_feasibility_bound_settles_on_the_bound() -> None:
+    from engine.fit_search import _ridge_rows
+
+    bowl = _Bowl(lambda r: np.full_like(r, 4.0), log_m_low=5.0)
+    rows = _ridge_rows(bowl, np.array([0.5]), np.array([5.1]), 0.01, np.arange(-2, 3), 1e-3)
+    assert rows.c[0] == pytest.approx(5.0)
+    assert bowl.calls <= 3
+
+
+def test_a_valley_out_of_reach_is_a_solver_error() -> None:
+    from engine.errors import SolverError
+    from engine.fit_search import _ridge_rows
+
+    bowl = _Bowl(lambda r: np.full_like(r, 50.0))
+    with pytest.raises(SolverError, match="did not find the SSE valley"):
+        _ridge_rows(bowl, np.array([0.5]), np.array([5.0]), 0.002, np.arange(-2, 3), 1e-3)
