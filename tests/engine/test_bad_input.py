@@ -31,8 +31,9 @@ HEAD_BYTES = 12_000
 HEADER = '"Time (s)","Acceleration x (m/s^2)","Acceleration y (m/s^2)","Acceleration z (m/s^2)"'
 
 
-def rows(n: int, *, start: float = 0.0, step: float = 0.01) -> str:
-    return "\n".join(f"{start + i * step:.4f},0.1,0.2,9.8" for i in range(n))
+def rows(n: int, *, start: float = 0.0, step: float = 0.01, gyro: bool = False) -> str:
+    rates = ",0.5,0.6,0.7" if gyro else ""
+    return "\n".join(f"{start + i * step:.4f},0.1,0.2,9.8{rates}" for i in range(n))
 
 
 @pytest.mark.parametrize(
@@ -58,6 +59,15 @@ def rows(n: int, *, start: float = 0.0, step: float = 0.01) -> str:
         (b"PK\x03\x04" + bytes(100), "zip"),
         ((HEADER + "\n" + rows(40) + "\n1e9,0.1,0.2,9.8\n").encode(), "far longer than a set"),
         ((HEADER + "\n" + rows(40) + "\n" + rows(40, start=500.0)).encode(), "mostly gaps"),
+        # the real fault first, however the units are written (issue 11)
+        (("t,ax,ay,az\n" + rows(30) + "\n" + rows(30)).encode(), "backwards"),
+        (("time_s,ax_m_s2,ay_m_s2,az_m_s2\n" + rows(2)).encode(), "only 2 valid samples"),
+        (("t (s),ax (ft/s^2),ay,az\n" + rows(2)).encode(), "only 2 valid samples"),
+        (
+            ("time_s,ax_g,ay_g,az_g,gx (rpm),gy (rpm),gz (rpm)\n" + rows(40, gyro=True)).encode(),
+            "unknown gyroscope unit 'rpm'",
+        ),
+        (b"t,ax\n" + b"0,1\n" * 2_000_100, "more than the 2,000,000 samples"),
     ],
 )
 def test_bad_files_raise_one_clear_error(data, needle):
