@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from engine.errors import RecordingError
+from engine.formats.units import (
+    acceleration_factor,
+    angular_rate_factor,
+    read_column_name,
+    time_factor,
+)
 from engine.recordings import read_recording
 from engine.signal import analyze_bytes
 
@@ -134,3 +142,69 @@ def test_mixed_units_are_refused():
 def test_refusals_reach_analyze_in_the_same_words():
     with pytest.raises(RecordingError, match="time runs backwards"):
         analyze_bytes(_csv("t,ax,ay,az", _rows(30) + _rows(30)))
+
+
+# --- the grammar, over every combination it names -----------------------------------
+
+_ACC_NAMES = ["a", "acc", "accel", "acceleration", "Acc", "ACCEL", "linear_acc"]
+_GYRO_NAMES = ["g", "gyro", "gyroscope", "Gyro", "w", "rotationRate"]
+_JOINS = ["", "_", " ", "-"]
+_ACC_UNITS = [
+    ("_m_s2", 1.0),
+    ("_m_s_2", 1.0),
+    ("_mps2", 1.0),
+    (" (m/s²)", 1.0),
+    (" [m/s^2]", 1.0),
+    ("(m/s2)", 1.0),
+    ("_g", G0),
+    (" (g)", G0),
+    ("[G]", G0),
+    ("", None),
+]
+_GYRO_UNITS = [
+    ("_rad_s", 1.0),
+    (" (rad/s)", 1.0),
+    ("_deg_s", np.pi / 180),
+    (" (deg/s)", np.pi / 180),
+]
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.sampled_from(_ACC_NAMES),
+    st.sampled_from(_JOINS),
+    st.sampled_from("xyzXYZ"),
+    st.sampled_from(_ACC_UNITS),
+)
+def test_grammar_reads_any_acceleration_name(prefix, join, axis, unit_and_factor):
+    unit, factor = unit_and_factor
+    name = read_column_name(f"{prefix}{join}{axis}{unit}")
+    assert (name.quantity, name.axis) == ("acceleration", axis.lower())
+    if factor is None:
+        assert name.unit is None
+    else:
+        assert acceleration_factor(name.unit) == pytest.approx(factor)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.sampled_from(_GYRO_NAMES),
+    st.sampled_from(_JOINS),
+    st.sampled_from("xyz"),
+    st.sampled_from(_GYRO_UNITS),
+)
+def test_grammar_reads_any_gyroscope_name(prefix, join, axis, unit_and_factor):
+    unit, factor = unit_and_factor
+    name = read_column_name(f"{prefix}{join}{axis}{unit}")
+    assert (name.quantity, name.axis) == ("angular rate", axis)
+    assert angular_rate_factor(name.unit) == pytest.approx(factor)
+
+
+@pytest.mark.parametrize(
+    "name,factor",
+    [("time_s", 1.0), ("t_ms", 1e-3), ("timestamp_ns", 1e-9), ("Time (s)", 1.0), ("t [us]", 1e-6)],
+)
+def test_grammar_reads_time_names(name, factor):
+    column = read_column_name(name)
+    assert column.quantity == "time"
+    assert time_factor(column.unit) == pytest.approx(factor)
