@@ -68,12 +68,18 @@ def start_kind(t_s: np.ndarray, v_m_s: np.ndarray, start_s: float) -> str:
     return "rest" if float(np.max(np.abs(v_m_s[lo:hi]))) < STILL_BEFORE_M_S else "touch_and_go"
 
 
+#: Reps that travelled at least this fraction of the longest one are whole reps, whose
+#: median is the set's typical travel: start angle and fatigue change a whole rep's travel
+#: by under 10 %, a partial rep falls short by 40 % or more.
+WHOLE_FRACTION = 0.75
+
+
 def typical_travel_m(travels: np.ndarray) -> float:
-    """The set's typical travel [m]: the median of the reps that reached at least half the
-    longest (so that partial reps do not pull it down)."""
+    """The set's typical travel [m]: the median of the whole reps (:data:`WHOLE_FRACTION`),
+    so that partial reps do not pull it down, even in a set of two."""
     if travels.size == 0:
         return 0.0
-    full = travels[travels >= 0.5 * travels.max()]
+    full = travels[travels >= WHOLE_FRACTION * travels.max()]
     return float(np.median(full))
 
 

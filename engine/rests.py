@@ -19,8 +19,9 @@ from engine.signal_options import DEFAULT_OPTIONS, SignalOptions
 
 
 def quiet_mask(acc: np.ndarray, fs: float, opts: SignalOptions = DEFAULT_OPTIONS) -> np.ndarray:
-    """Samples where the stack is still: the low-passed acceleration hardly varies around the
-    level of the still phone (a stack moving with changing speed varies or sits off that level)."""
+    """Samples where the stack is still: the low-passed acceleration hardly varies, and its
+    magnitude is that of the still phone (a stack moving with changing speed varies or sits
+    off that level; a phone that tilted since the last rest does not)."""
     smooth_hz = min(opts.rest_smooth_hz, 0.2 * fs)
     smooth = lowpass(acc, fs, smooth_hz, order=2)
     width = max(3, round(opts.rest_window_s * fs))
@@ -33,8 +34,11 @@ def quiet_mask(acc: np.ndarray, fs: float, opts: SignalOptions = DEFAULT_OPTIONS
     steady = spread < threshold
     if not steady.any():
         return steady
-    level = np.median(mean[steady], axis=0)
-    return steady & (np.linalg.norm(mean - level, axis=1) < opts.rest_level_factor * threshold)
+    # the level's magnitude, not its direction: a phone tilted between two rests reads the
+    # same |g| at both, a stack accelerating steadily does not
+    magnitude = np.linalg.norm(mean, axis=1)
+    level = np.median(magnitude[steady])
+    return steady & (np.abs(magnitude - level) < opts.rest_level_factor * threshold)
 
 
 def quiet_runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:

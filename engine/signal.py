@@ -62,7 +62,11 @@ from engine.rests import (
     zero_velocity_update,
 )
 from engine.signal_options import DEFAULT_OPTIONS, SignalOptions
-from engine.turnarounds import cycle_period_s, provisional_velocity, turnaround_anchors
+from engine.turnarounds import (
+    cycle_period_s,
+    provisional_velocity,
+    turnaround_anchors,
+)
 
 __all__ = [
     "DEFAULT_OPTIONS",
@@ -212,6 +216,9 @@ TOO_JITTERED = (
     "to a fixed value (e.g. 100 Hz, not 'fastest'), the app in the foreground and the phone "
     "not busy with other apps"
 )
+#: A quiet run is a rest of a set read by its turnarounds when its velocity's median speed
+#: stays below this [m/s].
+STILL_M_S = 0.05
 #: Rounds of dropping rests found in mid-stroke (:func:`engine.rests.off_stroke_ends`).
 MAX_REST_REVISIONS = 3
 #: Shortest recording analysed [s].
@@ -274,8 +281,9 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     # with a gyroscope, the specific force along the world's vertical: one axis that the
     # phone's turning does not move (engine.orientation)
     along = (
-        vertical_specific_force(t, acc, gyro, quiet=quiet if quiet.any() else None)
-        .vertical_specific_force_m_s2[:, None]
+        vertical_specific_force(
+            t, acc, gyro, quiet=quiet if quiet.any() else None
+        ).vertical_specific_force_m_s2[:, None]
         if world
         else acc
     )
@@ -285,7 +293,7 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         else None
     )
     if anchored is None:
-        anchored = _turnaround_velocity(t, along, fs, missing, opts, scale_one_axis=not world)
+        anchored = _turnaround_velocity(t, along, fs, missing, runs, opts, scale_one_axis=not world)
     if anchored is None:
         return replace(empty, message=NO_REST)
     t_v, v, a_up, vertical, rests = (
@@ -306,6 +314,17 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         tilt = tilt_without_gyro(acc, quiet, fs, vertical=vertical)
         turned = [tilt.max_between(*np.searchsorted(t, (r.start_s, r.end_s))) for r in reps]
     reps = assess(reps, t_v, v, anchored.v_raw_m_s, anchored.anchors, clipped, turned)
+    reps, handled = _without_handling(reps, rests, t_v)
+    aside += [(rep, "handling") for rep in handled]
+    if anchored.turnarounds and _irregular(reps):
+        travels = [rep.displacement_m for rep in reps]
+        return replace(
+            empty,
+            message=f"this does not look like a leg-press set: without a moment of rest, its "
+            f"{len(reps)} upward movement(s) travel {_span(travels)} m, "
+            "not one stroke rep after rep as a machine's do. Upload the recording of the "
+            "set, made with the phone lying on the weight stack's top plate",
+        )
     message = _set_aside_message(reps, aside, opts)
     if not reps and not aside:
         message = (
@@ -324,6 +343,19 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     )
 
 
+#: A set read by its turnarounds alone (no rest) is a set only if at most this fraction of
+#: its upward movements is partial or inconsistent in travel: a machine's stroke is fixed,
+#: a person jumping or walking with the phone moves by every amount.
+MAX_IRREGULAR_FRACTION = 0.5
+
+
+def _irregular(reps: list[Rep]) -> bool:
+    """Whether reps found without a rest fail to make a set: a single movement (a set
+    without rests repeats its stroke), or too many partial or inconsistent ones."""
+    odd = sum(bool({"partial", "inconsistent"} & set(rep.flags)) for rep in reps)
+    return len(reps) < 2 or odd > MAX_IRREGULAR_FRACTION * len(reps)
+
+
 #: How each reason of :func:`implausible` reads in a message, given the segments and options.
 SET_ASIDE_REASONS = {
     "travel": lambda aside, opts: (
@@ -334,7 +366,24 @@ SET_ASIDE_REASONS = {
         f"came over {opts.max_unanchored_s:.0f} s before the first or after the last moment "
         "of rest, where no rest anchors their velocity"
     ),
+    "handling": lambda aside, opts: (
+        "were short movements before the first or after the last moment of rest: the phone "
+        "being put down or picked up, not a rep"
+    ),
 }
+
+
+def _without_handling(
+    reps: list[Rep], rests: list[tuple[int, int]], t_s: np.ndarray
+) -> tuple[list[Rep], list[Rep]]:
+    """The reps, and the movements that are the phone being handled: partial ones outside
+    the rests that hold the set (before the first, after the last). There only the phone
+    moves; a rep that stops short inside the set ends in a rest like any other."""
+    if not rests:
+        return reps, []
+    first, last = float(t_s[rests[0][0]]), float(t_s[rests[-1][1] - 1])
+    handled = [r for r in reps if "partial" in r.flags and (r.end_s <= first or r.start_s >= last)]
+    return [r for r in reps if r not in handled], handled
 
 
 def _span(values: list[float]) -> str:
@@ -400,7 +449,8 @@ class _Anchored:
     ``v_raw_m_s`` the velocity as integrated [m/s] (their difference is the drift
     removed), ``a_m_s2`` the filtered vertical acceleration [m/s²] at those times,
     ``vertical`` the unit vertical in the phone's axes; ``rests`` and ``anchors``
-    index ranges: the rests, and every zero-velocity anchor (rests or turnarounds).
+    index ranges: the rests, and every zero-velocity anchor (rests or turnarounds);
+    ``turnarounds`` whether the turnarounds anchor it (a set without rests between reps).
     """
 
     t_s: np.ndarray
@@ -410,6 +460,7 @@ class _Anchored:
     vertical: np.ndarray
     rests: list[tuple[int, int]]
     anchors: list[tuple[int, int]]
+    turnarounds: bool = False
 
 
 def _anchored_velocity(
@@ -447,8 +498,8 @@ def _anchored_velocity(
         rests = confirm_rests(v_raw, trimmed, opts, walk, anchor, gaps, missing, rise)
         if not opts.anchor_between_reps:
             rests = sorted({trimmed[0], trimmed[-1]}) if trimmed else []
-        if not rests:
-            return None
+        if len(rests) < 2:
+            return None  # one rest anchors nothing: the set is read by its turnarounds
         samples = np.concatenate([np.arange(a, b) for a, b in rests])
         robust = False
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
@@ -468,19 +519,24 @@ def _turnaround_velocity(
     acc: np.ndarray,
     fs: float,
     missing: np.ndarray,
+    runs: list[tuple[int, int]],
     opts: SignalOptions,
     *,
     scale_one_axis: bool = True,
 ) -> _Anchored | None:
-    """Velocity of a set lifted without a rest, anchored on its turnarounds
+    """Velocity of a set lifted without rests between its reps, anchored on its turnarounds
     (:mod:`engine.turnarounds`); None when it shows fewer than two.
 
-    Without rests the vertical and gravity come from the mean specific force of the
+    Without quiet runs the vertical and gravity come from the mean specific force of the
     whole recording: the stack ends where it started, so its mean acceleration is zero.
+    A quiet run (``runs``) in which the turnaround-anchored velocity is still is a rest
+    after all: it anchors too, in place of the turnarounds inside it.
     """
-    every = np.arange(t.size)
+    # gravity from the quiet runs where there are any (a recording that stops mid-set has
+    # a mean acceleration that is not zero), else from the whole recording
+    quiet = np.concatenate([np.arange(a, b) for a, b in runs]) if runs else np.arange(t.size)
     vertical, a_up = vertical_acceleration(
-        acc, every, np.ones(t.size, bool), robust=False, scale_one_axis=scale_one_axis
+        acc, quiet, np.ones(t.size, bool), robust=bool(runs), scale_one_axis=scale_one_axis
     )
     v_raw, t_v = integrate_samples(a_up, t, fs)
     period = cycle_period_s(a_up, fs)
@@ -488,10 +544,16 @@ def _turnaround_velocity(
     if len(anchors) < 2:
         return None
     gaps = gap_uncertainty(a_up, missing, fs)
-    v = zero_velocity_update(v_raw, anchors, gaps, missing, round(0.4 * fs))
+    rise = round(0.4 * fs)
+    v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
+    rests = [(a, b) for a, b in runs if float(np.median(np.abs(v[a:b]))) < STILL_M_S]
+    if rests:
+        outside = [(a, b) for a, b in anchors if not any(lo <= a < hi for lo, hi in rests)]
+        anchors = sorted(rests + outside)
+        v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
-    return _Anchored(t_v, v, v_raw, a_filtered, vertical, [], anchors)
+    return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, anchors, turnarounds=True)
 
 
 def _options(options: dict[str, float | bool]) -> SignalOptions:

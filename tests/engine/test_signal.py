@@ -14,7 +14,7 @@ from engine.params import Athlete, Lift, Machine
 from engine.recordings import Recording
 from engine.rests import trim_rests
 from engine.signal import analyze, analyze_bytes, find_segments, regular_times
-from engine.signal_options import MAX_STROKE_M, MAX_UNANCHORED_S
+from engine.signal_options import MAX_STROKE_M
 from engine.synthetic import PhoneArtifacts, SetTiming, synthesize_set
 from engine.synthetic_writers import write_recording
 
@@ -311,19 +311,23 @@ def _oscillation(n_cycles: int, *, rest_after: bool, fs: float = 100.0) -> Recor
     return Recording("generic-csv", t_s, np.outer(a + G, [0.0, 0.0, 1.0]) + noise, True, fs)
 
 
-def test_reps_need_a_rest_on_both_sides_or_one_close_by():
-    """Touch-and-go reps between a rest before and after the set are all reps; without the rest
-    after, only those within max_unanchored_s of the rest before: later the velocity drifts
-    with nothing to anchor it."""
+def test_touch_and_go_reps_are_read_with_or_without_a_rest_after_the_set():
+    """Touch-and-go reps between a rest before and after the set are all reps, anchored by
+    the rests; without the rest after (the phone stopped mid-set, like the real IMU set's
+    continuous squats), the turnarounds anchor them. Until issue 11 only the reps within
+    max_unanchored_s of the rest before were kept (2 of 8)."""
     bracketed = analyze(_oscillation(8, rest_after=True))
     assert len(bracketed.reps) == 8 and bracketed.message is None
     assert all(r.displacement_m == pytest.approx(0.306, abs=0.01) for r in bracketed.reps)
     assert _no_overlap(bracketed.reps)
     open_ended = analyze(_oscillation(8, rest_after=False))
-    assert len(open_ended.reps) == 2
-    assert all(r.end_s <= open_ended.rests[-1][1] + MAX_UNANCHORED_S for r in open_ended.reps)
-    assert open_ended.message.startswith("2 rep(s) kept, 6 upward movement(s) set aside")
-    assert "moment of rest" in open_ended.message
+    assert len(open_ended.reps) == 8
+    # the first push leaves the rest before the set, whose start the turnarounds place late
+    travels = [r.displacement_m for r in open_ended.reps]
+    assert travels[1:] == pytest.approx([0.306] * 7, abs=0.04)
+    assert travels[0] == pytest.approx(0.306, abs=0.08)
+    assert _no_overlap(open_ended.reps)
+    assert [r.start_kind for r in open_ended.reps][1:] == ["touch_and_go"] * 7
 
 
 def test_one_upward_movement_is_at_most_one_rep():
