@@ -107,6 +107,9 @@ MIN_JITTERED_RATE_HZ = 75.0
 HIDDEN_CLOCK_STRAYING = 0.8
 #: A recording's time span may hold at most this many times its samples' worth of ticks.
 MAX_GRID_FACTOR = 4
+#: Slowest sensor clock [Hz] taken for one: phone accelerometers run at 5 Hz and more
+#: (``engine.recordings.MIN_RATE_HZ``); bursts found further apart are gaps, not a clock.
+MIN_CLOCK_RATE_HZ = 5.0
 #: Lag-1 correlation of the sample intervals below which the stamps are jittered [-]. Jitter
 #: in the stamps of a regular clock moves each interval's end and the next one's start alike,
 #: so neighbouring intervals correlate at -0.5 (about -0.3 once jitter nears half a period);
@@ -257,8 +260,12 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
         raise RecordingError(TOO_JITTERED.format(rate=rate))
     fs = min(rate, max_rate_hz)
     span = clock.times_s[-1]
-    if span * fs > MAX_GRID_FACTOR * t.size + 1000:
-        raise RecordingError(MOSTLY_GAPS.format(missing=1.0 - t.size / (span * fs)))
+    # a "clock" slower than any phone's is a few bursts of samples far apart: mostly gaps
+    if rate < MIN_CLOCK_RATE_HZ or span * fs > MAX_GRID_FACTOR * t.size + 1000:
+        steps = np.diff(t)
+        typical = 1.0 / float(np.median(steps[steps > 0]))  # the rate within the bursts
+        expected = span * min(max(fs, typical), max_rate_hz)
+        raise RecordingError(MOSTLY_GAPS.format(missing=max(0.0, 1.0 - t.size / expected)))
     if clock.ticks is not None:
         grid, out, missing = _on_ticks(clock.ticks, values, clock.period_s, fs)
     else:

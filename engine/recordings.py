@@ -79,14 +79,16 @@ class Recording:
     format : str
         The detected (or forced) export format, one of :data:`FORMATS`.
     t_s : numpy.ndarray, shape (N,)
-        Sample times [s] from the first sample, strictly increasing.
+        Sample times [s] from the first sample, non-decreasing (a batch's samples may
+        share a stamp).
     acc_m_s2 : numpy.ndarray, shape (N, 3) or (N, 1)
         Acceleration [m/s²] in the phone's axes.
     includes_gravity : bool
         Whether the signal contains gravity (read from the format, or decided
         from the data when the format does not say).
     sample_rate_hz : float
-        Median sampling rate [Hz].
+        Sampling rate [Hz]: one over the median interval (samples per second over the
+        recording where the stamps come in batches).
     columns : tuple of str
         The file's columns used (time first).
     metadata : Mapping[str, str]
@@ -332,7 +334,7 @@ def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> R
         t_s=t_used,
         acc_m_s2=acc_used,
         includes_gravity=bool(gravity),
-        sample_rate_hz=1.0 / float(np.median(np.diff(t_used))),
+        sample_rate_hz=_rate_hz(t_used),
         columns=raw.columns,
         metadata=MappingProxyType({**metadata, **used}),
         gyro_rad_s=gyro,
@@ -374,7 +376,10 @@ def _valid_rows(raw: readers.RawSeries, t: np.ndarray, acc: np.ndarray) -> np.nd
     if rows.size == 0:
         raise RecordingError("the acceleration columns hold only zeros: record again")
     _check_forwards(t[rows])
-    rows = rows[np.concatenate(([True], np.diff(t[rows]) > 0))]
+    # equal stamps are kept: Android delivers samples in batches stamped alike (the clock
+    # under them is found by engine.clock); only a row repeated whole is a duplicate
+    repeated = (np.diff(t[rows]) == 0) & np.all(np.diff(acc[rows], axis=0) == 0, axis=1)
+    rows = rows[np.concatenate(([True], ~repeated))]
     if rows.size < MIN_SAMPLES:
         raise RecordingError(
             f"the recording has only {rows.size} valid samples (at least {MIN_SAMPLES} needed): "
@@ -400,12 +405,23 @@ def _check_span(t: np.ndarray) -> None:
             f"the recording spans {t[-1] / 3600:.3g} h, far longer than a set: "
             "is the time column in seconds? Upload the recording of one set"
         )
-    rate = 1.0 / float(np.median(np.diff(t)))
+    rate = _rate_hz(t)
     if not MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
         raise RecordingError(
             f"the samples are {rate:.3g} per second, not a phone accelerometer's rate "
             f"({MIN_RATE_HZ:g}-{MAX_RATE_HZ:g} Hz): is the time column in seconds?"
         )
+
+
+def _rate_hz(t: np.ndarray) -> float:
+    """Sampling rate [Hz]: one over the median interval, or, where that is faster than any
+    phone (Android's batches stamp their samples nearly alike), samples per second over the
+    recording (gaps are few, and counted by engine.clock)."""
+    steps = np.diff(t)
+    median = float(np.median(steps)) if steps.size else 0.0
+    if median > 0 and 1.0 / median <= MAX_RATE_HZ:
+        return 1.0 / median
+    return float((t.size - 1) / (t[-1] - t[0])) if t[-1] > t[0] else 0.0
 
 
 def _acceleration_factor(stated: tuple[str, ...]) -> float:

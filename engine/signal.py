@@ -45,7 +45,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import signal as sps
 
-from engine.clock import JITTERED_CORRELATION, interval_correlation, regular_times, resample
+from engine.clock import regular_times, sample_grid
 from engine.errors import RecordingError
 from engine.filters import lowpass, noise_level
 from engine.orientation import tilt_without_gyro, vertical_specific_force
@@ -316,7 +316,7 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     reps = assess(reps, t_v, v, anchored.v_raw_m_s, anchored.anchors, clipped, turned)
     reps, handled = _without_handling(reps, rests, t_v)
     aside += [(rep, "handling") for rep in handled]
-    if anchored.turnarounds and _irregular(reps):
+    if anchored.turnarounds and reps and _irregular(reps):
         travels = [rep.displacement_m for rep in reps]
         return replace(
             empty,
@@ -419,26 +419,11 @@ def _clock_grid(
     recording: Recording, opts: SignalOptions, values: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Uniform grid [s], the acceleration (or ``values``, e.g. acceleration and gyroscope
-    side by side) on it, dropped-sample mask, rate [Hz]."""
-    t_regular, period, ticks = regular_times(recording.t_s)
-    if ticks is None and interval_correlation(recording.t_s) < JITTERED_CORRELATION:
-        # interpolating jittered stamps mis-weights the samples: velocities off by tenths of m/s
-        raise RecordingError(TOO_JITTERED)
-    # on a regular clock the grid is the samples themselves: no interpolation of the sharp end
-    fs = min(1.0 / period, opts.max_rate_hz)
-    if t_regular[-1] * fs > MAX_GRID_FACTOR * recording.n_samples + 1000:
-        raise RecordingError(
-            "the recording is mostly gaps (samples missing for most of its time span): "
-            "record again, keeping the app in the foreground"
-        )
-    on_clock = ticks is not None and fs == 1.0 / period
+    side by side) on it, dropped-sample mask, rate [Hz] (:func:`engine.clock.sample_grid`)."""
     samples = recording.acc_m_s2 if values is None else values
-    t, acc = resample(t_regular, samples, fs, int(ticks[-1]) + 1 if on_clock else None)
-    missing = np.zeros(t.size, dtype=bool)
-    if on_clock:
-        missing[:] = True
-        missing[ticks] = False
-    return t, acc, missing, fs
+    grid = sample_grid(recording.t_s, samples, opts.max_rate_hz)
+    acc = grid.acc_m_s2 if grid.acc_m_s2.ndim == 2 else grid.acc_m_s2[:, None]
+    return grid.t_s, acc, grid.missing, grid.rate_hz
 
 
 @dataclass(frozen=True)
