@@ -4,32 +4,39 @@ The phone lies on the top plate of the weight stack, which moves vertically
 on its guide rods, so the stack's velocity is the integral of the phone's
 acceleration along the vertical. The steps of :func:`analyze`:
 
-1. the sensor's regular clock under the jittered timestamps, with the
-   dropped samples as missing ticks (:func:`engine.clock.regular_times`),
-   and a uniform grid on it (irregular stamps are interpolated, but the stamps of a
-   regular clock too jittered to find it under them are refused);
-2. quiet stretches from the rolling spread and level of the low-passed
-   signal (:func:`engine.rests.quiet_mask`);
-3. the vertical from the mean specific force in the quiet stretches (any
-   orientation, tilt up to 30 deg and beyond, whether or not the app removed
-   gravity); the mean also carries the sensor offset along the vertical,
-   which is removed with it. Without gravity the motion's principal axis is
-   the vertical;
+1. the sensor's regular clock under the jittered or batched timestamps, with
+   the dropped samples as missing ticks, and a uniform grid on it
+   (:func:`engine.clock.sample_grid`, which refuses only what its benchmark
+   measured to be wrong);
+2. quiet stretches from the rolling spread and the magnitude of the
+   low-passed signal (:func:`engine.rests.quiet_mask`);
+3. the vertical: with a gyroscope, the specific force along the world's
+   vertical (:func:`engine.orientation.vertical_specific_force`), so a phone
+   that turns is still right; without one, the mean specific force in the
+   quiet stretches (any fixed tilt, whether or not the app removed gravity;
+   the mean also carries the sensor offset along the vertical, which is
+   removed with it; without gravity the motion's principal axis), and a tilt
+   during a rep is named (flag "rotation");
 4. integration of the interval-mean accelerations to velocity (exact for a
    sensor that averages over its sample interval; no low-pass, which would
    blunt the sharp end of the push);
 5. zero-velocity updates: a quiet stretch is a rest only if the velocity
-   integrated to it is small forwards and backwards (a stack lowered at a
-   steady speed is quiet too), velocity is zero in rests, and between rests
-   the closing error goes first to dropped samples, the rest as linear drift
-   (:mod:`engine.rests`); the gravity estimate is then redone from the rests;
+   integrated to it is small forwards and backwards and the stack stands at
+   an end of its stroke there (a stack lowered at a steady speed is quiet
+   too), velocity is zero in rests, and between rests the closing error goes
+   first to dropped samples, the rest as linear drift (:mod:`engine.rests`);
+   the gravity estimate is then redone from the rests. A set lifted without
+   rests between its reps (touch-and-go, continuous) is anchored on its
+   turnarounds instead (:mod:`engine.turnarounds`);
 6. concentric phases are the upward excursions whose peak, displacement and
    duration pass thresholds (this ignores the eccentric lowering, the pauses
    and the touchdown ringing), at most one per excursion, so that they never
    overlap; each starts and ends where the velocity crosses a threshold,
    extrapolated to zero along the velocity's slope;
-7. segments a leg press cannot make (longer than its stroke, or outside the
-   rests that anchor the velocity) are set aside, and the message says so.
+7. segments a leg press cannot make (longer than its stroke, outside the
+   rests that anchor the velocity, the phone being handled before or after
+   the set) are set aside, and the message says so; each rep says how it
+   started and carries its quality (:mod:`engine.rep_quality`).
 
 Per rep it reports the quantities of the thesis (section 4, figures 5-6 and
 10-15: peak velocity and time to peak; MODEL.md "Outputs"), plus mean
@@ -205,16 +212,6 @@ class Analysis:
 NO_REST = (
     "no moment of rest found: keep the stack still for a second before the first rep "
     "and between reps"
-)
-#: A recording's time span may hold at most this many times its samples' worth of ticks.
-MAX_GRID_FACTOR = 4
-#: Why a regular clock stamped with too much jitter is not analysed.
-TOO_JITTERED = (
-    "the timestamps are too irregular to trust: the phone sampled on a regular clock but "
-    "stamped the samples with so much jitter that the clock cannot be found under them, and "
-    "velocities from these stamps would be wrong. Record again with the app's sensor rate set "
-    "to a fixed value (e.g. 100 Hz, not 'fastest'), the app in the foreground and the phone "
-    "not busy with other apps"
 )
 #: A quiet run is a rest of a set read by its turnarounds when its velocity's median speed
 #: stays below this [m/s].
