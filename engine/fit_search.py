@@ -39,6 +39,9 @@ RECENTRE_MAX_MOVE_STEPS = 4.0
 #: A vertex this many steps beyond a stencil's edge is still taken (a short, reliable
 #: extrapolation; sparing a re-evaluation for the many rows whose vertex lies just outside).
 RECENTRE_REACH_STEPS = 0.5
+#: A parabola whose RMS misfit to a stencil's samples exceeds this fraction of their
+#: spread does not describe them (a rough row: the SSE jumps there) and is not followed.
+ROUGH_FRACTION = 0.05
 #: Stage 3's dense rows must lie within this distance in R of R̂, or are placed again [-]
 #: (the middle of their offsets, so that rows 0.005-0.015 away flank R̂).
 BAND_TOLERANCE_R = 0.015
@@ -51,26 +54,32 @@ _MIN_ROW_SPACING_R = 0.005
 
 def _row_parabola(x: NDArray[np.float64], y: NDArray[np.float64], reach: float = 0.0):
     """Least-squares parabola y ≈ p₀ + p₁(x − x_k) + p₂(x − x_k)² through one row's finite
-    samples (x_k the best one) → (a, b, c, vertex, convex, k).
+    samples (x_k the best one) → (a, b, c, vertex, convex, k, smooth).
 
-    ``vertex`` is the parabola's vertex wherever it lies (NaN unless convex); (a, b, c)
-    are the parabola's minimum, curvature and vertex when the vertex lies inside the
-    sampled range widened by ``reach`` on each side, else the best sample (a, c) with
-    b from the spread.
+    ``vertex`` is the parabola's vertex wherever it lies (NaN unless convex); ``smooth``
+    says whether the parabola describes the samples (RMS misfit at most
+    :data:`ROUGH_FRACTION` of their spread). (a, b, c) are the parabola's minimum,
+    curvature and vertex when the row is smooth and the vertex lies inside the
+    sampled range or less than ``reach`` beyond it, else the best sample (a, c) with
+    b from the spread: the minimum of a parabola through samples with a jump lies
+    below all of them and would make a spurious optimum.
     """
     finite = np.isfinite(y)
     xi, yi = x[finite], y[finite]
     k = int(np.argmin(yi))
     p2 = p1 = p0 = 0.0
+    smooth = False
     if xi.size >= 3:
         p2, p1, p0 = np.polyfit(xi - xi[k], yi, 2)
+        misfit = yi - np.polyval((p2, p1, p0), xi - xi[k])
+        smooth = bool(np.sqrt(np.mean(misfit**2)) <= ROUGH_FRACTION * np.ptp(yi))
     convex = bool(p2 > 0)
     vertex = float(xi[k] - p1 / (2 * p2)) if convex else math.nan
-    if convex and xi.min() - reach <= vertex <= xi.max() + reach:
-        return float(p0 - p1 * p1 / (4 * p2)), float(p2), vertex, vertex, True, k
+    if smooth and convex and xi.min() - reach <= vertex <= xi.max() + reach:
+        return float(p0 - p1 * p1 / (4 * p2)), float(p2), vertex, vertex, True, k, smooth
     spread = max(float(np.ptp(xi)), 1e-3)
     b = max(float(np.ptp(yi)), 1e-12) / spread**2
-    return float(yi[k]), b, float(xi[k]), vertex, convex, k
+    return float(yi[k]), b, float(xi[k]), vertex, convex, k, smooth
 
 
 def _parabola_vertex(x: NDArray[np.float64], y: NDArray[np.float64], reach=0.0):
@@ -132,7 +141,10 @@ def _settle(
     """Which stencil rows still need moving, and how far [log M*] they ask to move.
 
     A row is settled when its parabola's vertex lies inside the sampled range, or
-    less than :data:`RECENTRE_REACH_STEPS` steps beyond it; or when
+    less than :data:`RECENTRE_REACH_STEPS` steps beyond it; or when the parabola does
+    not describe the samples (a rough SSE, where the misfit jumps between the
+    start-time alignments' branches: its vertex points nowhere; the best sample
+    stands, as before re-centring existed); or when
     the stencil rests on the feasibility bound and the SSE still falls towards it (the
     row's minimum is the bound); or when its best sample is interior but the fit is not
     convex (the minimum is bracketed; the best sample stands for it). Any other row
@@ -144,10 +156,10 @@ def _settle(
     for i in range(X.shape[0]):
         finite = np.isfinite(sse[i])
         x = X[i, finite]
-        _, _, _, vertex, convex, k = _row_parabola(X[i], sse[i])
+        _, _, _, vertex, convex, k, smooth = _row_parabola(X[i], sse[i])
         at_bound = x.min() <= log_m_low + 1e-12
         reach = RECENTRE_REACH_STEPS * step[i]
-        if convex and x.min() - reach <= vertex <= x.max() + reach:
+        if not smooth or (convex and x.min() - reach <= vertex <= x.max() + reach):
             continue
         if at_bound and (vertex < x.min() if convex else k == 0):
             continue
