@@ -274,12 +274,30 @@ def _read_zip(data: bytes, *, format: str | None, units: str | None) -> Recordin
     )
 
 
+#: Bytes inflated from a zip member per read: the most one read allocates, whatever it claims.
+_MEMBER_CHUNK_BYTES = 1 << 20
+
+
 def _member(archive: zipfile.ZipFile, name: str) -> bytes:
+    """The member's bytes, inflated as a stream and cut off past :data:`MAX_MEMBER_BYTES`.
+
+    The sizes a zip's directory states are the archive's word only: a member that claims 1 kB
+    may inflate to gigabytes. Each read inflates at most one chunk, and the bytes actually
+    produced are counted, so no archive makes this allocate more than the limit.
+    """
     try:
         info = archive.getinfo(name)
         if info.file_size > MAX_MEMBER_BYTES:
             raise RecordingError(f"'{name}' in the zip is too large to be a phone recording")
-        return archive.read(name)
+        out = io.BytesIO()
+        with archive.open(info) as member:
+            while chunk := member.read(_MEMBER_CHUNK_BYTES):
+                if out.tell() + len(chunk) > MAX_MEMBER_BYTES:
+                    raise RecordingError(
+                        f"'{name}' in the zip is too large to be a phone recording"
+                    )
+                out.write(chunk)
+        return out.getvalue()
     except (
         zipfile.BadZipFile,
         OSError,
