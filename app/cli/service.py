@@ -95,9 +95,16 @@ def serve(
 
 
 def _check_port_free(host: str, port: int) -> None:
+    """Refuse a port another process listens on, with a message that says what to do.
+
+    The probe binds as uvicorn does, with SO_REUSEADDR: the TIME-WAIT sockets a crashed
+    server leaves behind (for about 60 s) do not stop a supervisor's restart, while a
+    listening socket on the port still does.
+    """
     import socket
 
     with socket.socket() as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             probe.bind((host, port))
         except OSError as exc:
