@@ -18,15 +18,16 @@ The body is then parsed in two ways:
 - **anything else** (quoted fields, date-time stamps, empty fields, ragged
   rows): the :mod:`csv` module, row by row, as strings.
 
-Why numpy and not pandas: ``numpy.fromstring`` is the fastest number parser
+Why both numpy and pandas: ``numpy.fromstring`` is the fastest number parser
 numpy has (``loadtxt`` and ``float`` over ``bytes.split`` are slower), about
-0.2 µs a field, so an hour at 500 Hz (7-9 M fields) takes 1.5-2.5 s of CPU.
-``pandas.read_csv`` (C tokenizer, ``xstrtod``) measured 3-6 times faster on
-the same text (0.3 s generic, 0.8 s phyphox for that hour) but is not a
-dependency: it would add a 0.45 s import and ~50 MB to every process, for
-files that are rare (a set of 1-2 min reads in 15-130 ms here). If hour-long
-files become common, :func:`_parse_numbers` is the one place to swap in
-``pandas.read_csv`` (whitespace-separated, no header, float) per chunk.
+0.2 µs a field, so an hour at 500 Hz (7-9 M fields) took 1.8-3 s of CPU.
+``pandas.read_csv`` (C tokenizer) parses the same translated chunks 4-5 times
+faster, to the same bits, but its import costs ~0.3 s of CPU and ~30 MB, more
+than a set of 1-2 min takes to parse with numpy (15-130 ms). So a body of
+:data:`PANDAS_BYTES` or more is parsed by pandas (imported then), a smaller
+one by numpy; a chunk pandas refuses (``nan`` or ``inf`` fields, which it does
+not read without its NA handling) falls back to numpy, so both give the same
+array or both refuse.
 """
 
 from __future__ import annotations
@@ -53,12 +54,19 @@ MAX_SAMPLES = 2_000_000
 #: Bytes parsed at a time by the numbers-only path (bounds the memory of a parse).
 CHUNK_BYTES = 1_000_000
 
+#: Smallest body [bytes] parsed by pandas, where installed (its import then pays off).
+PANDAS_BYTES = 8_000_000
+
+#: Bytes parsed at a time by pandas (fewer calls: each costs ~2 ms besides the parse).
+PANDAS_CHUNK_BYTES = 4_000_000
+
 #: Bytes of the start of a file decoded to choose the dialect and check for binary data.
 HEAD_BYTES = 65_536
 
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+,\d+([eE][+-]?\d+)?$")
 _NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf)$", re.I)
 _NEWLINE = ord("\n")
+_SPACE = ord(" ")
 #: Bytes that text holds hardly ever (ASCII control characters other than tab and line ends).
 _CONTROL_BYTES = bytes(c for c in range(32) if c not in b"\t\n\r")
 
@@ -204,7 +212,7 @@ def parse_table(data: bytes | str) -> Table:
         "crlf": b"\r\n" in data[:4096],
     }
     n_fields = len(sniff_rows[0]) if sniff_rows else 0
-    values = _parse_numbers(data, body_start, separator, decimal, n_fields)
+    values = _parse_numbers(data, body_start, separator, decimal, n_fields, n_lines)
     if values is not None:
         return Table(**common, values=values)
     return Table(**common, cells=_parse_cells(data, body_start, separator))
@@ -314,11 +322,17 @@ def _choose_decimal(rows: list[list[str]], separator: str) -> str:
 
 
 def _parse_numbers(
-    data: bytes, start: int, separator: str, decimal: str, n_fields: int
+    data: bytes,
+    start: int,
+    separator: str,
+    decimal: str,
+    n_fields: int,
+    max_rows: int | None = None,
 ) -> np.ndarray | None:
     """The body as an (n_rows, n_fields) float64 array, or None where a field is not a number.
 
-    Chunk by chunk (cut at line ends), so that the text copies stay small.
+    Chunk by chunk (cut at line ends), so that the text copies stay small. ``max_rows``
+    bounds the rows (the file's line count, where the caller counted it: no second pass).
     """
     if n_fields < 1 or start >= len(data):
         return None
@@ -327,32 +341,67 @@ def _parse_numbers(
     comma = decimal == ","
     to_space = bytes.maketrans(sep + b"," * comma, b" " + b"." * comma)
     blanks = b" \r" if separator != " " else b"\r"
-    out = np.empty((data.count(b"\n", start) + 1, n_fields))
+    if max_rows is None:
+        max_rows = data.count(b"\n", start) + 1
+    out = np.empty((max_rows, n_fields))
+    parse = _pandas_parser() if len(data) - start >= PANDAS_BYTES else None
     rows = 0
-    for begin, end in _chunks(data, start):
+    size = CHUNK_BYTES if parse is None else PANDAS_CHUNK_BYTES
+    for begin, end in _chunks(data, start, size):
         chunk = data[begin:end]
         if b'"' in chunk:
             return None
-        chunk = chunk.translate(None, blanks)
-        n_rows = _rows_if_regular(chunk, sep[0], n_fields)
+        # one pass: blanks out, then separators to spaces (the only spaces left)
+        chunk = chunk.translate(to_space, blanks)
+        n_rows = _rows_if_regular(chunk, _SPACE, n_fields)
         if n_rows is None:
             return None
-        try:
-            numbers = np.fromstring(chunk.translate(to_space), sep=" ")
-        except ValueError:  # a field that is not a number
-            return None
-        if numbers.size != n_rows * n_fields:
-            return None
+        numbers = parse(chunk) if parse is not None else None
+        if numbers is None or numbers.shape != (n_rows, n_fields):
+            try:
+                numbers = np.fromstring(chunk, sep=" ")
+            except ValueError:  # a field that is not a number
+                return None
+            if numbers.size != n_rows * n_fields:
+                return None
         out[rows : rows + n_rows] = numbers.reshape(n_rows, n_fields)
         rows += n_rows
     return out[:rows]
 
 
-def _chunks(data: bytes, start: int) -> list[tuple[int, int]]:
-    """(begin, end) byte offsets of about :data:`CHUNK_BYTES` each, cut after a line end."""
+def _pandas_parser():
+    """A parser of whitespace-separated numbers by ``pandas.read_csv``, or None without pandas.
+
+    It returns None for a chunk it does not read (NaN or infinity spelled out, anything
+    that is not a number): :func:`numpy.fromstring` judges that chunk.
+    """
+    try:
+        import pandas as pd  # imported here: ~0.3 s, paid only by large files
+    except ImportError:
+        return None
+
+    def parse(chunk: bytes) -> np.ndarray | None:
+        try:
+            frame = pd.read_csv(
+                io.BytesIO(chunk),
+                sep=r"\s+",
+                header=None,
+                dtype=np.float64,
+                na_filter=False,
+                engine="c",
+            )
+        except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
+            return None
+        return frame.to_numpy()
+
+    return parse
+
+
+def _chunks(data: bytes, start: int, size: int = CHUNK_BYTES) -> list[tuple[int, int]]:
+    """(begin, end) byte offsets of about ``size`` each, cut after a line end."""
     bounds = []
     while start < len(data):
-        end = min(start + CHUNK_BYTES, len(data))
+        end = min(start + size, len(data))
         if end < len(data):
             cut = data.rfind(b"\n", start, end)
             end = cut + 1 if cut >= start else len(data)
@@ -370,17 +419,20 @@ def _rows_if_regular(chunk: bytes, sep: int, n_fields: int) -> int | None:
     text = np.frombuffer(chunk, dtype=np.uint8)
     if text.size == 0:
         return 0
-    is_sep, is_end = text == sep, text == _NEWLINE
-    if is_sep[0] or np.any(is_sep[1:] & (is_sep[:-1] | is_end[:-1])):
+    # positions rather than full-length masks and cumulative sums: a few times fewer bytes
+    seps = np.flatnonzero(text == sep)
+    if seps.size and seps[0] == 0:
+        return None  # an empty field: a separator first in the text
+    before = text[seps - 1]
+    if np.any((before == sep) | (before == _NEWLINE)):
         return None  # an empty field: a separator first on a line or after another
-    line_end = np.flatnonzero(is_end)
+    line_end = np.flatnonzero(text == _NEWLINE)
     if line_end.size == 0 or line_end[-1] != text.size - 1:
         line_end = np.append(line_end, text.size)  # the last line has no line end
     line_start = np.concatenate(([0], line_end[:-1] + 1))
-    seps_before = np.concatenate(([0], np.cumsum(is_sep, dtype=np.int32)))
-    n_seps = seps_before[line_end] - seps_before[line_start]
+    n_seps = np.searchsorted(seps, line_end) - np.searchsorted(seps, line_start)
     filled = line_end > line_start
-    trailing = is_sep[np.maximum(line_end - 1, 0)] & filled
+    trailing = (text[np.maximum(line_end - 1, 0)] == sep) & filled
     fields = n_seps + 1 - trailing
     if np.any(fields[filled] != n_fields):
         return None
