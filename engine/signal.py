@@ -264,7 +264,9 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     values = np.hstack([recording.acc_m_s2, recording.gyro_rad_s]) if gyro_given else None
     t, acc, missing, fs = _clock_grid(recording, opts, values)
     acc, gyro = (acc[:, :3], acc[:, 3:]) if gyro_given else (acc, None)
-    quiet = quiet_mask(acc, fs, opts)
+    # the noise above the cutoff, computed once: the rests and the anchoring both use it
+    noise = noise_level(acc, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
+    quiet = quiet_mask(acc, fs, opts, noise_m_s2=noise)
     runs = quiet_runs(quiet, round(opts.min_rest_s * fs))
     empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
     quiet_samples = np.concatenate([np.arange(a, b) for a, b in runs]) if runs else []
@@ -285,7 +287,17 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         else acc
     )
     anchored = (
-        _anchored_velocity(t, along, fs, quiet, runs, missing, opts, scale_one_axis=not world)
+        _anchored_velocity(
+            t,
+            along,
+            fs,
+            quiet,
+            runs,
+            missing,
+            opts,
+            scale_one_axis=not world,
+            noise_m_s2=None if world else noise,  # the world's vertical has its own
+        )
         if runs
         else None
     )
@@ -301,7 +313,7 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         anchored.rests,
     )
     if not recording.includes_gravity or np.linalg.norm(acc.mean(0)) < 4.9:
-        sign = _upward_sign(v, rests)
+        sign = _upward_sign(v, a_up, rests)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
         anchored = replace(anchored, v_m_s=v, v_raw_m_s=sign * anchored.v_raw_m_s)
     reps, aside = sort_segments(t_v, v, a_up, anchored.anchors, opts)
@@ -455,15 +467,17 @@ def _anchored_velocity(
     opts: SignalOptions,
     *,
     scale_one_axis: bool = True,
+    noise_m_s2: float | None = None,
 ) -> _Anchored | None:
     """Velocity anchored on the rests (the anchors are the rests), or None when no quiet
     stretch proves to be a rest.
 
     Gravity and offset come first from all quiet stretches (median), then again
-    from the confirmed rests only (mean).
+    from the confirmed rests only (mean). ``noise_m_s2``: :func:`noise_level` of ``acc``
+    where the caller has it.
     """
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
-    sigma = noise_level(acc, fs, cutoff)
+    sigma = noise_level(acc, fs, cutoff) if noise_m_s2 is None else noise_m_s2
     tolerance = still_tolerance(sigma, fs, opts)
     walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
     anchor = round(opts.anchor_rest_s * fs)
@@ -600,8 +614,26 @@ def integrate_samples(a: np.ndarray, t: np.ndarray, fs: float) -> tuple[np.ndarr
     return np.cumsum(a) * dt, t + 0.5 * dt
 
 
-def _upward_sign(v: np.ndarray, rests: list[tuple[int, int]]) -> float:
-    """A set starts from rest with the stack down, so the first big excursion is upward."""
+#: Half-width of the band around -g [fraction of g] in which a coasting stack's
+#: acceleration lies, and how many more samples one sign must put there than the other.
+COAST_BAND, COAST_MAJORITY = 0.1, 2.0
+#: Fewest samples in that band that tell the sign.
+MIN_COAST_SAMPLES = 3
+
+
+def _upward_sign(v: np.ndarray, a: np.ndarray, rests: list[tuple[int, int]]) -> float:
+    """Which way is up where gravity does not say (an export with gravity removed).
+
+    A weight stack is never pulled down faster than it falls, and after each push it
+    coasts at -g (MODEL.md, lock-out): the sign that puts the acceleration's dwell at -g,
+    not at +g, is up. Where the motion is too gentle to coast, a set starts from rest
+    with the stack down, so the first big excursion is upward.
+    """
+    band = COAST_BAND * G_M_S2
+    down = int(np.count_nonzero(np.abs(a + G_M_S2) < band))
+    up = int(np.count_nonzero(np.abs(a - G_M_S2) < band))
+    if max(down, up) >= MIN_COAST_SAMPLES and max(down, up) > COAST_MAJORITY * min(down, up):
+        return 1.0 if down > up else -1.0
     big = np.flatnonzero(np.abs(v) > 0.5 * np.max(np.abs(v))) if np.any(v) else []
     if len(big) == 0:
         return 1.0
