@@ -9,6 +9,7 @@ as linear drift.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 
 import numpy as np
@@ -18,25 +19,49 @@ from engine.filters import lowpass, noise_level
 from engine.signal_options import DEFAULT_OPTIONS, SignalOptions
 
 
-def quiet_mask(acc: np.ndarray, fs: float, opts: SignalOptions = DEFAULT_OPTIONS) -> np.ndarray:
+def quiet_mask(
+    acc: np.ndarray,
+    fs: float,
+    opts: SignalOptions = DEFAULT_OPTIONS,
+    *,
+    noise_m_s2: float | None = None,
+) -> np.ndarray:
     """Samples where the stack is still: the low-passed acceleration hardly varies, and its
     magnitude is that of the still phone (a stack moving with changing speed varies or sits
-    off that level; a phone that tilted since the last rest does not)."""
+    off that level; a phone that tilted since the last rest does not).
+
+    ``noise_m_s2`` is :func:`engine.filters.noise_level` of ``acc`` above the analysis
+    cutoff, where the caller has it (computed here otherwise).
+    """
     smooth_hz = min(opts.rest_smooth_hz, 0.2 * fs)
-    smooth = lowpass(acc, fs, smooth_hz, order=2)
     width = max(3, round(opts.rest_window_s * fs))
-    mean = ndimage.uniform_filter1d(smooth, width, axis=0, mode="nearest")
-    mean_sq = ndimage.uniform_filter1d(smooth**2, width, axis=0, mode="nearest")
-    spread = np.sqrt(np.clip(mean_sq - mean**2, 0.0, None).sum(axis=1))
+    # axis by axis, summing in axis order as the (N, k) reductions do: the same bits with
+    # 1-D temporaries (an hour at 500 Hz is 43 MB an (N, 3) array)
+    variance = magnitude_sq = None
+    for column in acc.reshape(acc.shape[0], -1).T:
+        smooth = lowpass(column, fs, smooth_hz, order=2)
+        mean = ndimage.uniform_filter1d(smooth, width, mode="nearest")
+        mean_sq = ndimage.uniform_filter1d(smooth**2, width, mode="nearest")
+        del smooth
+        var = np.clip(mean_sq - mean**2, 0.0, None)
+        variance = var if variance is None else variance + var
+        del var, mean_sq
+        square = mean * mean
+        magnitude_sq = square if magnitude_sq is None else magnitude_sq + square
+        del mean, square
+    spread = np.sqrt(variance)
+    del variance
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
-    sigma = noise_level(acc, fs, cutoff) * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
+    if noise_m_s2 is None:
+        noise_m_s2 = noise_level(acc, fs, cutoff)
+    sigma = noise_m_s2 * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
     threshold = opts.rest_floor_m_s2 + 3.0 * sigma
     steady = spread < threshold
     if not steady.any():
         return steady
     # the level's magnitude, not its direction: a phone tilted between two rests reads the
     # same |g| at both, a stack accelerating steadily does not
-    magnitude = np.linalg.norm(mean, axis=1)
+    magnitude = np.sqrt(magnitude_sq)
     level = np.median(magnitude[steady])
     return steady & (np.abs(magnitude - level) < opts.rest_level_factor * threshold)
 
@@ -179,6 +204,15 @@ def confirm_rests(
     missing = missing if missing is not None else np.zeros(v_raw.size, dtype=bool)
     hidden = np.concatenate(([0.0], np.cumsum(gaps)))
     long_runs = [r for r in runs if r[1] - r[0] >= anchor_samples]
+    long_starts = [r[0] for r in long_runs]
+    # runs come in time order: the next long run by bisection, not a scan per run
+    in_order = all(a <= b for a, b in itertools.pairwise(long_starts))
+
+    def next_long(stop: int) -> tuple[int, int] | None:
+        if in_order:
+            k = bisect.bisect_left(long_starts, stop)
+            return long_runs[k] if k < len(long_runs) else None
+        return next((r for r in long_runs if r[0] >= stop), None)
 
     def way(lo: int, hi: int, level: float, anchor_level: float, origin: float):
         return _arrival(
@@ -201,11 +235,11 @@ def confirm_rests(
     for start, stop in runs[1:]:
         level = float(np.mean(v_raw[start:stop]))
         ahead, fit = forward(start, rests[-1], level)
-        later = [r for r in long_runs if r[0] >= stop]
+        later = next_long(stop)
         back = []
-        if later:
-            nxt_level = float(np.mean(v_raw[later[0][0] : later[0][1]]))
-            back = [way(stop, later[0][0], level, nxt_level, level)[0]]
+        if later is not None:
+            nxt_level = float(np.mean(v_raw[later[0] : later[1]]))
+            back = [way(stop, later[0], level, nxt_level, level)[0]]
         ways = [ahead, *back]
         plain = True in ways or stop - start >= anchor_samples  # long stretches are rests
         if plain and False not in ways:
