@@ -11,15 +11,17 @@ of wall time, CPU time (``time.process_time``: the machine is shared, so CPU
 time is the fairer figure) and peak memory are printed, with the memory the
 process held before the call (interpreter, numpy, scipy, the file's bytes).
 ``engine.signal.analyze_bytes`` (read + signal stage) is timed on the same
-files for the record.
+files, and each file's analysis is judged against the goal: one PASS/FAIL line
+for CPU time, wall time and peak memory each (the CPU time is the fair figure
+on a shared machine; the wall time shows the load).
 
-The baseline is the reader before this change (``table.py`` building Python
-lists per row), measured on this machine on the same files before the
-change (it is no longer in the tree, so its figures are quoted).
+Two earlier trees are quoted (they are no longer in the tree): the reader that
+built Python lists per row, and the numpy reader and analysis before the
+pandas reader and the analysis's performance work (issue 11, item 7).
 
-    python benchmarks/read_speed.py            # read, 3 runs each
-    python benchmarks/read_speed.py --analyze  # also analyze_bytes (slower)
-    PYTHONPATH=<old checkout> python benchmarks/read_speed.py --runs 1  # another tree's reader
+    python benchmarks/read_speed.py               # read and analyze, 3 runs each
+    python benchmarks/read_speed.py --read-only   # read only (faster)
+    PYTHONPATH=<old checkout> python benchmarks/read_speed.py --runs 1  # another tree
 """
 
 from __future__ import annotations
@@ -52,6 +54,23 @@ BASELINE = {
         "analyze": {"wall": 91.04, "cpu": 20.85, "mb": 2022},
     },
 }
+
+#: The numpy reader (``numpy.fromstring`` per chunk) and the analysis before their
+#: performance work (commit 3134e4d), measured with this script, 1 run, on the same machine
+#: (load average 4-9), 2026-12-17.
+PREVIOUS = {
+    "generic-csv": {
+        "read": {"wall": 8.51, "cpu": 2.79, "mb": 365},
+        "analyze": {"wall": 21.37, "cpu": 5.55, "mb": 564},
+    },
+    "phyphox-csv": {
+        "read": {"wall": 11.36, "cpu": 3.84, "mb": 419},
+        "analyze": {"wall": 33.69, "cpu": 6.54, "mb": 641},
+    },
+}
+
+#: The goal of issue 11, item 7, for the whole analysis (``analyze_bytes``) of the hour.
+GOAL_S, GOAL_MB = 3.0, 400.0
 
 _CHILD = """
 import json, resource, sys, time
@@ -127,14 +146,40 @@ def _line(label: str, runs: list[dict[str, float]]) -> str:
     )
 
 
+def _quoted(label: str, before: dict[str, float]) -> str:
+    return (
+        f"{label:<28} wall p50 {before['wall']:6.2f} s{'':11}| "
+        f"CPU     {before['cpu']:5.2f} s{'':10}| peak     {before['mb']:5.0f} MB"
+    )
+
+
+def _verdicts(name: str, runs: list[dict[str, float]]) -> list[str]:
+    """PASS/FAIL of one file's analysis against the goal: CPU time, wall time, peak memory."""
+    cpu = statistics.median(r["cpu"] for r in runs)
+    wall = statistics.median(r["s"] for r in runs)
+    peak = statistics.median(r["mb"] for r in runs)
+    checks = [
+        ("CPU time p50", cpu, GOAL_S, "s"),
+        ("wall time p50", wall, GOAL_S, "s"),
+        ("peak memory p50", peak, GOAL_MB, "MB"),
+    ]
+    return [
+        f"{'PASS' if value <= goal else 'FAIL'} {name:<12} analyze_bytes {what:<16} "
+        f"{value:7.2f} {unit} (goal <= {goal:g} {unit})"
+        for what, value, goal, unit in checks
+    ]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--analyze", action="store_true", help="also time analyze_bytes")
+    parser.add_argument("--read-only", action="store_true", help="time the read only")
+    parser.add_argument("--analyze", action="store_true", help=argparse.SUPPRESS)  # the default
     parser.add_argument("--runs", type=int, default=RUNS, help="runs per measurement")
     args = parser.parse_args()
     rng = np.random.default_rng(11)
     t, acc = _motion(rng)
     print(f"read speed: 1 h at {RATE_HZ:g} Hz ({N_SAMPLES:,} samples), {args.runs} runs each")
+    verdicts = []
     with tempfile.TemporaryDirectory() as folder:
         files = {
             "generic-csv": pathlib.Path(folder) / "hour.csv",
@@ -146,14 +191,16 @@ def main() -> None:
             size_mb = path.stat().st_size / 1e6
             print(f"\n{name} ({size_mb:.0f} MB)")
             for what, before in BASELINE[name].items():
-                print(
-                    f"{what + ' before (quoted)':<28} wall p50 {before['wall']:6.2f} s{'':11}| "
-                    f"CPU     {before['cpu']:5.2f} s{'':10}| peak     {before['mb']:5.0f} MB"
-                )
+                print(_quoted(f"{what} list reader (quoted)", before))
+            for what, before in PREVIOUS[name].items():
+                print(_quoted(f"{what} 3134e4d (quoted)", before))
             print(_line("read_recording", measure(path, "read", args.runs)))
-            if args.analyze:
-                print(_line("analyze_bytes (read+signal)", measure(path, "analyze", args.runs)))
-    print("\ngoal (whole analysis): <= 3 s and <= 400 MB peak")
+            if not args.read_only:
+                runs = measure(path, "analyze", args.runs)
+                print(_line("analyze_bytes (read+signal)", runs))
+                verdicts += _verdicts(name, runs)
+    print(f"\ngoal (whole analysis): <= {GOAL_S:g} s and <= {GOAL_MB:g} MB peak")
+    print("\n".join(verdicts))
 
 
 if __name__ == "__main__":
