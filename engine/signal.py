@@ -47,6 +47,7 @@ with acceleration above -g, Sanchez-Medina et al. 2010). Tuning lives in
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -506,8 +507,33 @@ def _anchored_velocity(
             break
         rests = [r for r in rests if r not in off]
         v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
+    anchors = rests + _turnarounds_between(v_raw, a_up, fs, rests)
+    if len(anchors) > len(rests):
+        anchors = sorted(anchors)
+        v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
-    return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, rests)
+    return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, anchors)
+
+
+#: Two rests further apart than this [s] leave a stretch of touch-and-go reps over which a
+#: straight line is no longer the drift (a tilt that drifts, an offset that changes with
+#: the sensor's temperature): its turnarounds anchor it too.
+LONG_SPAN_S = 6.0
+
+
+def _turnarounds_between(
+    v_raw: np.ndarray, a_up: np.ndarray, fs: float, rests: list[tuple[int, int]]
+) -> list[tuple[int, int]]:
+    """Turnaround anchors (:mod:`engine.turnarounds`) inside the stretches between rests
+    longer than :data:`LONG_SPAN_S`, found on each stretch's own provisional velocity."""
+    anchors = []
+    for (_, stop), (start, _) in itertools.pairwise(rests):
+        if (start - stop) / fs <= LONG_SPAN_S:
+            continue
+        span_v, span_a = v_raw[stop:start], a_up[stop:start]
+        provisional = provisional_velocity(span_v, fs, cycle_period_s(span_a, fs))
+        anchors += [(stop + a, stop + b) for a, b in turnaround_anchors(provisional, fs)]
+    return anchors
 
 
 def _turnaround_velocity(
@@ -584,7 +610,11 @@ def vertical_acceleration(
     axis as it is: the world's vertical from :mod:`engine.orientation`, which no tilt
     shortens.
     """
-    rest = np.median(acc[quiet], axis=0) if robust else acc[quiet].mean(axis=0)
+    if robust:
+        # axis by axis, each median partitioning its own copy: no (N, k) copy of the samples
+        rest = np.array([np.median(axis[quiet], overwrite_input=True) for axis in acc.T])
+    else:
+        rest = acc[quiet].mean(axis=0)
     magnitude = float(np.linalg.norm(rest))
     if magnitude > 4.9:
         vertical = rest / magnitude
