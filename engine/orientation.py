@@ -528,10 +528,11 @@ def tilt_without_gyro(
     along = smooth @ vertical
     across = np.linalg.norm(smooth - along[:, None] * vertical, axis=1)
     angle = np.degrees(np.arctan2(across, along))
-    gravity = float(np.median(np.linalg.norm(acc[quiet], axis=1))) if quiet.any() else G_M_S2
+    gravity = float(np.median(_row_norms(acc, quiet))) if quiet.any() else G_M_S2
     angle[along < TILT_MIN_SUPPORT * gravity] = np.nan
     centres = starts + 0.5 * (np.diff(np.append(starts, n)) - 1)
-    angle = np.interp(np.arange(n), centres, angle) if step > 1 else angle
+    # float sample numbers: the same values as integers, without interp's float copy of them
+    angle = np.interp(np.arange(n, dtype=np.float64), centres, angle) if step > 1 else angle
 
     rests = []
     min_len = max(1, round(MIN_REST_S * sample_rate_hz))
@@ -539,6 +540,17 @@ def tilt_without_gyro(
         mean = _unit(acc[start:stop].mean(axis=0))
         rests.append(np.degrees(np.arccos(np.clip(mean @ vertical, -1.0, 1.0))))
     return Tilt(angle_deg=angle, rest_angles_deg=np.asarray(rests), vertical=vertical)
+
+
+def _row_norms(acc: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(acc[rows], axis=1)`` to the bit (squares summed in axis order, as
+    that reduction does), axis by axis: no (N, 3) copy and square of a long recording."""
+    total = None
+    for column in acc.T:
+        part = column[rows]
+        part *= part
+        total = part if total is None else total + part
+    return np.sqrt(total)
 
 
 def magnitude_vertical_acceleration(acc_m_s2: np.ndarray, gravity_m_s2: float) -> np.ndarray:

@@ -269,9 +269,9 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     noise = noise_level(acc, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
     quiet = quiet_mask(acc, fs, opts, noise_m_s2=noise)
     runs = quiet_runs(quiet, round(opts.min_rest_s * fs))
-    empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros_like(t))
-    quiet_samples = np.concatenate([np.arange(a, b) for a, b in runs]) if runs else []
-    if len(quiet_samples) > 0.97 * t.size:
+    # np.zeros: pages the system hands out zeroed, no memory until written (14 MB an hour)
+    empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros(t.shape))
+    if sum(b - a for a, b in runs) > 0.97 * t.size:  # counted, not listed
         return replace(
             empty,
             message=f"no movement found: the recording holds only rest "
@@ -499,6 +499,7 @@ def _anchored_velocity(
             return None  # one rest anchors nothing: the set is read by its turnarounds
         samples = np.concatenate([np.arange(a, b) for a, b in rests])
         robust = False
+    del samples  # the rests' indices (up to 14 MB an hour) are not needed again
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     for _ in range(MAX_REST_REVISIONS):
         # a quiet stretch in mid-stroke is a steady lowering: drop the worst, anchor again
