@@ -7,10 +7,11 @@ stores and answers kg, and accepts a load in lb where a load is entered.
 from __future__ import annotations
 
 import datetime as dt
+import re
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
 from fastapi import Path, Query
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
 Sex = Literal["female", "male", "other"]
 JobStatus = Literal["queued", "running", "done", "failed"]
@@ -25,6 +26,44 @@ PathId = Annotated[int, Path(ge=1, le=MAX_DB_ID)]
 QueryId = Annotated[int | None, Query(ge=1, le=MAX_DB_ID)]
 Offset = Annotated[int, Query(ge=0, le=MAX_DB_ID)]
 T = TypeVar("T")
+
+# --- text input ------------------------------------------------------------------------------
+
+#: Control characters (C0, DEL, C1) and lone surrogates: no database stores every one of them
+#: (PostgreSQL refuses NUL in text, UTF-8 has no surrogates) and no person types them.
+_CONTROL_IN_LINE = re.compile(r"[\x00-\x1f\x7f-\x9f\ud800-\udfff]")
+#: The same, less the tab and the line breaks (a browser's textarea sends CR LF).
+_CONTROL_IN_TEXT = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\ud800-\udfff]")
+
+
+def _refuse(pattern: re.Pattern[str], what: str):
+    def check(value: str) -> str:
+        found = pattern.search(value)
+        if found is not None:
+            raise ValueError(
+                f"holds a control character (U+{ord(found.group()):04X}, at position "
+                f"{found.start() + 1}), which {what}: remove it and send the text again"
+            )
+        return value
+
+    return AfterValidator(check)
+
+
+#: One line of text typed by a person (a name, an e-mail): no control character at all.
+Line = Annotated[str, _refuse(_CONTROL_IN_LINE, "a one-line field cannot hold")]
+#: Free text (notes, goals): tabs and line breaks, but no other control character.
+Text = Annotated[str, _refuse(_CONTROL_IN_TEXT, "text cannot hold (tabs and line breaks are fine)")]
+_LINE = TypeAdapter(Line)
+
+
+def check_line(value: str) -> str:
+    """``value`` as a :data:`Line` (for form fields read without a schema); ValueError if not."""
+    from pydantic import ValidationError
+
+    try:
+        return _LINE.validate_python(value)
+    except ValidationError as exc:
+        raise ValueError(str(exc.errors()[0]["msg"]).removeprefix("Value error, ")) from None
 
 
 def _rep_flags() -> dict[str, str]:
@@ -63,7 +102,7 @@ class Page(BaseModel, Generic[T]):
 
 
 class LoginIn(BaseModel):
-    email: str = Field(min_length=3, max_length=254)
+    email: Line = Field(min_length=3, max_length=254)
     password: str = Field(min_length=1, max_length=1024)
 
 
@@ -88,7 +127,7 @@ class MeOut(BaseModel):
 
 
 class TokenIn(BaseModel):
-    name: str = Field(min_length=1, max_length=120)
+    name: Line = Field(min_length=1, max_length=120)
 
 
 class TokenOut(Out):
@@ -122,19 +161,19 @@ class AnthropometricsOut(Out):
 
 
 class AthleteCreate(BaseModel):
-    name: str = Field(min_length=1, max_length=200)
+    name: Line = Field(min_length=1, max_length=200)
     sex: Sex | None = None
     birth_year: int | None = Field(default=None, ge=1900, le=2100)
-    notes: str = Field(default="", max_length=10_000)
+    notes: Text = Field(default="", max_length=10_000)
     plan_id: DbId | None = None
     anthropometrics: AnthropometricsIn
 
 
 class AthleteUpdate(BaseModel):
-    name: str | None = Field(default=None, min_length=1, max_length=200)
+    name: Line | None = Field(default=None, min_length=1, max_length=200)
     sex: Sex | None = None
     birth_year: int | None = Field(default=None, ge=1900, le=2100)
-    notes: str | None = Field(default=None, max_length=10_000)
+    notes: Text | None = Field(default=None, max_length=10_000)
     plan_id: DbId | None = None
 
 
@@ -153,17 +192,17 @@ class AthleteOut(Out):
 
 
 class MachineCreate(BaseModel):
-    name: str = Field(min_length=1, max_length=200)
+    name: Line = Field(min_length=1, max_length=200)
     ramp_angle_deg: float = Field(default=30.0, ge=0, le=90)
     chair_mass_kg: float = Field(default=0.0, ge=0, le=1000)
-    notes: str = Field(default="", max_length=10_000)
+    notes: Text = Field(default="", max_length=10_000)
 
 
 class MachineUpdate(BaseModel):
-    name: str | None = Field(default=None, min_length=1, max_length=200)
+    name: Line | None = Field(default=None, min_length=1, max_length=200)
     ramp_angle_deg: float | None = Field(default=None, ge=0, le=90)
     chair_mass_kg: float | None = Field(default=None, ge=0, le=1000)
-    notes: str | None = Field(default=None, max_length=10_000)
+    notes: Text | None = Field(default=None, max_length=10_000)
 
 
 class MachineOut(Out):
@@ -189,8 +228,8 @@ class _DateRange(BaseModel):
 
 
 class PhaseIn(_DateRange):
-    name: str = Field(min_length=1, max_length=200)
-    goal: str = Field(default="", max_length=10_000)
+    name: Line = Field(min_length=1, max_length=200)
+    goal: Text = Field(default="", max_length=10_000)
 
 
 class PhaseOut(Out):
@@ -202,18 +241,18 @@ class PhaseOut(Out):
 
 
 class PlanCreate(_DateRange):
-    name: str = Field(min_length=1, max_length=200)
-    goal: str = Field(default="", max_length=10_000)
-    notes: str = Field(default="", max_length=10_000)
+    name: Line = Field(min_length=1, max_length=200)
+    goal: Text = Field(default="", max_length=10_000)
+    notes: Text = Field(default="", max_length=10_000)
     phases: list[PhaseIn] = Field(default_factory=list, max_length=100)
 
 
 class PlanUpdate(BaseModel):
-    name: str | None = Field(default=None, min_length=1, max_length=200)
+    name: Line | None = Field(default=None, min_length=1, max_length=200)
     start_date: dt.date | None = None
     end_date: dt.date | None = None
-    goal: str | None = Field(default=None, max_length=10_000)
-    notes: str | None = Field(default=None, max_length=10_000)
+    goal: Text | None = Field(default=None, max_length=10_000)
+    notes: Text | None = Field(default=None, max_length=10_000)
     phases: list[PhaseIn] | None = Field(
         default=None, max_length=100, description="replaces every phase when given"
     )
@@ -237,14 +276,14 @@ class SessionCreate(BaseModel):
     machine_id: DbId
     test_date: dt.date = Field(default_factory=dt.date.today)
     start_knee_angle_deg: float = Field(default=70.0, ge=20, le=180)
-    notes: str = Field(default="", max_length=10_000)
+    notes: Text = Field(default="", max_length=10_000)
 
 
 class SessionUpdate(BaseModel):
     machine_id: DbId | None = None
     test_date: dt.date | None = None
     start_knee_angle_deg: float | None = Field(default=None, ge=20, le=180)
-    notes: str | None = Field(default=None, max_length=10_000)
+    notes: Text | None = Field(default=None, max_length=10_000)
 
 
 class SessionOut(Out):

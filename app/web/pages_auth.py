@@ -7,6 +7,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app import auth
 from app.auth import DbSession
+from app.schemas import check_line
 from app.services.errors import NotAuthenticatedError, TooManyRequestsError
 from app.web.deps import CheckedForm, page, safe_next
 from app.web.errors import PageRoute
@@ -32,6 +33,11 @@ def login_submit(
     settings = request.app.state.settings
     client = request.client.host if request.client else "unknown"
     previous = request.cookies.get(settings.session_cookie_name)
+    try:
+        check_line(email)
+    except ValueError as exc:
+        context = {"next_url": safe_next(next), "email": "", "error": f"e-mail: {exc}"}
+        return page(request, None, "login.html", context, status_code=422)
     try:
         _coach, token = auth.login(
             db,

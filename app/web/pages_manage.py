@@ -24,6 +24,7 @@ from app.schemas import (
     PhaseIn,
     PlanCreate,
     PlanUpdate,
+    TokenIn,
 )
 from app.services import athletes as athlete_service
 from app.services import machines as machine_service
@@ -369,13 +370,12 @@ def tokens_page(request: Request, db: DbSession, coach: PageCoach) -> HTMLRespon
 @router.post("/tokens", response_class=HTMLResponse)
 def token_create(request: Request, db: DbSession, coach: PageCoach, data: CheckedForm) -> Response:
     try:
+        body = TokenIn.model_validate({"name": str(data.get("name", "")).strip()})
         row, raw = auth.create_api_token(
-            db,
-            request.app.state.settings,
-            team_id=coach.team_id,
-            name=str(data.get("name", "")),
-            coach_id=coach.id,
+            db, request.app.state.settings, team_id=coach.team_id, name=body.name, coach_id=coach.id
         )
+    except ValidationError as exc:
+        return _tokens_page(request, db, coach, errors=_errors(exc), status_code=422)
     except ServiceError as exc:
         return _tokens_page(request, db, coach, errors={"name": exc.message}, status_code=422)
     # Shown once, on this response only (never stored in clear, never in a redirect URL).
