@@ -354,9 +354,17 @@ def load_velocity_profile(
 # --- progress ---------------------------------------------------------------
 
 
+def _day_after(day: dt.date) -> str:
+    """The moment a phase ending on ``day`` ends (the next midnight), as a plotly date string:
+    no arithmetic past the calendar's last day, whatever date was stored."""
+    if day >= dt.date.max:
+        return f"{day.isoformat()} 23:59:59.999"
+    return (day + dt.timedelta(days=1)).isoformat()
+
+
 def _add_phases(fig: go.Figure, phases: Sequence[Phase], rows: int = 1) -> None:
     for i, phase in enumerate(phases):
-        end = phase.end + dt.timedelta(days=1)
+        end = _day_after(phase.end)
         for row in range(1, rows + 1):
             label = (
                 {"annotation_text": phase.name, "annotation_position": "top left"}
@@ -365,7 +373,7 @@ def _add_phases(fig: go.Figure, phases: Sequence[Phase], rows: int = 1) -> None:
             )
             fig.add_vrect(
                 x0=phase.start.isoformat(),
-                x1=end.isoformat(),
+                x1=end,
                 fillcolor=PHASE_FILLS[i % len(PHASE_FILLS)],
                 opacity=0.08,
                 line_width=0,

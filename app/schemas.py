@@ -55,6 +55,38 @@ Line = Annotated[str, _refuse(_CONTROL_IN_LINE, "a one-line field cannot hold")]
 Text = Annotated[str, _refuse(_CONTROL_IN_TEXT, "text cannot hold (tabs and line breaks are fine)")]
 _LINE = TypeAdapter(Line)
 
+# --- dates -----------------------------------------------------------------------------------
+
+#: The dates a plan, a phase, a test day or a measure may have: every real one, and none at the
+#: calendar's ends (9999-12-31 overflowed the day after it in the charts).
+MIN_DATE, MAX_DATE = dt.date(1900, 1, 1), dt.date(2100, 12, 31)
+
+
+def _in_range(value: dt.date) -> dt.date:
+    if not MIN_DATE <= value <= MAX_DATE:
+        raise ValueError(
+            f"{value.isoformat()} is outside the dates this app keeps "
+            f"({MIN_DATE.isoformat()} to {MAX_DATE.isoformat()}): check the year"
+        )
+    return value
+
+
+def _not_ahead(value: dt.date) -> dt.date:
+    # One day of slack: a coach east of the server may already be on tomorrow's date.
+    today = dt.date.today()
+    if value > today + dt.timedelta(days=1):
+        raise ValueError(
+            f"{value.isoformat()} is in the future (today is {today.isoformat()}): "
+            "give the day the test was done"
+        )
+    return value
+
+
+#: A calendar date of a plan, a phase or a measure (1900-01-01 to 2100-12-31).
+InputDate = Annotated[dt.date, AfterValidator(_in_range)]
+#: The day a test was done: an :data:`InputDate` at most a day after today.
+TestDate = Annotated[dt.date, AfterValidator(_in_range), AfterValidator(_not_ahead)]
+
 
 def check_line(value: str) -> str:
     """``value`` as a :data:`Line` (for form fields read without a schema); ValueError if not."""
@@ -146,7 +178,7 @@ class TokenCreated(TokenOut):
 
 
 class AnthropometricsIn(BaseModel):
-    measured_on: dt.date = Field(default_factory=dt.date.today)
+    measured_on: InputDate = Field(default_factory=dt.date.today)
     body_mass_kg: float = Field(gt=20, lt=400)
     limb_length_m: float = Field(default=0.48, gt=0.2, lt=0.8)
     moment_arm_ratio: float = Field(default=0.075, gt=0.01, lt=0.3)
@@ -217,8 +249,8 @@ class MachineOut(Out):
 
 
 class _DateRange(BaseModel):
-    start_date: dt.date
-    end_date: dt.date
+    start_date: InputDate
+    end_date: InputDate
 
     @model_validator(mode="after")
     def _ordered(self) -> _DateRange:
@@ -249,8 +281,8 @@ class PlanCreate(_DateRange):
 
 class PlanUpdate(BaseModel):
     name: Line | None = Field(default=None, min_length=1, max_length=200)
-    start_date: dt.date | None = None
-    end_date: dt.date | None = None
+    start_date: InputDate | None = None
+    end_date: InputDate | None = None
     goal: Text | None = Field(default=None, max_length=10_000)
     notes: Text | None = Field(default=None, max_length=10_000)
     phases: list[PhaseIn] | None = Field(
@@ -274,14 +306,14 @@ class PlanOut(Out):
 class SessionCreate(BaseModel):
     athlete_id: DbId
     machine_id: DbId
-    test_date: dt.date = Field(default_factory=dt.date.today)
+    test_date: TestDate = Field(default_factory=dt.date.today)
     start_knee_angle_deg: float = Field(default=70.0, ge=20, le=180)
     notes: Text = Field(default="", max_length=10_000)
 
 
 class SessionUpdate(BaseModel):
     machine_id: DbId | None = None
-    test_date: dt.date | None = None
+    test_date: TestDate | None = None
     start_knee_angle_deg: float | None = Field(default=None, ge=20, le=180)
     notes: Text | None = Field(default=None, max_length=10_000)
 
