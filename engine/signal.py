@@ -508,32 +508,39 @@ def _anchored_velocity(
             break
         rests = [r for r in rests if r not in off]
         v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
-    anchors = rests + _turnarounds_between(v_raw, a_up, fs, rests)
+    anchors = rests + _turnarounds_between(v, v_raw, a_up, fs, rests)
     if len(anchors) > len(rests):
         anchors = sorted(anchors)
         v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
+    del gaps  # not needed again: 14 MB an hour less at the filter's peak below
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
     return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, anchors)
 
 
 #: Two rests further apart than this [s] leave a stretch of touch-and-go reps over which a
-#: straight line is no longer the drift (a tilt that drifts, an offset that changes with
-#: the sensor's temperature): its turnarounds anchor it too.
+#: straight line may no longer be the drift (a tilt that drifts, an offset that changes
+#: with the sensor's temperature).
 LONG_SPAN_S = 6.0
+#: The line is not the drift when the velocity it leaves at the stretch's turnarounds has a
+#: median speed above this [m/s]; its turnarounds then anchor it too.
+BENT_DRIFT_M_S = 0.03
 
 
 def _turnarounds_between(
-    v_raw: np.ndarray, a_up: np.ndarray, fs: float, rests: list[tuple[int, int]]
+    v: np.ndarray, v_raw: np.ndarray, a_up: np.ndarray, fs: float, rests: list[tuple[int, int]]
 ) -> list[tuple[int, int]]:
     """Turnaround anchors (:mod:`engine.turnarounds`) inside the stretches between rests
-    longer than :data:`LONG_SPAN_S`, found on each stretch's own provisional velocity."""
+    longer than :data:`LONG_SPAN_S`, found on each stretch's own provisional velocity,
+    where the rest-anchored velocity ``v`` does not stop at them (:data:`BENT_DRIFT_M_S`)."""
     anchors = []
     for (_, stop), (start, _) in itertools.pairwise(rests):
         if (start - stop) / fs <= LONG_SPAN_S:
             continue
         span_v, span_a = v_raw[stop:start], a_up[stop:start]
         provisional = provisional_velocity(span_v, fs, cycle_period_s(span_a, fs))
-        anchors += [(stop + a, stop + b) for a, b in turnaround_anchors(provisional, fs)]
+        found = [(stop + a, stop + b) for a, b in turnaround_anchors(provisional, fs)]
+        if found and float(np.median(np.abs(v[[a for a, _ in found]]))) > BENT_DRIFT_M_S:
+            anchors += found
     return anchors
 
 
