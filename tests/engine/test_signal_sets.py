@@ -157,3 +157,38 @@ def test_without_its_gyroscope_the_turning_sensor_is_named_on_every_rep():
     assert all("rotation" in rep.flags for rep in analysis.reps)
     with_gyro = analyze(recording)
     assert not any("rotation" in rep.flags for rep in with_gyro.reps)
+
+
+def test_the_phone_put_down_and_picked_up_makes_no_rep():
+    # handling before the first rest and after the last gave two extra "reps" (seed 0)
+    base = _set(0)
+    s = synthesize_set(
+        base.athlete,
+        base.machine,
+        base.lift,
+        n_reps=3,
+        artifacts=PhoneArtifacts(handling_s=(1.5, 3.0), noise_m_s2=0.08),
+        rng=np.random.default_rng(0),
+    )
+    analysis = analyze_bytes(write_recording(s, "generic-csv"))
+    assert len(analysis.reps) == 3
+    assert [true is not None for true, _ in _matched(analysis.reps, s.reps)] == [True] * 3
+    assert "phone being put down or picked up" in analysis.message
+
+
+def test_batched_stamps_are_read_not_refused():
+    # Android delivers samples in bursts stamped alike: refused as '5e+04 per second'
+    base = _set(6)
+    s = synthesize_set(
+        base.athlete,
+        base.machine,
+        base.lift,
+        n_reps=3,
+        artifacts=PhoneArtifacts(sample_rate_hz=100.0, batch_size=(2, 10)),
+        rng=np.random.default_rng(6),
+    )
+    assert np.any(np.diff(s.t_s) < 1e-3)  # bursts
+    analysis = analyze_bytes(write_recording(s, "generic-csv"))
+    assert len(analysis.reps) == 3
+    for true, rep in _matched(analysis.reps, s.reps):
+        assert rep.peak_velocity_m_s == pytest.approx(true.peak_velocity_m_s, rel=0.05)
