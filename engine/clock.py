@@ -298,8 +298,16 @@ def _jittered(t_s: np.ndarray, clock: Clock) -> bool:
 def _on_ticks(
     ticks: np.ndarray, values: np.ndarray, period_s: float, fs: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The samples on their ticks, dropped ones filled; rebinned when ``fs`` is lower."""
+    """The samples on their ticks, dropped ones filled; rebinned when ``fs`` is lower.
+
+    Where no tick is dropped the samples are returned as they are (``values`` itself,
+    when row-major), not copied.
+    """
     n = int(ticks[-1]) + 1
+    if n == ticks.size and fs * period_s > 1.0 - 1e-9 and values.flags.c_contiguous:
+        # no tick dropped: the samples are the grid's as they are (no copy of 43 MB an hour
+        # at 500 Hz; row-major as the filled copy would be, so every reduction sums alike)
+        return np.arange(n) * period_s, values, np.zeros(n, dtype=bool)
     missing = np.ones(n, dtype=bool)
     missing[ticks] = False
     full = np.empty((n, values.shape[1]))

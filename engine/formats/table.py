@@ -130,7 +130,9 @@ class Table:
     def numeric_columns(self, indices: list[int]) -> np.ndarray:
         """Columns as an (n_rows, len(indices)) float64 array [their file's units]."""
         if self.values is not None and max(indices) < self.values.shape[1]:
-            return self.values[:, indices]  # one copy, no column-by-column intermediates
+            # one copy, no column-by-column intermediates, row-major (np.take; fancy indexing
+            # gives a column-major array): the clock's grid can then be this very array
+            return np.take(self.values, indices, axis=1)
         return np.column_stack([self.numeric(i) for i in indices])
 
     def numeric(self, index: int) -> np.ndarray:
