@@ -35,6 +35,7 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from app import queries
+from app.common_passwords import common_passwords
 from app.config import Settings
 from app.models import ApiToken, Coach, LoginSession, Team, utcnow
 from app.services.errors import (
@@ -78,8 +79,29 @@ def keyed_hash(settings: Settings, secret: str) -> str:
 
 
 def check_new_password(password: str) -> None:
+    """Refuse a password too short, trivial (one character, or blanks only) or common.
+
+    ASVS V6.2: at least 10 characters, and none of the 10,000 most common passwords
+    (:mod:`app.common_passwords`, shipped with the app), whatever their case or surrounding
+    blanks.
+    """
     if len(password) < 10:
         raise InvalidError("the password needs at least 10 characters", field="password")
+    if not password.strip():
+        raise InvalidError(
+            "the password is only blanks: choose words or characters", field="password"
+        )
+    if len(set(password)) == 1:
+        raise InvalidError(
+            "the password repeats one character: choose a phrase of a few words",
+            field="password",
+        )
+    if password.strip().lower() in common_passwords():
+        raise InvalidError(
+            "the password is one of the 10,000 most common ones, the first any attacker "
+            "tries: choose another (a phrase of a few words works well)",
+            field="password",
+        )
 
 
 # --- teams and coaches -----------------------------------------------------------------------

@@ -7,7 +7,9 @@ a SQLite task queue in ``./data``.
 
 from __future__ import annotations
 
+import collections
 import functools
+import math
 import pathlib
 from typing import Literal
 
@@ -16,6 +18,27 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 
 DEFAULT_SECRET_KEY = "insecure-development-key-change-me"
 MIN_PRODUCTION_SECRET_LENGTH = 32
+
+
+#: Least entropy [bits] of a production secret, estimated from its own characters' mix.
+MIN_PRODUCTION_SECRET_BITS = 80
+
+
+def looks_random(secret: str) -> bool:
+    """Whether ``secret`` could be random: enough entropy by its characters' frequencies
+    (``len × Shannon entropy``; ``a`` × 32 has none) and no block repeated to fill it
+    (``password`` × 4). A heuristic that refuses the weak values people type; the
+    ``secrets`` module's tokens pass (``token_hex(16)`` estimates 90-125 bits).
+    """
+    n = len(secret)
+    if n == 0:
+        return False
+    counts = collections.Counter(secret)
+    bits = -sum(c * math.log2(c / n) for c in counts.values())
+    if bits < MIN_PRODUCTION_SECRET_BITS:
+        return False
+    # a block repeated: the string reappears inside itself shifted by less than its length
+    return (secret + secret).find(secret, 1) == n
 
 
 class Settings(BaseSettings):
@@ -46,7 +69,8 @@ class Settings(BaseSettings):
     login_rate_limit: str = "10/minute"
 
     # Uploads
-    max_upload_bytes: int = 10 * 1024 * 1024
+    # 10 MB as the README and the limit's own message say it (10 MiB read "10.5 MB")
+    max_upload_bytes: int = 10_000_000
     max_zip_entries: int = 50
     max_zip_uncompressed_bytes: int = 50 * 1024 * 1024
 
@@ -61,14 +85,16 @@ class Settings(BaseSettings):
     reaper_interval_s: int = 30
 
     @model_validator(mode="after")
-    def _refuse_default_secret_in_production(self) -> Settings:
+    def _refuse_weak_secret_in_production(self) -> Settings:
         if self.env == "production" and (
             self.secret_key == DEFAULT_SECRET_KEY
             or len(self.secret_key) < MIN_PRODUCTION_SECRET_LENGTH
+            or not looks_random(self.secret_key)
         ):
             raise ValueError(
                 "LEGPRESS_SECRET_KEY must be set to a random value of at least "
-                f"{MIN_PRODUCTION_SECRET_LENGTH} characters in production "
+                f"{MIN_PRODUCTION_SECRET_LENGTH} characters in production, not a word, a "
+                "pattern or one character repeated "
                 '(e.g. python -c "import secrets; print(secrets.token_urlsafe(48))")'
             )
         return self

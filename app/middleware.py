@@ -17,8 +17,14 @@ CSP = (
 )
 
 
+#: Paths of the app's own unchanging files (CSS, JS, plotly.js, the API docs' assets): the only
+#: answers a browser or a proxy may keep. Every other one (pages, CSV exports, the API) may hold
+#: a team's data and gets ``Cache-Control: no-store``.
+CACHEABLE_PREFIXES = ("/static/", "/vendor/", "/static-offline-docs/")
+
+
 class SecurityHeaders:
-    """CSP with frame-ancestors, nosniff, referrer policy; API answers are not cached."""
+    """CSP with frame-ancestors, nosniff, referrer policy; nothing but static files is cached."""
 
     def __init__(self, app: ASGIApp, *, hsts: bool = False) -> None:
         self.app = app
@@ -44,7 +50,7 @@ class SecurityHeaders:
                 ]
                 if self.hsts:
                     extra.append((b"strict-transport-security", b"max-age=31536000"))
-                if path.startswith("/api/") and b"cache-control" not in present:
+                if not path.startswith(CACHEABLE_PREFIXES) and b"cache-control" not in present:
                     extra.append((b"cache-control", b"no-store"))
                 headers += [(k, v) for k, v in extra if k not in present]
                 message["headers"] = headers
@@ -98,28 +104,39 @@ class BodySizeLimit:
             await self._reject(send, is_api)
             return
         received = 0
-        started = False
+        started = rejected = False
 
+        # Past the limit the 413 is sent from here, at once, and the app is told the client
+        # left: whatever the app makes of that (FastAPI's form reader turns any error into
+        # 400 "There was an error parsing the body") is never sent.
         async def limited_receive() -> Message:
-            nonlocal received
+            nonlocal received, rejected
+            if rejected:
+                return {"type": "http.disconnect"}
             message = await receive()
             if message["type"] == "http.request":
                 received += len(message.get("body", b""))
                 if received > self.max_bytes:
-                    raise _TooLarge
+                    rejected = True
+                    if not started:
+                        await self._reject(send, is_api)
+                    return {"type": "http.disconnect"}
             return message
 
         async def tracking_send(message: Message) -> None:
             nonlocal started
+            if rejected:
+                return
             if message["type"] == "http.response.start":
                 started = True
             await send(message)
 
         try:
             await self.app(scope, limited_receive, tracking_send)
-        except _TooLarge:
-            if not started:
-                await self._reject(send, is_api)
+        except Exception:
+            if not rejected:
+                raise
+            # the app failed on the body cut short; the client already has its 413
 
     async def _reject(self, send: Send, is_api: bool) -> None:
         if is_api:
@@ -150,7 +167,3 @@ class BodySizeLimit:
             }
         )
         await send({"type": "http.response.body", "body": data})
-
-
-class _TooLarge(Exception):  # noqa: N818 - internal control flow
-    pass

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import secrets
 import zipfile
 
 import pytest
@@ -81,7 +82,9 @@ def test_production_refuses_the_default_secret(tmp_path) -> None:
         Settings(env="production", data_dir=tmp_path)
     with pytest.raises(ValidationError, match="at least 32"):
         Settings(env="production", data_dir=tmp_path, secret_key="short")
-    Settings(env="production", data_dir=tmp_path, secret_key="x" * 40)
+    with pytest.raises(ValidationError, match="not a word, a pattern or one character"):
+        Settings(env="production", data_dir=tmp_path, secret_key="x" * 40)
+    Settings(env="production", data_dir=tmp_path, secret_key=secrets.token_urlsafe(48))
 
 
 def _zip(members: dict[str, bytes], compression: int = zipfile.ZIP_DEFLATED) -> bytes:

@@ -5,6 +5,7 @@ production with the default secret key."""
 from __future__ import annotations
 
 import html.parser
+import secrets
 import subprocess
 
 import pytest
@@ -104,7 +105,10 @@ def test_production_sends_hsts(tmp_path, sqlite_url) -> None:
     from fastapi.testclient import TestClient
 
     settings = Settings(
-        env="production", data_dir=tmp_path, database_url=sqlite_url, secret_key="k" * 48
+        env="production",
+        data_dir=tmp_path,
+        database_url=sqlite_url,
+        secret_key=secrets.token_urlsafe(48),
     )
     application = create_app(settings)
     response = TestClient(application, base_url="https://testserver").get("/login")
