@@ -396,8 +396,10 @@ def _valid_rows(raw: readers.RawSeries, t: np.ndarray, acc: np.ndarray) -> np.nd
     _check_forwards(t[rows])
     # equal stamps are kept: Android delivers samples in batches stamped alike (the clock
     # under them is found by engine.clock); only a row repeated whole is a duplicate
-    repeated = (np.diff(t[rows]) == 0) & np.all(np.diff(acc[rows], axis=0) == 0, axis=1)
-    rows = rows[np.concatenate(([True], ~repeated))]
+    same = np.flatnonzero(np.diff(t[rows]) == 0)  # few: compare only those rows
+    if same.size:
+        whole = np.all(acc[rows[same]] == acc[rows[same + 1]], axis=1)
+        rows = np.delete(rows, same[whole] + 1)
     if rows.size < MIN_SAMPLES:
         raise RecordingError(
             f"the recording has only {rows.size} valid samples (at least {MIN_SAMPLES} needed): "
