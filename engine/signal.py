@@ -485,9 +485,10 @@ def _anchored_velocity(
     rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
     samples = np.concatenate([np.arange(a, b) for a, b in runs])
     robust = True
+    moving = ~quiet
     for _ in range(2):
         vertical, a_up = vertical_acceleration(
-            acc, samples, ~quiet, robust=robust, scale_one_axis=scale_one_axis
+            acc, samples, moving, robust=robust, scale_one_axis=scale_one_axis
         )
         v_raw, t_v = integrate_samples(a_up, t, fs)
         gaps = gap_uncertainty(a_up, missing, fs)
@@ -499,6 +500,11 @@ def _anchored_velocity(
             return None  # one rest anchors nothing: the set is read by its turnarounds
         samples = np.concatenate([np.arange(a, b) for a, b in rests])
         robust = False
+        # the motion's axis (without gravity) from the set alone: the phone handled before
+        # the first rest or after the last moves along every axis
+        moving = ~quiet
+        moving[: rests[0][0]] = False
+        moving[rests[-1][1] :] = False
     del samples  # the rests' indices (up to 14 MB an hour) are not needed again
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     for _ in range(MAX_REST_REVISIONS):
