@@ -10,13 +10,11 @@ import re
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
-from app.config import Settings
 from app.models import Recording
 from app.services import ingest
 from app.services.ingest import TRACE_MAX_RATE_HZ, display_trace
-from tests.app.web_fixtures import login, make_app, seed
+from tests.app.web_fixtures import signed_in
 
 
 @pytest.fixture(scope="module")
@@ -35,15 +33,8 @@ def recording() -> bytes:
 
 @pytest.fixture()
 def world(tmp_path):
-    settings = Settings(
-        env="test", data_dir=tmp_path, cookie_secure=False, login_rate_limit="1000/minute"
-    )
-    application = make_app(settings)
-    with application.state.db.write() as db:
-        ours = seed(db, "Falcons", "coach@falcons.test")
-    with TestClient(application, base_url="http://127.0.0.1") as client:
-        client.csrf = login(client, ours["coach"])
-        yield application, client, ours
+    with signed_in(tmp_path) as world:
+        yield world
 
 
 def _upload(client, ours, data: bytes) -> str:

@@ -15,15 +15,13 @@ from dataclasses import replace
 from types import SimpleNamespace
 
 import pytest
-from fastapi.testclient import TestClient
 
 import engine.signal
-from app.config import Settings
 from app.models import Rep, TestSession
 from app.services import verdict
 from app.services.fitting import run_fit_job
 from tests.app.conftest import seed_session, upload
-from tests.app.web_fixtures import login, make_app, seed
+from tests.app.web_fixtures import signed_in
 
 
 @pytest.fixture
@@ -192,15 +190,8 @@ def test_the_verdict_names_the_flagged_reps_and_ignores_those_the_engine_left_ou
 
 @pytest.fixture()
 def world(tmp_path):
-    settings = Settings(
-        env="test", data_dir=tmp_path, cookie_secure=False, login_rate_limit="1000/minute"
-    )
-    application = make_app(settings)
-    with application.state.db.write() as db:
-        ours = seed(db, "Falcons", "coach@falcons.test")
-    with TestClient(application, base_url="http://127.0.0.1") as client:
-        client.csrf = login(client, ours["coach"])
-        yield application, client, ours
+    with signed_in(tmp_path) as world:
+        yield world
 
 
 def _upload_page(client, ours, recording: bytes, **fields):

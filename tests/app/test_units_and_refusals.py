@@ -12,12 +12,10 @@ import sys
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
-from app.config import Settings
 from app.models import Recording
 from tests.app.conftest import seed_session, upload
-from tests.app.web_fixtures import login, make_app, seed
+from tests.app.web_fixtures import signed_in
 
 LEGPRESS = pathlib.Path(sys.executable).parent / "legpress"
 STANDARD_GRAVITY = 9.80665
@@ -105,15 +103,8 @@ def test_the_openapi_schema_documents_the_unit(app, team_a):
 
 @pytest.fixture()
 def world(tmp_path):
-    settings = Settings(
-        env="test", data_dir=tmp_path, cookie_secure=False, login_rate_limit="1000/minute"
-    )
-    application = make_app(settings)
-    with application.state.db.write() as db:
-        ours = seed(db, "Falcons", "coach@falcons.test")
-    with TestClient(application, base_url="http://127.0.0.1") as client:
-        client.csrf = login(client, ours["coach"])
-        yield application, client, ours
+    with signed_in(tmp_path) as world:
+        yield world
 
 
 def _post(client, ours, files: list[tuple[str, bytes]], **fields):

@@ -9,7 +9,7 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.models import Recording, TestSession
-from tests.app.web_fixtures import login, make_app, seed
+from tests.app.web_fixtures import login, make_app, seed, signed_in
 
 
 @pytest.fixture(scope="module")
@@ -27,15 +27,8 @@ def recordings():
 
 @pytest.fixture()
 def world(tmp_path):
-    settings = Settings(
-        env="test", data_dir=tmp_path, cookie_secure=False, login_rate_limit="1000/minute"
-    )
-    application = make_app(settings)
-    with application.state.db.write() as db:
-        ours = seed(db, "Falcons", "coach@falcons.test")
-    with TestClient(application, base_url="http://127.0.0.1") as client:
-        client.csrf = login(client, ours["coach"])
-        yield application, client, ours
+    with signed_in(tmp_path) as world:
+        yield world
 
 
 def _form(ours, csrf, **extra):

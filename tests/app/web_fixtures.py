@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import datetime as dt
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
+from fastapi.testclient import TestClient
 
 from app import auth
+from app.config import Settings
 from app.models import (
     Anthropometrics,
     Athlete,
@@ -178,3 +182,18 @@ def csrf_of(html: str) -> str:
     match = re.search(r'name="csrf_token" value="([^"]+)"', html)
     assert match, "no CSRF token in the page"
     return match.group(1)
+
+
+@contextmanager
+def signed_in(tmp_path) -> Iterator[tuple]:
+    """An app on a fresh database with team Falcons, and a client logged in as its coach:
+    (app, client with ``client.csrf``, the seeded ids)."""
+    settings = Settings(
+        env="test", data_dir=tmp_path, cookie_secure=False, login_rate_limit="1000/minute"
+    )
+    application = make_app(settings)
+    with application.state.db.write() as db:
+        ours = seed(db, "Falcons", "coach@falcons.test")
+    with TestClient(application, base_url="http://127.0.0.1") as client:
+        client.csrf = login(client, ours["coach"])
+        yield application, client, ours
