@@ -135,27 +135,3 @@ def turnaround_anchors(v_m_s: np.ndarray, fs: float) -> list[tuple[int, int]]:
             k = int(np.argmin(np.abs(gap)))
         anchors.append((int(end + k), int(end + k + 1)))
     return anchors
-
-
-#: A quiet stretch whose provisional velocity's median speed exceeds this fraction of the
-#: set's peak speed (or :data:`MIN_STEADY_M_S`) is steady motion, not a rest: a slow push
-#: or a lowering at constant speed is as quiet in the acceleration as a rest. A steady push
-#: moves at most of its peak, a lowering at 0.2-0.5 of the push's peak; the high-pass of a
-#: set with long rests shifts its rests by up to about 0.15 of the peak.
-STEADY_FRACTION = 0.2
-#: Least speed [m/s] taken for steady motion.
-MIN_STEADY_M_S = 0.08
-
-
-def still_runs(v_provisional_m_s: np.ndarray, runs: list[tuple[int, int]]) -> list[tuple[int, int]]:
-    """The quiet runs in which the provisional velocity (:func:`provisional_velocity`) is
-    near zero; the others are the stack moving at a steady speed.
-
-    The provisional velocity needs no anchor, so this holds for the first and the
-    last quiet stretch too, which no velocity test between rests can judge.
-    """
-    speed = np.abs(v_provisional_m_s)
-    if not runs or speed.size == 0:
-        return runs
-    limit = max(STEADY_FRACTION * float(speed.max()), MIN_STEADY_M_S)
-    return [(a, b) for a, b in runs if float(np.median(speed[a:b])) < limit]
