@@ -142,37 +142,41 @@ def read_column_name(name: str) -> ColumnName:
     return ColumnName(None, None, unit)
 
 
+def _factor(table: dict[str, float], unit: str, refusal: str) -> float:
+    factor = table.get(canonical_unit(unit))
+    if factor is None:
+        raise RecordingError(refusal)
+    return factor
+
+
 def acceleration_factor(unit: str) -> float:
     """Factor [m/s² per unit] from an acceleration unit; RecordingError for an unknown one."""
-    factor = ACCELERATION_UNITS.get(canonical_unit(unit))
-    if factor is None:
-        raise RecordingError(
-            f"unknown acceleration unit '{unit}': write the columns in m/s^2 or g "
-            "(e.g. 'ax_m_s2' or 'ax (g)')"
-        )
-    return factor
+    return _factor(
+        ACCELERATION_UNITS,
+        unit,
+        f"unknown acceleration unit '{unit}': write the columns in m/s^2 or g "
+        "(e.g. 'ax_m_s2' or 'ax (g)')",
+    )
 
 
 def angular_rate_factor(unit: str | None) -> float:
     """Factor [rad/s per unit] from a gyroscope unit (rad/s when none is stated)."""
     if unit is None:
         return 1.0
-    factor = ANGULAR_RATE_UNITS.get(canonical_unit(unit))
-    if factor is None:
-        raise RecordingError(
-            f"unknown gyroscope unit '{unit}': write the gyroscope columns in rad/s or deg/s "
-            "(e.g. 'gx_rad_s' or 'gx (deg/s)')"
-        )
-    return factor
+    return _factor(
+        ANGULAR_RATE_UNITS,
+        unit,
+        f"unknown gyroscope unit '{unit}': write the gyroscope columns in rad/s or deg/s "
+        "(e.g. 'gx_rad_s' or 'gx (deg/s)')",
+    )
 
 
 def time_factor(unit: str | None) -> float:
     """Factor [s per unit] from a time unit (seconds when none is stated)."""
     if unit is None:
         return 1.0
-    factor = TIME_UNITS.get(canonical_unit(unit))
-    if factor is None:
-        raise RecordingError(
-            f"unknown time unit '{unit}': write the time in s, ms, us or ns (e.g. 'time_s')"
-        )
-    return factor
+    return _factor(
+        TIME_UNITS,
+        unit,
+        f"unknown time unit '{unit}': write the time in s, ms, us or ns (e.g. 'time_s')",
+    )
