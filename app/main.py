@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import gc
 import importlib.util
-import logging
 import pathlib
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -30,12 +29,10 @@ from app.api_docs import router as docs_router
 from app.auth import LoginRateLimiter, run_db
 from app.config import Settings, get_settings
 from app.db import Database
-from app.middleware import BodySizeLimit, SecurityHeaders
+from app.middleware import BodySizeLimit, SecurityHeaders, UnexpectedErrors
 from app.services.errors import ServiceError
 from app.services.ingest import describe_size
 from app.worker import fit_enqueuer
-
-log = logging.getLogger(__name__)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STATIC_DIR = ROOT / "static"
@@ -97,6 +94,8 @@ def create_app(settings: Settings | None = None, *, database: Database | None = 
     if STATIC_DIR.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
 
+    # Innermost: its 500 passes the size limit's bookkeeping and gets the security headers.
+    app.add_middleware(UnexpectedErrors, respond=_unexpected_error_response)
     app.add_middleware(
         BodySizeLimit,
         max_bytes=settings.max_upload_bytes + FORM_OVERHEAD_BYTES,
@@ -129,6 +128,21 @@ def error_response(
     if fields is not None:
         body["fields"] = fields
     return JSONResponse({"error": body}, status_code=status, headers=headers)
+
+
+UNEXPECTED_MESSAGE = (
+    "something went wrong on the server; nothing was saved. Try again, and if it "
+    "persists, tell your administrator (the server log has the details)"
+)
+
+
+def _unexpected_error_response(request: Request) -> Response:
+    """The 500 of an unexpected error: the API's JSON error, a page's HTML error page."""
+    if not _is_api(request) and importlib.util.find_spec("app.web.errors") is not None:
+        from app.web.errors import unexpected_error_page
+
+        return unexpected_error_page(request, UNEXPECTED_MESSAGE)
+    return error_response(500, "internal_error", UNEXPECTED_MESSAGE)
 
 
 def _field_name(loc: tuple[Any, ...]) -> str:
@@ -170,14 +184,4 @@ def _install_error_handlers(app: FastAPI) -> None:
         message = messages.get(exc.status_code) or detail or "request failed"
         return error_response(
             exc.status_code, f"http_{exc.status_code}", message, headers=exc.headers
-        )
-
-    @app.exception_handler(Exception)
-    async def unexpected(request: Request, exc: Exception) -> Response:
-        log.exception("unhandled error on %s %s", request.method, request.url.path)
-        return error_response(
-            500,
-            "internal_error",
-            "something went wrong on the server; nothing was saved. Try again, and if it "
-            "persists, tell your administrator (the server log has the details)",
         )

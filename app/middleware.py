@@ -1,12 +1,19 @@
-"""ASGI middleware: security headers on every response, a cap on request bodies."""
+"""ASGI middleware: security headers on every response, a cap on request bodies, and the
+500 answer to an unexpected error that keeps the client's connection usable."""
 
 from __future__ import annotations
 
 import html
 import json
+import logging
+from collections.abc import Callable
 from typing import Any
 
+from starlette.requests import Request
+from starlette.responses import Response
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+log = logging.getLogger(__name__)
 
 # No inline script anywhere, the API docs included (app.api_docs); styles may be set inline
 # (plotly.js and Swagger UI style their own elements); ReDoc runs a worker from a blob.
@@ -167,3 +174,39 @@ class BodySizeLimit:
             }
         )
         await send({"type": "http.response.body", "body": data})
+
+
+class UnexpectedErrors:
+    """Answer an exception the app did not handle with ``respond``'s 500, and end there.
+
+    Starlette's outermost ``ServerErrorMiddleware`` sends its handler's 500 and then raises
+    the exception again for the server to log; uvicorn, seeing an exception, closes the
+    connection, so a client's next request on that keep-alive connection failed (issue 14,
+    item 9). Here the exception is logged and the request ends with its 500, as a finished
+    request. A response already started cannot be replaced: that exception goes on, and the
+    server closes the connection, as it must after a body cut short.
+    """
+
+    def __init__(self, app: ASGIApp, *, respond: Callable[[Request], Response]) -> None:
+        self.app = app
+        self.respond = respond
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        started = False
+
+        async def tracking_send(message: Message) -> None:
+            nonlocal started
+            if message["type"] == "http.response.start":
+                started = True
+            await send(message)
+
+        try:
+            await self.app(scope, receive, tracking_send)
+        except Exception:
+            if started:
+                raise
+            log.exception("unhandled error on %s %s", scope.get("method"), scope.get("path"))
+            await self.respond(Request(scope))(scope, receive, send)

@@ -26,6 +26,7 @@ TITLES = {
     413: "Too large",
     422: "Check the input",
     429: "Too many attempts",
+    500: "Something went wrong",
 }
 
 
@@ -33,6 +34,12 @@ def error_page(request: Request, exc: ServiceError) -> Response:
     status = exc.status_code
     context = {"title": TITLES.get(status, "Error"), "message": exc.message, "status": status}
     return render(request, "error.html", context, status_code=status)
+
+
+def unexpected_error_page(request: Request, message: str) -> Response:
+    """The page of an unexpected error (500); it reads nothing, not even the session."""
+    context = {"title": TITLES[500], "message": message, "status": 500}
+    return render(request, "error.html", context, status_code=500)
 
 
 class PageRoute(APIRoute):
