@@ -220,6 +220,9 @@ class FitResult:
     excluded : tuple of ExcludedRep
         Reps left out (index into the lifts given) and why: several pushes in
         one rep, or a misfit far above the other reps' (then refitted without).
+    start_angles : engine.fit_angles.StartAngles or None
+        Each fitted rep's start knee angle estimated from its travel, and their
+        scatter (None when the fit took the angles as given).
     inputs : FitInputs
     model_version : str
     method : str
@@ -240,6 +243,7 @@ class FitResult:
     inputs: FitInputs
     robust: RobustAdjustment
     excluded: tuple[ExcludedRep, ...] = ()
+    start_angles: Any = None
     model_version: str = MODEL_VERSION
     method: str = field(
         default="profile likelihood, residual variance inflated for autocorrelation"
@@ -270,7 +274,7 @@ class FitResult:
             "time_offsets_s": list(self.time_offsets_s),
             "reps_used": self.reps_used,
             "reps_excluded": [e.to_dict() for e in self.excluded],
-            "loads_used": len({(r.load_kg, r.knee_angle_deg) for r in self.reps}),
+            "loads_used": len({r.load_kg for r in self.reps}),
             "quality": self.quality,
             "message": self.message,
             "noise": {
@@ -282,6 +286,7 @@ class FitResult:
                 "threshold_m2_s2": self.noise.threshold,
                 "rep_variance_ratio": list(self.robust.variance_ratios),
             },
+            "start_angles": self.start_angles.to_dict() if self.start_angles else None,
             "inputs": self.inputs.to_dict(),
             "model_version": self.model_version,
             "method": self.method,
