@@ -63,7 +63,33 @@ def quiet_mask(
     # same |g| at both, a stack accelerating steadily does not
     magnitude = np.sqrt(magnitude_sq)
     level = np.median(magnitude[steady])
+    if level < GRAVITY_FREE_LEVEL_M_S2 and acc.ndim == 2 and acc.shape[1] > 1:
+        # gravity removed: the level is the offset alone, and a small acceleration adds to
+        # it in quadrature (a steady lowering keeps its magnitude); no tilt changes an
+        # offset, so the level's vector is the test
+        del magnitude
+        magnitude = _distance_from_level(acc, fs, smooth_hz, width, steady)
+        level = 0.0
     return steady & (np.abs(magnitude - level) < opts.rest_level_factor * threshold)
+
+
+#: Below this magnitude [m/s²] a still phone's level is an offset, not gravity (half g).
+GRAVITY_FREE_LEVEL_M_S2 = 4.9
+
+
+def _distance_from_level(
+    acc: np.ndarray, fs: float, smooth_hz: float, width: int, steady: np.ndarray
+) -> np.ndarray:
+    """Distance [m/s²] of the smoothed, window-averaged acceleration from its median
+    over the ``steady`` samples, as a vector."""
+    distance_sq = np.zeros(acc.shape[0])
+    for column in acc.T:
+        mean = ndimage.uniform_filter1d(
+            lowpass(column, fs, smooth_hz, order=2), width, mode="nearest"
+        )
+        mean -= np.median(mean[steady])
+        distance_sq += mean * mean
+    return np.sqrt(distance_sq)
 
 
 def quiet_runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:

@@ -498,7 +498,7 @@ def _anchored_velocity(
             rests = sorted({trimmed[0], trimmed[-1]}) if trimmed else []
         if len(rests) < 2:
             return None  # one rest anchors nothing: the set is read by its turnarounds
-        samples = np.concatenate([np.arange(a, b) for a, b in rests])
+        samples = np.concatenate([np.arange(a, b) for a, b in _gravity_rests(rests, fs)])
         robust = False
         # the motion's axis (without gravity) from the set alone: the phone handled before
         # the first rest or after the last moves along every axis
@@ -521,6 +521,20 @@ def _anchored_velocity(
     del gaps  # not needed again: 14 MB an hour less at the filter's peak below
     a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
     return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, anchors)
+
+
+#: A rest at least this long [s] holds the stack truly still. A shorter one (a top pause
+#: between touch-and-go reps) often takes in the first, slow tenths of a second of the
+#: lowering: 0.2 m/s² of it in a 0.3 s pause biases gravity enough to drift 0.05 m/s
+#: per second.
+GRAVITY_REST_S = 0.5
+
+
+def _gravity_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, int]]:
+    """The rests that measure gravity and the offset: the long ones where there are any
+    (:data:`GRAVITY_REST_S`), else all."""
+    long = [(a, b) for a, b in rests if b - a >= GRAVITY_REST_S * fs]
+    return long or rests
 
 
 #: Two rests further apart than this [s] leave a stretch of touch-and-go reps over which a
@@ -665,23 +679,31 @@ COAST_BAND, COAST_MAJORITY = 0.1, 2.0
 MIN_COAST_SAMPLES = 3
 
 
+#: The set's last movement counts once the speed passes this fraction of its top speed: a
+#: controlled lowering may be under half the push's peak speed.
+LAST_MOVEMENT_FRACTION = 0.25
+
+
 def _upward_sign(v: np.ndarray, a: np.ndarray, rests: list[tuple[int, int]]) -> float:
     """Which way is up where gravity does not say (an export with gravity removed).
 
     A weight stack is never pulled down faster than it falls, and after each push it
     coasts at -g (MODEL.md, lock-out): the sign that puts the acceleration's dwell at -g,
-    not at +g, is up. Where the motion is too gentle to coast, a set starts from rest
-    with the stack down, so the first big excursion is upward.
+    not at +g, is up. Where the motion is too gentle to coast, the set's end says it: a
+    stack cannot stay up without the athlete, so every set ends by lowering it onto its
+    pile, the last movement before the last rest (a set may start at the top, held
+    there for a touch-and-go first rep, so its first movement says nothing).
     """
     band = COAST_BAND * G_M_S2
     down = int(np.count_nonzero(np.abs(a + G_M_S2) < band))
     up = int(np.count_nonzero(np.abs(a - G_M_S2) < band))
     if max(down, up) >= MIN_COAST_SAMPLES and max(down, up) > COAST_MAJORITY * min(down, up):
         return 1.0 if down > up else -1.0
-    big = np.flatnonzero(np.abs(v) > 0.5 * np.max(np.abs(v))) if np.any(v) else []
-    if len(big) == 0:
+    within = v[: rests[-1][0]] if rests and rests[-1][0] > 0 else v
+    if not within.size or not np.any(within):
         return 1.0
-    return 1.0 if v[big[0]] > 0 else -1.0
+    moving = np.flatnonzero(np.abs(within) > LAST_MOVEMENT_FRACTION * np.max(np.abs(within)))
+    return -1.0 if within[moving[-1]] > 0 else 1.0
 
 
 # --- reps ------------------------------------------------------------------------------

@@ -1,0 +1,78 @@
+"""The worst reps of the benchmark, kept from coming back (issue 11, "Done when": the tails).
+
+Each test is a class of set that `benchmarks/signal_accuracy.py` found 8-65 % off before
+the fix its comment names.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.params import Athlete, Lift, Machine
+from engine.signal import analyze_bytes
+from engine.simulate import one_rm_at_start_angle_kg
+from engine.synthetic import PhoneArtifacts, SetTiming, synthesize_set
+from engine.synthetic_kinematic import random_case
+from engine.synthetic_writers import write_recording
+
+
+def _peak_errors(found, truth) -> list[float]:
+    """|peak error| [-] of each true rep against the found rep overlapping it most (1.0
+    where none does)."""
+    errors = []
+    for true in truth:
+        best = max(found, key=lambda r: min(r.end_s, true.end_s) - max(r.start_s, true.start_s))
+        overlap = min(best.end_s, true.end_s) - max(best.start_s, true.start_s)
+        errors.append(
+            abs(best.peak_velocity_m_s / true.peak_velocity_m_s - 1) if overlap > 0 else 1.0
+        )
+    return errors
+
+
+def test_short_top_pauses_do_not_set_gravity():
+    # A top pause of 0.2-0.3 s between touch-and-go reps takes in the lowering's slow first
+    # tenths of a second; gravity measured over it too drifted the velocity 0.05 m/s per
+    # second, and the zero-velocity update put that drift into the lock-out: reps 4-8 % off.
+    worst = []
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        athlete = Athlete(80.0, float(rng.uniform(170, 260)), float(rng.uniform(0.2, 0.8)))
+        top = one_rm_at_start_angle_kg(athlete, Machine(), 70.0)
+        s = synthesize_set(
+            athlete,
+            Machine(),
+            Lift(round(float(rng.uniform(0.45, 0.8)) * top, 1)),
+            n_reps=4,
+            timing=SetTiming(
+                style="touch_and_go",
+                touch_and_go_top_pause_s=(0.15, 0.3),
+                top_pause_probability=1.0,
+            ),
+            artifacts=PhoneArtifacts(
+                noise_m_s2=0.12,
+                tilt_deg=4.0,
+                offset_m_s2=0.04,
+                drop_fraction=0.025,
+                jitter_fraction=0.05,
+            ),
+            rng=rng,
+        )
+        analysis = analyze_bytes(write_recording(s, "generic-csv"))
+        assert len(analysis.reps) == len(s.reps)
+        worst.append(max(_peak_errors(analysis.reps, s.reps)))
+    assert max(worst) < 0.035, worst  # 0.043 before
+
+
+def test_a_gentle_touch_and_go_set_without_gravity_is_read_the_right_way_up():
+    # Without gravity and without a coast at -g, up was "the first big movement": a
+    # touch-and-go set starts held at the top, so its first movement is the lowering, and
+    # every lowering was read as a push (30-65 % off, reps merged).
+    exact = 0
+    errors: list[float] = []
+    for seed in range(8):
+        _, s = random_case(np.random.default_rng(seed), "touch_and_go")
+        analysis = analyze_bytes(write_recording(s, "sensorlog-ios", gravity=False))
+        exact += len(analysis.reps) == len(s.reps)
+        errors += _peak_errors(analysis.reps, s.reps)
+    assert exact >= 7
+    assert float(np.median(errors)) < 0.03 and max(errors) < 0.15, errors
