@@ -44,7 +44,7 @@ import numpy as np
 
 from engine.errors import RecordingError
 from engine.formats import readers, units
-from engine.formats.table import MAX_SAMPLES, Table, parse_table
+from engine.formats.table import MAX_LINES, MAX_SAMPLES, Table, parse_table, too_many_samples
 
 FORMATS: tuple[str, ...] = (
     "phyphox-csv",
@@ -279,23 +279,30 @@ _MEMBER_CHUNK_BYTES = 1 << 20
 
 
 def _member(archive: zipfile.ZipFile, name: str) -> bytes:
-    """The member's bytes, inflated as a stream and cut off past :data:`MAX_MEMBER_BYTES`.
+    """The member's bytes, inflated as a stream and cut off past :data:`MAX_MEMBER_BYTES`
+    or :data:`~engine.formats.table.MAX_LINES` lines.
 
     The sizes a zip's directory states are the archive's word only: a member that claims 1 kB
-    may inflate to gigabytes. Each read inflates at most one chunk, and the bytes actually
-    produced are counted, so no archive makes this allocate more than the limit.
+    may inflate to gigabytes. Each read inflates at most one chunk, and the bytes and lines
+    actually produced are counted, so no archive makes this allocate more than the limit,
+    and a member of too many samples is refused once the limit's lines are read (a 49 MB
+    member of 12 M short rows costs its first 8 MB, not 49 MB and a count).
     """
     try:
         info = archive.getinfo(name)
         if info.file_size > MAX_MEMBER_BYTES:
             raise RecordingError(f"'{name}' in the zip is too large to be a phone recording")
         out = io.BytesIO()
+        lines = 0
         with archive.open(info) as member:
             while chunk := member.read(_MEMBER_CHUNK_BYTES):
                 if out.tell() + len(chunk) > MAX_MEMBER_BYTES:
                     raise RecordingError(
                         f"'{name}' in the zip is too large to be a phone recording"
                     )
+                lines += chunk.count(b"\n")
+                if lines >= MAX_LINES:
+                    raise too_many_samples(f"'{name}' in the zip has {MAX_LINES:,} lines or more")
                 out.write(chunk)
         return out.getvalue()
     except (
@@ -364,10 +371,7 @@ def _check_structure(raw: readers.RawSeries) -> None:
     if raw.t.size == 0:
         raise RecordingError("the file has a header but no data rows: record again")
     if raw.t.size > MAX_SAMPLES:
-        raise RecordingError(
-            f"the recording has {raw.t.size:,} samples, more than the {MAX_SAMPLES:,} read "
-            "(about an hour at 500 Hz): upload the recording of one set"
-        )
+        raise too_many_samples(f"the recording has {raw.t.size:,} samples")
     if not np.isfinite(raw.acc).any():
         raise RecordingError(
             "the acceleration columns hold no numbers (all empty or NaN): record again"

@@ -74,6 +74,7 @@ def upload_recording(
         load_kg=load,
         format=format,
         units=units,
+        release_lock=True,  # the analysis holds no transaction: other teams' writes go on
     )
     return UploadOut(
         recording=RecordingOut.model_validate(done.recording),

@@ -176,6 +176,116 @@ class Ingested:
     job: FitJob | None
 
 
+@dataclass(frozen=True)
+class AnalysedUpload:
+    """An upload checked and analysed, ready to be stored (no database row yet).
+
+    Only what is stored is kept: the velocity trace thinned for display, not the analysis'
+    full-rate series (an upload form's files wait here together).
+    """
+
+    data: bytes
+    label: str
+    sha256: str
+    units: str | None
+    format: str
+    sample_rate_hz: float
+    message: str
+    trace_t_s: np.ndarray
+    trace_v_m_s: np.ndarray
+    reps: tuple[Rep, ...]
+
+
+def check_upload(
+    db: Session,
+    settings: Settings,
+    team_id: int,
+    session_id: int,
+    data: bytes,
+    units: str | None = None,
+) -> None:
+    """The checks that need no analysis, in this order: the session is the caller's, the unit
+    stated is known, the file could be a recording and is not in the session already
+    (NotFoundError, InvalidError, PayloadTooLargeError, ConflictError). Reads only."""
+    session_row = queries.session(db, team_id, session_id)
+    check_units(units)
+    check_content(settings, data)
+    _refuse_duplicate(db, session_row.id, hashlib.sha256(data).hexdigest())
+
+
+def analyse_upload(
+    data: bytes,
+    *,
+    filename: str | None,
+    format: str | None = None,
+    units: str | None = None,
+) -> AnalysedUpload:
+    """Read and analyse the file: CPU work that touches no database, so that no transaction
+    (and, on SQLite, no write lock) is held meanwhile. InvalidError names the file's fault."""
+    from engine.signal import analyze_bytes
+
+    units = check_units(units)
+    label = safe_filename(filename)
+    try:
+        analysis = analyze_bytes(data, filename=label, format=format or None, units=units)
+    except RecordingError as exc:
+        raise refusal(exc) from None
+    trace_t_s, trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
+    return AnalysedUpload(
+        data=data,
+        label=label,
+        sha256=hashlib.sha256(data).hexdigest(),
+        units=units,
+        format=analysis.format,
+        sample_rate_hz=float(analysis.sample_rate_hz),
+        message=analysis.message or "",
+        trace_t_s=trace_t_s,
+        trace_v_m_s=trace_v_m_s,
+        reps=tuple(_rep_row(i, rep) for i, rep in enumerate(analysis.reps)),
+    )
+
+
+def store_upload(
+    db: Session, team_id: int, session_id: int, upload: AnalysedUpload, *, load_kg: float
+) -> Ingested:
+    """Store an analysed upload with its reps and request the session's fit: a few inserts.
+
+    The session and the duplicate check are read again here, in the writing transaction: the
+    session may have been deleted, or the same file stored, while the file was analysed.
+    """
+    session_row = queries.session(db, team_id, session_id)
+    _refuse_duplicate(db, session_row.id, upload.sha256)
+    recording = Recording(
+        session_id=session_row.id,
+        original_filename=upload.label,
+        sha256=upload.sha256,
+        content=upload.data,
+        size_bytes=len(upload.data),
+        format=upload.format,
+        sample_rate_hz=upload.sample_rate_hz,
+        load_kg=float(load_kg),
+        units=upload.units,
+        message=upload.message,
+    )
+    recording.trace_t_s, recording.trace_v_m_s = upload.trace_t_s, upload.trace_v_m_s
+    recording.reps = list(upload.reps)
+    db.add(recording)
+    db.flush()
+    refresh_summaries(db, session_row)
+    job = fitting.fit_or_clear(db, session_row)
+    return Ingested(recording=recording, job=job)
+
+
+def _refuse_duplicate(db: Session, session_id: int, sha: str) -> None:
+    existing = queries.recording_by_sha(db, session_id, sha)
+    if existing is not None:
+        raise ConflictError(
+            f"this file is already in the session (recording {existing.id}, "
+            f"{existing.original_filename!r})",
+            field="file",
+        )
+
+
 def ingest_recording(
     db: Session,
     settings: Settings,
@@ -187,59 +297,36 @@ def ingest_recording(
     load_kg: float,
     format: str | None = None,
     units: str | None = None,
+    release_lock: bool = False,
 ) -> Ingested:
     """Analyse an upload, store it with its reps, and request the session's fit.
 
     A rep that is not fitted by default (touch-and-go, partial, or flagged) is stored
     excluded; its velocity figures are kept and shown like any other rep's.
 
+    With ``release_lock`` (a request's own session, not yet written to), the checks run in
+    the transaction open so far, which is then committed (it only read: the caller's
+    authentication and these checks), the file is analysed with no transaction open, and
+    the recording is written in a new, short transaction, the one the caller commits. An
+    upload's analysis (seconds for an hour-long file) then never holds the SQLite write
+    lock, nor a PostgreSQL connection's transaction, while other teams write. Without it
+    (the CLI's and the demo's own transactions), everything is one transaction.
+
     Raises
     ------
     NotFoundError
-        The session is not in the caller's team.
+        The session is not in the caller's team (or was deleted meanwhile).
     PayloadTooLargeError, InvalidError
         The file is too large, not a recording, or holds no usable lift (the
         engine's message says why).
     ConflictError
         The same file is in this session already.
     """
-    from engine.signal import analyze_bytes
-
-    session_row = queries.session(db, team_id, session_id)
-    units = check_units(units)
-    check_content(settings, data)
-    label = safe_filename(filename)
-    sha = hashlib.sha256(data).hexdigest()
-    existing = queries.recording_by_sha(db, session_row.id, sha)
-    if existing is not None:
-        raise ConflictError(
-            f"this file is already in the session (recording {existing.id}, "
-            f"{existing.original_filename!r})",
-            field="file",
-        )
-    try:
-        analysis = analyze_bytes(data, filename=label, format=format or None, units=units)
-    except RecordingError as exc:
-        raise refusal(exc) from None
-    recording = Recording(
-        session_id=session_row.id,
-        original_filename=label,
-        sha256=sha,
-        content=data,
-        size_bytes=len(data),
-        format=analysis.format,
-        sample_rate_hz=float(analysis.sample_rate_hz),
-        load_kg=float(load_kg),
-        units=units,
-        message=analysis.message or "",
-    )
-    recording.trace_t_s, recording.trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
-    recording.reps = [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]
-    db.add(recording)
-    db.flush()
-    refresh_summaries(db, session_row)
-    job = fitting.fit_or_clear(db, session_row)
-    return Ingested(recording=recording, job=job)
+    check_upload(db, settings, team_id, session_id, data, units)
+    if release_lock:
+        db.commit()
+    upload = analyse_upload(data, filename=filename, format=format, units=units)
+    return store_upload(db, team_id, session_id, upload, load_kg=load_kg)
 
 
 def _rep_row(index: int, rep: Any) -> Rep:

@@ -57,28 +57,29 @@ def session_for_upload(db: Session, team_id: int, form: Any) -> TestSession:
     return session_service.create_session(db, team_id, data)
 
 
-def add_recording(
+def end_reads(db: Session) -> None:
+    """End the request's transaction so far (the coach's authentication: reads only), so that
+    the analysis of the files that follows holds no transaction and no SQLite write lock."""
+    db.commit()
+
+
+def analyse_file(
+    settings: Settings, filename: str, content: bytes, units: str = ""
+) -> ingest_service.AnalysedUpload:
+    """Check and analyse one file, touching no database (InvalidError, PayloadTooLargeError)."""
+    ingest_service.check_content(settings, content)
+    return ingest_service.analyse_upload(content, filename=filename, units=units or None)
+
+
+def store_file(
     db: Session,
-    settings: Settings,
     team_id: int,
     session_id: int,
-    filename: str,
-    content: bytes,
+    upload: ingest_service.AnalysedUpload,
     load_kg: float,
-    units: str = "",
 ) -> Recording:
-    """Store one file and its reps (the service enqueues the session's fit)."""
-    ingested = ingest_service.ingest_recording(
-        db,
-        settings,
-        team_id,
-        session_id,
-        data=content,
-        filename=filename,
-        load_kg=load_kg,
-        units=units or None,
-    )
-    return ingested.recording
+    """Store one analysed file and its reps (the service enqueues the session's fit)."""
+    return ingest_service.store_upload(db, team_id, session_id, upload, load_kg=load_kg).recording
 
 
 def check_units(units: str) -> None:

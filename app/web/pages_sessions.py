@@ -107,26 +107,38 @@ def _read_upload_form(data) -> tuple[UploadForm, list[tuple[FileSlot, UploadFile
     return form, chosen
 
 
-def _store_files(request, db, coach, session, form, chosen) -> int:
-    """Read and store each chosen file; a file that fails gets its error in words. Returns saved."""
-    saved = 0
+def _analyse_files(request, db, form, chosen) -> list:
+    """Read and analyse each chosen file before anything is written: no transaction, and so
+    no SQLite write lock, is held meanwhile. A file that fails gets its error in words."""
+    ingest.end_reads(db)
+    try:
+        ingest.check_units(form.units)
+    except ServiceError:
+        return []  # the form says so; no file is read with a unit the form does not offer
+    analysed = []
     for slot, upload in chosen:
         try:
-            load_kg = _parse_load(slot.load, form.unit)
+            name = upload.filename or "recording"
+            settings = request.app.state.settings
+            analysed.append(
+                (slot, ingest.analyse_file(settings, name, upload.file.read(), form.units))
+            )
+        except ServiceError as exc:
+            slot.error = exc.message
+    return analysed
+
+
+def _store_files(db, coach, session, analysed, unit: str) -> int:
+    """Store each analysed file (a short write); a file that fails gets its error. Returns saved."""
+    saved = 0
+    for slot, upload in analysed:
+        try:
+            load_kg = _parse_load(slot.load, unit)
         except ValueError as exc:
             slot.error = f"{exc}; type the load lifted in this file"
             continue
         try:
-            recording = ingest.add_recording(
-                db,
-                request.app.state.settings,
-                coach.team_id,
-                session.id,
-                upload.filename or "recording",
-                upload.file.read(),
-                load_kg,
-                form.units,
-            )
+            recording = ingest.store_file(db, coach.team_id, session.id, upload, load_kg)
         except ServiceError as exc:
             slot.error = exc.message
             continue
@@ -138,6 +150,7 @@ def _store_files(request, db, coach, session, form, chosen) -> int:
 @router.post("/upload", response_class=HTMLResponse)
 def upload_submit(request: Request, db: DbSession, coach: PageCoach, data: CheckedForm) -> Response:
     form, chosen = _read_upload_form(data)
+    analysed = _analyse_files(request, db, form, chosen)
     session = None
     created_here = not form.session_id
     try:
@@ -154,7 +167,7 @@ def upload_submit(request: Request, db: DbSession, coach: PageCoach, data: Check
 
     saved = 0
     if session is not None and not form.errors:
-        saved = _store_files(request, db, coach, session, form, chosen)
+        saved = _store_files(db, coach, session, analysed, form.unit)
         form.session_id = str(session.id)
     if not form.errors and not any(slot.error for slot in form.files):
         return RedirectResponse(f"/sessions/{session.id}", status_code=303)

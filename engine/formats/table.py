@@ -51,6 +51,9 @@ SNIFF_LINES = 40
 #: Most data rows read: a bit above one hour at 500 Hz (1.8 M samples).
 MAX_SAMPLES = 2_000_000
 
+#: Most lines of a file read: :data:`MAX_SAMPLES` rows, a header and a few lines of notes.
+MAX_LINES = MAX_SAMPLES + SNIFF_LINES
+
 #: Bytes parsed at a time by the numbers-only path (bounds the memory of a parse).
 CHUNK_BYTES = 1_000_000
 
@@ -187,11 +190,8 @@ def parse_table(data: bytes | str) -> Table:
     if b"\n" not in data and b"\r" in data:  # old Mac line ends
         data = data.replace(b"\r", b"\n")
     n_lines = data.count(b"\n") + 1
-    if n_lines > MAX_SAMPLES + SNIFF_LINES:
-        raise RecordingError(
-            f"the file has {n_lines:,} lines, more than the {MAX_SAMPLES:,} samples read "
-            "(about an hour at 500 Hz): upload the recording of one set"
-        )
+    if n_lines > MAX_LINES:
+        raise too_many_samples(f"the file has {n_lines:,} lines")
     head_lines = _first_lines(data)
     if not head_lines:
         raise RecordingError("the file is empty: export the recording again and upload that file")
@@ -218,6 +218,15 @@ def parse_table(data: bytes | str) -> Table:
     if values is not None:
         return Table(**common, values=values)
     return Table(**common, cells=_parse_cells(data, body_start, separator))
+
+
+def too_many_samples(what: str) -> RecordingError:
+    """The refusal of a file over :data:`MAX_SAMPLES`, naming the limit; ``what`` says how
+    much the file holds ("the file has 2,600,000 lines")."""
+    return RecordingError(
+        f"{what}, more than the {MAX_SAMPLES:,} samples read (about an hour at 500 Hz): "
+        "record at most an hour, or split the file into one file per set"
+    )
 
 
 def to_float(values: list[str], decimal: str = ".") -> np.ndarray:
