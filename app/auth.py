@@ -6,7 +6,9 @@
   session. A new id at every login; logout deletes the row.
 - CSRF: every cookie-authenticated write must carry the session's CSRF token
   (header ``X-CSRF-Token`` or form field ``csrf_token``), an HMAC of the session
-  id: a page of another site cannot know it.
+  id: a page of another site cannot know it. The login form, sent before any
+  session exists, carries the HMAC of a random pre-login cookie instead (login
+  CSRF: another site must not log a browser into an account of its choosing).
 - API tokens: ``lp_`` + 256 random bits, shown once, stored as a keyed hash,
   named, revocable, scoped to one team.
 
@@ -48,6 +50,9 @@ from app.services.errors import (
 )
 
 CSRF_HEADER = "X-CSRF-Token"
+#: The pre-login cookie whose HMAC the login form carries (SameSite=Strict, login page only).
+LOGIN_CSRF_COOKIE = "legpress_login_csrf"
+LOGIN_CSRF_MAX_AGE_S = 24 * 3600
 CSRF_FORM_FIELD = "csrf_token"
 TOKEN_PREFIX = "lp_"
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
@@ -304,6 +309,38 @@ async def verify_csrf(request: Request) -> None:
         raise ForbiddenError(
             "the form is out of date or was not sent by this site (CSRF check failed); "
             "reload the page and try again"
+        )
+
+
+def login_csrf(request: Request) -> tuple[str, str]:
+    """The login form's pre-login cookie value (the browser's own, or a new one) and the
+    CSRF token the form carries for it."""
+    settings: Settings = request.app.state.settings
+    value = request.cookies.get(LOGIN_CSRF_COOKIE) or secrets.token_urlsafe(32)
+    return value, keyed_hash(settings, "login-csrf:" + value)
+
+
+def set_login_csrf_cookie(response: Response, settings: Settings, value: str) -> None:
+    response.set_cookie(
+        LOGIN_CSRF_COOKIE,
+        value,
+        max_age=LOGIN_CSRF_MAX_AGE_S,
+        httponly=True,
+        secure=settings.cookie_secure,
+        samesite="strict",
+        path="/login",
+    )
+
+
+def check_login_csrf(request: Request, given: str) -> None:
+    """Raise :class:`ForbiddenError` unless ``given`` is the token of the pre-login cookie."""
+    value = request.cookies.get(LOGIN_CSRF_COOKIE)
+    expected = keyed_hash(request.app.state.settings, "login-csrf:" + value) if value else ""
+    if not expected or not given or not hmac.compare_digest(expected, given):
+        raise ForbiddenError(
+            "the login form is out of date or was not sent by this site (CSRF check "
+            "failed); log in again with this form",
+            field="email",
         )
 
 

@@ -51,8 +51,9 @@ def page(
     *,
     active: str = "",
     status_code: int = 200,
+    csrf: str | None = None,
 ) -> HTMLResponse:
-    """Render a page for ``coach`` with the CSRF token of their session."""
+    """Render a page for ``coach`` with the CSRF token of their session (or ``csrf``)."""
     return render(
         request,
         template,
@@ -60,7 +61,7 @@ def page(
         status_code=status_code,
         active=active,
         coach=coach,
-        csrf_token=csrf_token(request) or "",
+        csrf_token=csrf if csrf is not None else csrf_token(request) or "",
     )
 
 

@@ -2,24 +2,34 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from fastapi import APIRouter, Form, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app import auth
 from app.auth import DbSession
 from app.schemas import check_line
-from app.services.errors import NotAuthenticatedError, TooManyRequestsError
+from app.services.errors import ForbiddenError, NotAuthenticatedError, TooManyRequestsError
 from app.web.deps import CheckedForm, page, safe_next
 from app.web.errors import PageRoute
 
 router = APIRouter(route_class=PageRoute)
 
 
+def _login_page(request: Request, context: dict[str, Any], status_code: int = 200) -> Response:
+    """The login form with the CSRF token of the browser's pre-login cookie (set here)."""
+    value, token = auth.login_csrf(request)
+    response = page(request, None, "login.html", context, status_code=status_code, csrf=token)
+    auth.set_login_csrf_cookie(response, request.app.state.settings, value)
+    return response
+
+
 @router.get("/login", response_class=HTMLResponse)
 def login_form(request: Request, db: DbSession, next: str = "/") -> Response:
     if auth.current_coach(request, db) is not None:
         return RedirectResponse(safe_next(next), status_code=303)
-    return page(request, None, "login.html", {"next_url": safe_next(next), "email": ""})
+    return _login_page(request, {"next_url": safe_next(next), "email": ""})
 
 
 @router.post("/login", response_class=HTMLResponse)
@@ -29,15 +39,22 @@ def login_submit(
     email: str = Form(""),
     password: str = Form(""),
     next: str = Form("/"),
+    csrf_token: str = Form(""),
 ) -> Response:
     settings = request.app.state.settings
     client = request.client.host if request.client else "unknown"
     previous = request.cookies.get(settings.session_cookie_name)
     try:
+        auth.check_login_csrf(request, csrf_token)
+    except ForbiddenError as exc:
+        return _login_page(
+            request, {"next_url": safe_next(next), "email": "", "error": exc.message}, 403
+        )
+    try:
         check_line(email)
     except ValueError as exc:
         context = {"next_url": safe_next(next), "email": "", "error": f"e-mail: {exc}"}
-        return page(request, None, "login.html", context, status_code=422)
+        return _login_page(request, context, 422)
     try:
         _coach, token = auth.login(
             db,
@@ -51,7 +68,7 @@ def login_submit(
     except (NotAuthenticatedError, TooManyRequestsError) as exc:
         status = 429 if isinstance(exc, TooManyRequestsError) else 401
         context = {"next_url": safe_next(next), "email": email, "error": exc.message}
-        return page(request, None, "login.html", context, status_code=status)
+        return _login_page(request, context, status)
     response = RedirectResponse(safe_next(next), status_code=303)
     auth.set_session_cookie(response, settings, token)
     return response

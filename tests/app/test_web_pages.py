@@ -8,7 +8,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.config import Settings
-from tests.app.web_fixtures import PASSWORD, login, make_app, seed
+from tests.app.web_fixtures import PASSWORD, login, login_form_token, make_app, seed
 
 
 @pytest.fixture(scope="module")
@@ -38,12 +38,13 @@ def test_pages_need_a_login_and_come_back_after_it(world):
         r = c.get(f"/athletes/{ours['athlete']}", follow_redirects=False)
         assert r.status_code == 303
         assert r.headers["location"] == f"/login?next=%2Fathletes%2F{ours['athlete']}"
-        bad = c.post("/login", data={"email": ours["coach"], "password": "wrong password"})
+        form = {"csrf_token": login_form_token(c)}
+        bad = c.post("/login", data=form | {"email": ours["coach"], "password": "wrong password"})
         assert bad.status_code == 401 and "wrong e-mail or password" in bad.text
         assert f'value="{ours["coach"]}"' in bad.text  # the e-mail typed is kept
         ok = c.post(
             "/login",
-            data={"email": ours["coach"], "password": PASSWORD, "next": "//evil.test/x"},
+            data=form | {"email": ours["coach"], "password": PASSWORD, "next": "//evil.test/x"},
             follow_redirects=False,
         )
         assert ok.headers["location"] == "/"  # never off-site

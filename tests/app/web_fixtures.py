@@ -169,10 +169,17 @@ def seed(db, name: str, email: str, *, r_values=(0.45, 0.55)) -> dict:
     }
 
 
+def login_form_token(client) -> str:
+    """The CSRF token of the login form (its page sets the pre-login cookie it belongs to)."""
+    return csrf_of(client.get("/login").text)
+
+
 def login(client, email: str) -> str:
     """Log in through the page; return the CSRF token the next forms carry."""
     response = client.post(
-        "/login", data={"email": email, "password": PASSWORD}, follow_redirects=False
+        "/login",
+        data={"email": email, "password": PASSWORD, "csrf_token": login_form_token(client)},
+        follow_redirects=False,
     )
     assert response.status_code == 303, re.findall(r"(?s)<main.*?</main>", response.text)
     return csrf_of(client.get("/manage/tokens").text)

@@ -15,6 +15,7 @@ from fastapi.testclient import TestClient
 
 from app.main import create_app
 from tests.app.conftest import database_url  # noqa: F401 - SQLite, and PostgreSQL when set
+from tests.app.web_fixtures import login_form_token
 from tests.hardening.conftest import make_settings, make_team
 
 NUL = "\x00"
@@ -69,9 +70,8 @@ def test_login_email_with_a_control_character_is_a_422(app, char) -> None:
 
 def test_login_form_email_with_nul_is_a_422(app) -> None:
     client = TestClient(app, base_url="https://testserver")
-    response = client.post(
-        "/login", data={"email": f"coach{NUL}@example.org", "password": "x" * 12, "next": "/"}
-    )
+    form = {"email": f"coach{NUL}@example.org", "password": "x" * 12, "next": "/"}
+    response = client.post("/login", data=form | {"csrf_token": login_form_token(client)})
     assert response.status_code == 422, response.text
     assert "control character" in response.text
     assert "text/html" in response.headers["content-type"]
