@@ -6,7 +6,18 @@ units of M_a; dots are d/dt̄). The state is ``y = (φ, φ̇, n̄, m̄)``.
 Knee equation (section 2.2.1, MODEL.md), with μ = μ_T + μ_w::
 
     (1 + 4μ sin²φ) φ̈ + 4μ sinφ cosφ φ̇² = B sinφ − cosγ cosφ − 2 F̄ S
-    B = (1 + 2μ_T) sinγ + 2μ_w,    S = μ* + (μ_T + ½) sinγ
+    B = (1 + 2μ_T) sinγ + 2μ_w + 2μ_f,    S = μ* + (μ_T + ½) sinγ
+
+Friction (not in the thesis or MODEL.md; issue 12): μ_f = F_fr/(M_a g) is a
+machine's measured friction F_fr, a constant (Coulomb) force opposing the
+stack's and sled's motion along their path. The hip moves by z_M = 2L cos φ, so
+its generalised force on φ is F_fr · ∂z_M/∂φ · (−sign ż_M) = 2 F_fr L sin φ while
+the stack rises (ż_M > 0), which non-dimensionalised is the 2μ_f sinφ in B: the
+friction resists like 2μ_f of extra stack weight without its inertia (no μ_f in
+the mass term). The model's lift only ever extends (it ends where the stack
+stops), so the sign never changes; at the start, static friction of the same
+size must be overcome, which the same B does in the start condition. μ_f = 0
+(the default) is the thesis' equation.
 
 Descherevskii kinetics, unsteady form (section 2.2.2)::
 
@@ -73,8 +84,10 @@ def knee_acceleration(
     mu_load: ArrayLike,
     gamma_rad: ArrayLike,
     strength: ArrayLike,
+    mu_friction: ArrayLike = 0.0,
 ):
-    """φ̈ from the knee equation (section 2.2.1) [-]; broadcasts over arrays.
+    """φ̈ from the knee equation (section 2.2.1, with the friction term above) [-];
+    broadcasts over arrays.
 
     Parameters
     ----------
@@ -88,11 +101,14 @@ def knee_acceleration(
         Ramp angle γ [rad].
     strength : array_like
         S = μ* + (μ_T + ½) sin γ [-] (:attr:`ModelParameters.strength`).
+    mu_friction : array_like, optional
+        μ_f = F_fr/(M_a g) [-], the machine's friction; 0 (none).
     """
     s, c = np.sin(phi), np.cos(phi)
     mu = np.add(mu_torso, mu_load)
+    resist = 2.0 * np.asarray(mu_load) + 2.0 * np.asarray(mu_friction)
     drive = (
-        ((1.0 + 2.0 * np.asarray(mu_torso)) * np.sin(gamma_rad) + 2.0 * np.asarray(mu_load)) * s
+        ((1.0 + 2.0 * np.asarray(mu_torso)) * np.sin(gamma_rad) + resist) * s
         - np.cos(gamma_rad) * c
         - 2.0 * np.asarray(force) * strength
     )
@@ -164,7 +180,9 @@ def rhs(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "t
     phi, phidot, n, m = y
     vt = -coupling_factor(coupling) * p.G * phidot
     dn, dm = kinetics_rates(n, m, vt, p.tau1, p.tau2)
-    acc = knee_acceleration(phi, phidot, n - m, p.mu_torso, p.mu_load, p.gamma_rad, p.strength)
+    acc = knee_acceleration(
+        phi, phidot, n - m, p.mu_torso, p.mu_load, p.gamma_rad, p.strength, p.mu_friction
+    )
     return np.array([phidot, acc, dn, dm])
 
 
@@ -174,7 +192,7 @@ def jacobian(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str
     k = coupling_factor(coupling)
     mu = p.mu_torso + p.mu_load
     sg, cg = math.sin(p.gamma_rad), math.cos(p.gamma_rad)
-    B = (1.0 + 2.0 * p.mu_torso) * sg + 2.0 * p.mu_load
+    B = (1.0 + 2.0 * p.mu_torso) * sg + 2.0 * p.mu_load + 2.0 * p.mu_friction
     S = p.strength
     s, c = math.sin(phi), math.cos(phi)
     mass = 1.0 + 4.0 * mu * s * s
@@ -239,7 +257,7 @@ def rhs_dimensional(
     non-dimensionalisation)::
 
         (M_a + 4(M_T + M_w) sin²φ) L φ'' + 4(M_T + M_w) L sinφ cosφ φ'²
-            = ((M_a + 2M_T) sinγ + 2M_w) g sinφ − M_a g cosγ cosφ − 2 F r/L
+            = ((M_a + 2M_T) sinγ + 2M_w) g sinφ + 2 F_fr sinφ − M_a g cosγ cosφ − 2 F r/L
         F = F_o (n̄ − m̄),  F_o = (g/(r/L)) (M* + (M_T + M_a/2) sinγ)
         dn̄/dt = (1 − m̄ − n̄)/τ₁ − (v/v_max) n̄/τ₂,  dm̄/dt = (v/v_max) n̄/τ₂ − m̄/τ₂
         v = −k r φ',  τ₂ = (L/l_sc) l / v_max,  τ₁ = (τ₁/τ₂) τ₂
@@ -262,6 +280,7 @@ def rhs_dimensional(
     s, c = math.sin(phi), math.cos(phi)
     rhs_knee = (
         ((m_a + 2 * m_t) * math.sin(gam) + 2 * m_w) * g * s
+        + 2 * machine.friction_n * s
         - m_a * g * math.cos(gam) * c
         - 2 * force * r / L
         - 4 * (m_t + m_w) * L * s * c * dphi**2
@@ -326,7 +345,7 @@ class BatchConstants:
 
     Attributes
     ----------
-    B : (1 + 2μ_T) sinγ + 2μ_w;  cg : cos γ;  S2 : 2S;  mu4 : 4(μ_T + μ_w)
+    B : (1 + 2μ_T) sinγ + 2μ_w + 2μ_f;  cg : cos γ;  S2 : 2S;  mu4 : 4(μ_T + μ_w)
     k_g : k G (coupling factor times G);  a : 1/τ̄₁;  b : 1/τ̄₂;  rho1 : 1 + τ̄₁/τ̄₂
     h : step in t̄ (0 freezes a lift)
     """

@@ -12,7 +12,7 @@ give the per-rep residuals and profiled derivatives the intervals are built from
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from engine.alignment import OFFSET_MARGIN_S, Misfit, RepData, model_grid, predict, profile_offsets
 from engine.errors import FitError
 from engine.fit_results import MeasuredLift
-from engine.params import Machine, start_angle_rad
+from engine.params import GRAVITY_M_S2, Machine, start_angle_rad
 
 #: The default machine (MODEL.md: ramp π/6, no chair mass).
 DEFAULT_MACHINE = Machine()
@@ -65,6 +65,7 @@ class _Setup:
             moment_arm_ratio=self.moment_arm_ratio,
             ramp_angle_rad=self.machine.ramp_angle_rad,
             chair_mass_kg=self.machine.chair_mass_kg,
+            friction_n=self.machine.friction_n,
             dt_s=dt_s,
             max_duration_s=self.max_duration_s,
         )
@@ -92,14 +93,15 @@ def minimum_one_rm_kg(
     """Smallest M* [kg] that can start ``load_kg`` from ``knee_angle_deg``.
 
     The inverse of MODEL.md's 1RM at the start angle:
-    μ* = μ_w sin φ₀ − (μ_T + ½) sin γ − (cos γ cos φ₀ − (1 + 2μ_T) sin γ sin φ₀)/2.
+    μ* = (μ_w + μ_f) sin φ₀ − (μ_T + ½) sin γ − (cos γ cos φ₀ − (1 + 2μ_T) sin γ sin φ₀)/2,
+    μ_f the machine's friction (:mod:`engine.dynamics`).
     """
     m_a = limb_mass_fraction * body_mass_kg
     mu_t = ((1.0 - limb_mass_fraction) * body_mass_kg + machine.chair_mass_kg) / m_a
     phi0 = start_angle_rad(0.0) - np.radians(np.asarray(knee_angle_deg, float)) / 2.0
     sg, cg = math.sin(machine.ramp_angle_rad), math.cos(machine.ramp_angle_rad)
     sp, cp = np.sin(phi0), np.cos(phi0)
-    mu_w = np.asarray(load_kg, float) / m_a
+    mu_w = (np.asarray(load_kg, float) + machine.friction_n / GRAVITY_M_S2) / m_a  # friction: μ_f
     mu_star = mu_w * sp - (mu_t + 0.5) * sg - 0.5 * (cg * cp - (1.0 + 2.0 * mu_t) * sg * sp)
     return mu_star * m_a
 
@@ -158,3 +160,21 @@ def _sensitivities(setup: _Setup, misfit: Misfit, u, steps) -> list[NDArray[np.f
     d_r = (v[1] - v[0]) / steps[0]
     d_x = (v[2] - v[0]) / steps[1]
     return [np.stack([d_r[i], d_x[i]], axis=1)[reps.mask[i]] for i in range(reps.n_reps)]
+
+
+def _angle_sensitivities(setup: _Setup, R: float, M: float, step_deg: float):
+    """Per rep, the derivative of the model's velocity at its fitted samples with respect to
+    the rep's start angle [m/s per deg], offsets re-optimised (profiled), at (R, M*).
+
+    Every condition's angle moves by ``step_deg`` at once: a rep's prediction depends on
+    its own condition only, so one simulation gives every rep's derivative. Take the step
+    negative (a less bent knee), so that every load stays liftable.
+    """
+    reps = setup.reps
+    curves = []
+    for knees in (setup.knees_deg, setup.knees_deg + step_deg):
+        _, misfit, u = replace(setup, knees_deg=knees).sse(np.array([R]), np.array([M]), _FINE_DT_S)
+        v, _ = predict(u[:, reps.condition, :], reps.t_s, misfit.offsets_s, _FINE_DT_S)
+        curves.append(v[0])
+    d = (curves[1] - curves[0]) / step_deg
+    return [d[i][reps.mask[i]] for i in range(reps.n_reps)]

@@ -180,6 +180,7 @@ class FitInputs:
     loads_kg: tuple[float, ...]
     knee_angles_deg: tuple[float, ...]
     samples_per_rep: tuple[int, ...]
+    friction_n: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         out = dict(self.__dict__)
@@ -220,6 +221,9 @@ class FitResult:
     excluded : tuple of ExcludedRep
         Reps left out (index into the lifts given) and why: several pushes in
         one rep, or a misfit far above the other reps' (then refitted without).
+    sensitivity : SensitivityBand or None
+        How far R̂ and M̂* move over the plausible ranges of the model's and the
+        machine's constants (systematic error; None when not computed).
     start_angles : engine.fit_angles.StartAngles or None
         Each fitted rep's start knee angle estimated from its travel, and their
         scatter (None when the fit took the angles as given).
@@ -244,6 +248,7 @@ class FitResult:
     robust: RobustAdjustment
     excluded: tuple[ExcludedRep, ...] = ()
     start_angles: Any = None
+    sensitivity: SensitivityBand | None = None
     model_version: str = MODEL_VERSION
     method: str = field(
         default="profile likelihood, residual variance inflated for autocorrelation"
@@ -287,6 +292,7 @@ class FitResult:
                 "rep_variance_ratio": list(self.robust.variance_ratios),
             },
             "start_angles": self.start_angles.to_dict() if self.start_angles else None,
+            "sensitivity": self.sensitivity.to_dict() if self.sensitivity else None,
             "inputs": self.inputs.to_dict(),
             "model_version": self.model_version,
             "method": self.method,
@@ -300,6 +306,72 @@ class FitResult:
 
 def _list(a: NDArray[np.float64]) -> list[float]:
     return [float(x) for x in np.round(np.asarray(a, dtype=float), 6)]
+
+
+@dataclass(frozen=True)
+class ConstantSensitivity:
+    """Where R̂ and M̂* go when one constant sits at either end of its plausible range.
+
+    Attributes
+    ----------
+    name, label, unit : str
+        The constant (:data:`engine.params.SENSITIVITY_RANGES`), as a coach reads it, its unit.
+    values : (float, float)
+        The range's two ends [unit]; for the start knee angle, the shift of every
+        rep's angle [deg].
+    fast_fraction : (float, float)
+        R̂ [-] at each end (NaN where the loads cannot be started there).
+    one_rm_kg : (float, float)
+        M̂* [kg] at each end.
+    """
+
+    name: str
+    label: str
+    unit: str
+    values: tuple[float, float]
+    fast_fraction: tuple[float, float]
+    one_rm_kg: tuple[float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "label": self.label,
+            "unit": self.unit,
+            "values": list(self.values),
+            "fast_fraction": [_finite_or_none(x) for x in self.fast_fraction],
+            "one_rm_kg": [_finite_or_none(x) for x in self.one_rm_kg],
+        }
+
+
+@dataclass(frozen=True)
+class SensitivityBand:
+    """Systematic error beside the statistical one (:func:`engine.sensitivity.sensitivity_band`).
+
+    Attributes
+    ----------
+    constants : tuple of ConstantSensitivity
+        One entry per constant varied.
+    fast_fraction, one_rm_kg : (float, float)
+        The combined band of R [-] and M* [kg]: the estimate minus and plus the
+        constants' downward and upward shifts added in quadrature.
+    """
+
+    constants: tuple[ConstantSensitivity, ...]
+    fast_fraction: tuple[float, float]
+    one_rm_kg: tuple[float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "fast_fraction": list(self.fast_fraction),
+            "one_rm_kg": list(self.one_rm_kg),
+            "constants": [c.to_dict() for c in self.constants],
+            "method": "Gauss-Newton steps from the estimate with each constant at the ends "
+            "of its plausible range; shifts combined in quadrature",
+        }
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
 @dataclass(frozen=True)

@@ -197,14 +197,21 @@ class Machine:
     chair_mass_kg : float
         Moving mass of the chair/sled M_c [kg], added to the torso at the hip;
         0 by default (machine profile).
+    friction_n : float
+        Measured friction F_fr [N] of the machine's moving parts (sled rails, the
+        stack's guide rods and pulleys): a constant (Coulomb) force opposing the
+        stack's motion along its path, ≥ 0; 0 by default (not modelled). In the
+        knee equation it is μ_f = F_fr/(M_a g) (:mod:`engine.dynamics`).
     """
 
     ramp_angle_rad: float = math.pi / 6
     chair_mass_kg: float = 0.0
+    friction_n: float = 0.0
 
     def __post_init__(self) -> None:
         _finite("ramp_angle_rad", self.ramp_angle_rad)
         _finite("chair_mass_kg", self.chair_mass_kg)
+        _finite("friction_n", self.friction_n)
         _require(
             0.0 <= self.ramp_angle_rad <= math.pi / 2,
             f"ramp_angle_rad must lie in [0, π/2] (0 to 90°), got {self.ramp_angle_rad} rad",
@@ -212,6 +219,10 @@ class Machine:
         _require(
             self.chair_mass_kg >= 0.0,
             f"chair_mass_kg must be zero or positive, got {self.chair_mass_kg} kg",
+        )
+        _require(
+            self.friction_n >= 0.0,
+            f"friction_n must be zero or positive, got {self.friction_n} N",
         )
 
 
@@ -278,6 +289,9 @@ class ModelParameters:
         τ̄₂ = τ₂√(g/L), detachment time scale [-].
     phi0_rad : float
         Start angle φ₀ [rad], in (0, π/2].
+    mu_friction : float
+        μ_f = F_fr/(M_a g), the machine's friction in units of the limb weight [-], ≥ 0;
+        0 in the thesis' runs.
     """
 
     mu_torso: float
@@ -288,11 +302,14 @@ class ModelParameters:
     tau1: float
     tau2: float
     phi0_rad: float = math.pi / 2
+    mu_friction: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("mu_torso", "mu_load", "mu_star", "gamma_rad", "G", "tau1", "tau2"):
             _finite(name, getattr(self, name))
         _finite("phi0_rad", self.phi0_rad)
+        _finite("mu_friction", self.mu_friction)
+        _require(self.mu_friction >= 0, f"mu_friction must be ≥ 0, got {self.mu_friction}")
         _require(self.mu_torso >= 0, f"mu_torso must be ≥ 0, got {self.mu_torso}")
         _require(self.mu_load >= 0, f"mu_load must be ≥ 0, got {self.mu_load}")
         _require(self.mu_star > 0, f"mu_star must be positive, got {self.mu_star}")
@@ -339,7 +356,94 @@ def nondimensionalise(athlete: Athlete, machine: Machine, lift: Lift) -> ModelPa
         tau1=float(tau1),
         tau2=float(tau2),
         phi0_rad=lift.start_angle_rad,
+        mu_friction=machine.friction_n / (m_a * GRAVITY_M_S2),
     )
+
+
+@dataclass(frozen=True)
+class PlausibleRange:
+    """A model or machine constant the fit takes as known, and how far it may plausibly be off.
+
+    Parameters
+    ----------
+    name : str
+        Which constant (``"tau_ratio"``, ``"moment_arm_ratio"``, ``"chair_mass_kg"``,
+        ``"friction_n"``, ``"knee_angle_shift_deg"``).
+    label : str
+        What a coach reads.
+    unit : str
+        Unit of the ends ("" for a ratio).
+    low, high : float
+        The range: absolute ends when ``relative`` is False and ``around`` is False;
+        with ``around`` True, offsets added to the value the fit used (then clipped
+        at ``floor``); with ``relative`` True, factors on it.
+    around, relative : bool
+        How ``low`` and ``high`` apply (see above).
+    floor : float
+        Smallest value the constant can take.
+    """
+
+    name: str
+    label: str
+    unit: str
+    low: float
+    high: float
+    around: bool = False
+    relative: bool = False
+    floor: float = 0.0
+
+    def ends(self, nominal: float) -> tuple[float, float]:
+        """The two ends of the range for a fit that used ``nominal``."""
+        if self.relative:
+            low, high = nominal * self.low, nominal * self.high
+        elif self.around:
+            low, high = nominal + self.low, nominal + self.high
+        else:
+            low, high = self.low, self.high
+        return max(low, self.floor), max(high, self.floor)
+
+
+#: τ₁/τ₂: Wilkie's 4 is MODEL.md's value (thesis §3.1), but the thesis' own figure 5
+#: uses 6, and Hill's classic a/F_o ≈ 0.25 corresponds to 3 (F̄ = (1 − ṽ)/(1 + (1+ρ)ṽ),
+#: :mod:`engine.dynamics`). Issue 12: 6 or 3 shift R by ∓0.28 and leave the residuals as
+#: good as before.
+SENSITIVITY_TAU_RATIO = (3.0, 6.0)
+#: Knee moment-arm ratio r/L as factors on the value used: ±10 % (the thesis' table 1
+#: gives 0.075 within 0.05-0.12 across people; ±10 % moves R by ∓0.15, issue 12).
+SENSITIVITY_MOMENT_ARM_FACTORS = (0.9, 1.1)
+#: Chair/sled mass [kg] offsets around the value entered for the machine: a sled's
+#: moving mass is rarely weighed (issue 12: an unmodelled 40 kg chair takes 5 % off M*).
+SENSITIVITY_CHAIR_MASS_KG = (-20.0, 20.0)
+#: Friction [N] offsets around the machine's measured friction (issue 12: 100 N of
+#: unmodelled friction takes 5 % off M*; guide rods and pulleys give tens of N).
+SENSITIVITY_FRICTION_N = (-50.0, 50.0)
+#: Start knee angle offsets [deg] for every rep at once: a seat or foot position a notch
+#: off what the coach entered (issue 12: 5° moves M* by ±6.5 %).
+SENSITIVITY_KNEE_ANGLE_DEG = (-5.0, 5.0)
+
+#: The constants of the sensitivity band (:mod:`engine.sensitivity`) and their ranges.
+SENSITIVITY_RANGES: tuple[PlausibleRange, ...] = (
+    PlausibleRange("tau_ratio", "kinetic time-scale ratio τ1/τ2", "", *SENSITIVITY_TAU_RATIO),
+    PlausibleRange(
+        "moment_arm_ratio",
+        "knee moment-arm ratio r/L",
+        "",
+        *SENSITIVITY_MOMENT_ARM_FACTORS,
+        relative=True,
+    ),
+    PlausibleRange(
+        "chair_mass_kg", "chair/sled mass", "kg", *SENSITIVITY_CHAIR_MASS_KG, around=True
+    ),
+    PlausibleRange("friction_n", "machine friction", "N", *SENSITIVITY_FRICTION_N, around=True),
+    PlausibleRange(
+        "knee_angle_shift_deg",
+        "start knee angle",
+        "°",
+        *SENSITIVITY_KNEE_ANGLE_DEG,
+        around=True,
+        floor=-180.0,
+    ),
+)
 
 
 def _thesis_run(mu_torso: float, mu_load: float, mu_star: float, **kw: float) -> ModelParameters:

@@ -154,17 +154,24 @@ class Trajectory:
 
 
 def start_angle_one_rm_ratio(
-    mu_star: ArrayLike, mu_torso: ArrayLike, gamma_rad: ArrayLike, phi0_rad: ArrayLike
+    mu_star: ArrayLike,
+    mu_torso: ArrayLike,
+    gamma_rad: ArrayLike,
+    phi0_rad: ArrayLike,
+    mu_friction: ArrayLike = 0.0,
 ):
     """μ_w,max(φ₀): largest μ_w whose initial acceleration at φ₀ with F̄ = 1 extends the knee.
 
-    μ_w,max = [2S + cosγ cosφ₀ − (1 + 2μ_T) sinγ sinφ₀] / (2 sinφ₀),
-    S = μ* + (μ_T + ½) sinγ (MODEL.md, "Strength"); equals μ* at φ₀ = π/2.
+    μ_w,max = [2S + cosγ cosφ₀ − (1 + 2μ_T) sinγ sinφ₀] / (2 sinφ₀) − μ_f,
+    S = μ* + (μ_T + ½) sinγ (MODEL.md, "Strength"); equals μ* at φ₀ = π/2 without
+    friction. A machine's friction μ_f = F_fr/(M_a g) (:mod:`engine.dynamics`) takes
+    its own size off the heaviest load that can start.
     """
     sg, cg = np.sin(gamma_rad), np.cos(gamma_rad)
     sp, cp = np.sin(phi0_rad), np.cos(phi0_rad)
     strength = np.asarray(mu_star) + (np.asarray(mu_torso) + 0.5) * sg
-    return (2.0 * strength + cg * cp - (1.0 + 2.0 * np.asarray(mu_torso)) * sg * sp) / (2.0 * sp)
+    ratio = (2.0 * strength + cg * cp - (1.0 + 2.0 * np.asarray(mu_torso)) * sg * sp) / (2.0 * sp)
+    return ratio - np.asarray(mu_friction)
 
 
 def one_rm_at_start_angle_kg(athlete: Athlete, machine: Machine, knee_angle_deg: float) -> float:
@@ -182,6 +189,7 @@ def one_rm_at_start_angle_kg(athlete: Athlete, machine: Machine, knee_angle_deg:
         torso_mass_kg(athlete, machine) / m_a,
         machine.ramp_angle_rad,
         lift.start_angle_rad,
+        machine.friction_n / (m_a * GRAVITY_M_S2),
     )
     return float(ratio * m_a)
 
@@ -189,7 +197,9 @@ def one_rm_at_start_angle_kg(athlete: Athlete, machine: Machine, knee_angle_deg:
 def initial_acceleration(p: ModelParameters) -> float:
     """φ̈ at t = 0 (φ = φ₀, φ̇ = 0, F̄ = 1); the lift can start only if it is negative."""
     return float(
-        knee_acceleration(p.phi0_rad, 0.0, 1.0, p.mu_torso, p.mu_load, p.gamma_rad, p.strength)
+        knee_acceleration(
+            p.phi0_rad, 0.0, 1.0, p.mu_torso, p.mu_load, p.gamma_rad, p.strength, p.mu_friction
+        )
     )
 
 
@@ -234,7 +244,9 @@ def simulate_nondimensional(
     """
     coupling_factor(coupling)  # validates the name before any work
     if initial_acceleration(p) >= 0.0:
-        limit = float(start_angle_one_rm_ratio(p.mu_star, p.mu_torso, p.gamma_rad, p.phi0_rad))
+        limit = float(
+            start_angle_one_rm_ratio(p.mu_star, p.mu_torso, p.gamma_rad, p.phi0_rad, p.mu_friction)
+        )
         raise LiftFailedError(
             f"lift fails: the load ({p.mu_load:.3g} M_a) is at or above the 1RM at the start "
             f"angle ({limit:.3g} M_a); use a lighter load or a stronger athlete"
@@ -409,7 +421,7 @@ def stack_acceleration_m_s2(trajectory: Trajectory) -> NDArray[np.float64]:
     ok = s > 1e-9
     phidot = np.where(ok, -v_bar / np.where(ok, 2.0 * s, 1.0), 0.0)
     phiddot = knee_acceleration(
-        phi, phidot, trajectory.force, p.mu_torso, p.mu_load, p.gamma_rad, p.strength
+        phi, phidot, trajectory.force, p.mu_torso, p.mu_load, p.gamma_rad, p.strength, p.mu_friction
     )
     a = -2.0 * (c * phidot**2 + s * phiddot) * GRAVITY_M_S2
     if not ok.all():
@@ -553,6 +565,8 @@ def simulate_batch(
     ramp_angle_rad: ArrayLike = math.pi / 6,
     chair_mass_kg: ArrayLike = 0.0,
     limb_mass_fraction: ArrayLike = 0.20,
+    friction_n: ArrayLike = 0.0,
+    tau_ratio: ArrayLike | None = None,
     coupling: str = "thesis",
     striation: str = "horizontal",
     fibres: FibreProperties | None = None,
@@ -563,8 +577,12 @@ def simulate_batch(
 
     All array-like inputs broadcast to N lifts (same meaning and units as
     :class:`~engine.params.Athlete`, :class:`~engine.params.Machine`,
-    :class:`~engine.params.Lift`); ``striation`` and ``fibres`` (table 2's
-    values by default) are shared by the whole batch.
+    :class:`~engine.params.Lift`; ``friction_n`` is
+    :attr:`~engine.params.Machine.friction_n` [N]); ``striation`` and ``fibres``
+    (table 2's values by default) are shared by the whole batch, except that
+    ``tau_ratio`` (τ₁/τ₂ [-], array-like), when given, replaces
+    ``fibres.tau_ratio`` lift by lift (the sensitivity band varies it,
+    :mod:`engine.sensitivity`).
 
     Method: a fixed step in time, dt_s, shared by all lifts (each lift's
     non-dimensional step is dt_s/T with its own T = √(L/g)); each step is a
@@ -620,26 +638,37 @@ def simulate_batch(
                 ramp_angle_rad,
                 chair_mass_kg,
                 limb_mass_fraction,
+                friction_n,
+                fibres.tau_ratio if tau_ratio is None else tau_ratio,
             )
         )
     )
-    R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a = (np.ravel(a).copy() for a in arrays)
+    R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, f_n, rho = (
+        np.ravel(a).copy() for a in arrays
+    )
     _validate_batch(R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, dt_s, max_duration_s)
+    if not (np.all(f_n >= 0) and np.all(rho > 0)):
+        raise ModelError(
+            "simulate_batch: friction_n must be zero or positive and tau_ratio positive "
+            "(check the inputs)"
+        )
 
     m_a = f_a * bm
     mu_t = ((1.0 - f_a) * bm + m_c) / m_a
     mu_w = m_w / m_a
     mu_star = m_star / m_a
     phi0 = (math.pi - np.radians(theta0)) / 2.0  # φ₀ = (π − θ₀)/2
-    G, tau1, tau2 = kinetic_parameters(
+    G, _, tau2 = kinetic_parameters(
         R, limb_length_m=L, moment_arm_ratio=r_l, fibres=fibres, striation=striation
     )
+    tau1 = rho * tau2
+    mu_f = f_n / (m_a * GRAVITY_M_S2)
     sg = np.sin(gam)
     strength = mu_star + (mu_t + 0.5) * sg
     T = np.sqrt(L / GRAVITY_M_S2)
     V = np.sqrt(GRAVITY_M_S2 * L)
     consts = BatchConstants(
-        B=(1.0 + 2.0 * mu_t) * sg + 2.0 * mu_w,
+        B=(1.0 + 2.0 * mu_t) * sg + 2.0 * mu_w + 2.0 * mu_f,
         cg=np.cos(gam),
         S2=2.0 * strength,
         mu4=4.0 * (mu_t + mu_w),
@@ -649,7 +678,7 @@ def simulate_batch(
         rho1=1.0 + tau1 / tau2,
         h=dt_s / T,
     )
-    one_rm_start = start_angle_one_rm_ratio(mu_star, mu_t, gam, phi0) * m_a
+    one_rm_start = start_angle_one_rm_ratio(mu_star, mu_t, gam, phi0, mu_f) * m_a
     acc0 = knee_acceleration_sc(np.sin(phi0), np.cos(phi0), 0.0, 1.0, consts)
     failed = acc0 >= 0.0
     return _integrate_batch(consts, phi0, V, L, failed, one_rm_start, dt_s, max_duration_s)
