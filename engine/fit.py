@@ -114,6 +114,7 @@ from engine.fit_verdict import (
 )
 from engine.intervals import cluster_robust_thresholds, crossing_interval, noise_model
 from engine.params import Machine, start_angle_rad
+from engine.sensitivity import with_sensitivity
 
 __all__ = [
     "DEFAULT_MACHINE",
@@ -217,7 +218,7 @@ def fit_lifts(
         ]
         keep = [k for j, k in enumerate(keep) if j not in set(outliers)]
         result = _fit([lifts[i] for i in keep], *args, excluded)
-    return result
+    return with_sensitivity(result, machine)  # systematic error beside the intervals
 
 
 def _fit(
