@@ -21,13 +21,16 @@ The body is then parsed in two ways:
 Why both numpy and pandas: ``numpy.fromstring`` is the fastest number parser
 numpy has (``loadtxt`` and ``float`` over ``bytes.split`` are slower), about
 0.2 µs a field, so an hour at 500 Hz (7-9 M fields) took 1.8-3 s of CPU.
-``pandas.read_csv`` (C tokenizer) parses the same translated chunks 4-5 times
-faster, to the same bits, but its import costs ~0.3 s of CPU and ~30 MB, more
-than a set of 1-2 min takes to parse with numpy (15-130 ms). So a body of
-:data:`PANDAS_BYTES` or more is parsed by pandas (imported then), a smaller
-one by numpy; a chunk pandas refuses (``nan`` or ``inf`` fields, which it does
-not read without its NA handling) falls back to numpy, so both give the same
-array or both refuse.
+``pandas.read_csv`` (C tokenizer) parses the same numbers several times faster,
+to the same bits, but its import costs ~0.3 s of CPU and ~30 MB, more than a
+set of 1-2 min takes to parse with numpy (15-130 ms). So a body of
+:data:`PANDAS_BYTES` or more is parsed by pandas (imported then), a smaller one
+by numpy. pandas reads each chunk's own text (the file's separator and decimal
+mark: no translated copy, no check of the rows in numpy; an hour's generic CSV
+parses in 0.45 s of CPU instead of 1.2 s); a chunk it does not give as
+``n_fields`` numbers on every line (ragged rows, empty fields, ``nan`` or
+``inf`` spelled out, a separator ending every line) is judged the way above,
+so both ways give the same array or both refuse.
 """
 
 from __future__ import annotations
@@ -355,36 +358,60 @@ def _parse_numbers(
     if max_rows is None:
         max_rows = data.count(b"\n", start) + 1
     out = np.empty((max_rows, n_fields))
-    parse = _pandas_parser() if len(data) - start >= PANDAS_BYTES else None
+    large = len(data) - start >= PANDAS_BYTES
+    parse = _pandas_parser(separator, decimal) if large else None
+    spaced = _pandas_parser(r"\s+", ".") if large else None  # for the translated text
     rows = 0
     size = CHUNK_BYTES if parse is None else PANDAS_CHUNK_BYTES
     for begin, end in _chunks(data, start, size):
         chunk = data[begin:end]
         if b'"' in chunk:
             return None
-        # one pass: blanks out, then separators to spaces (the only spaces left)
-        chunk = chunk.translate(to_space, blanks)
-        n_rows = _rows_if_regular(chunk, _SPACE, n_fields)
-        if n_rows is None:
-            return None
+        # pandas reads the file's own text; whatever it does not read as n_fields numbers on
+        # every line (ragged rows, empty fields, NaN spelled out, a trailing separator) is
+        # judged as the smaller files are, so both ways give the same array or both refuse
         numbers = parse(chunk) if parse is not None else None
-        if numbers is None or numbers.shape != (n_rows, n_fields):
-            try:
-                numbers = np.fromstring(chunk, sep=" ")
-            except ValueError:  # a field that is not a number
+        if numbers is None or numbers.shape[1] != n_fields or np.isnan(numbers).any():
+            parse = None  # the file is not of that kind (e.g. a separator ends every line)
+            numbers = _parse_translated(chunk, to_space, blanks, n_fields, spaced)
+            if numbers is None:
                 return None
-            if numbers.size != n_rows * n_fields:
-                return None
-        out[rows : rows + n_rows] = numbers.reshape(n_rows, n_fields)
-        rows += n_rows
+        out[rows : rows + numbers.shape[0]] = numbers
+        rows += numbers.shape[0]
     return out[:rows]
 
 
-def _pandas_parser():
-    """A parser of whitespace-separated numbers by ``pandas.read_csv``, or None without pandas.
+def _parse_translated(
+    chunk: bytes, to_space: bytes, blanks: bytes, n_fields: int, parse=None
+) -> np.ndarray | None:
+    """A chunk's (n_rows, n_fields) numbers, or None where a line does not hold ``n_fields``
+    numbers (see :func:`_rows_if_regular`): blanks out and separators to spaces, then
+    ``parse`` (pandas on whitespace, where given) or :func:`numpy.fromstring`, which judges
+    any chunk pandas refuses."""
+    # one pass: blanks out, then separators to spaces (the only spaces left)
+    chunk = chunk.translate(to_space, blanks)
+    n_rows = _rows_if_regular(chunk, _SPACE, n_fields)
+    if n_rows is None:
+        return None
+    numbers = parse(chunk) if parse is not None else None
+    if numbers is not None and numbers.shape == (n_rows, n_fields):
+        return numbers
+    try:
+        numbers = np.fromstring(chunk, sep=" ")
+    except ValueError:  # a field that is not a number
+        return None
+    if numbers.size != n_rows * n_fields:
+        return None
+    return numbers.reshape(n_rows, n_fields)
 
-    It returns None for a chunk it does not read (NaN or infinity spelled out, anything
-    that is not a number): :func:`numpy.fromstring` judges that chunk.
+
+def _pandas_parser(separator: str, decimal: str):
+    """A parser of a chunk of lines by ``pandas.read_csv`` (its C tokenizer, the file's own
+    separator and decimal mark), or None without pandas.
+
+    It returns None for a chunk it does not read (NaN or infinity spelled out, anything that
+    is not a number, a line of more fields than the first); a line of fewer fields comes back
+    padded with NaN. The caller judges either chunk the other way.
     """
     try:
         import pandas as pd  # imported here: ~0.3 s, paid only by large files
@@ -395,7 +422,8 @@ def _pandas_parser():
         try:
             frame = pd.read_csv(
                 io.BytesIO(chunk),
-                sep=r"\s+",
+                sep=separator,
+                decimal=decimal,
                 header=None,
                 dtype=np.float64,
                 na_filter=False,
