@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Request, Response
-from limits import parse
+from limits import RateLimitItem, RateLimitItemPerDay, parse
 from limits.storage import Storage, storage_from_string
 from limits.strategies import MovingWindowRateLimiter
 from pwdlib import PasswordHash
@@ -158,29 +158,71 @@ def normalize_email(email: str) -> str:
 
 
 class LoginRateLimiter:
-    """Moving-window limit on login attempts per (client address, e-mail) and per e-mail."""
+    """Limits on failed logins that a stranger cannot turn into a lockout (ASVS 5.0 V6.3).
+
+    Only failures count (moving windows, in Redis when it is set, else in the process):
+
+    - per address and account: ``settings.login_rate_limit`` (10 a minute), over which that
+      address waits before trying that account again;
+    - per address, over every account: five times that (credential stuffing from one place);
+    - per account, over every address that never logged into it: five times that (a
+      distributed guesser gets at most 50 tries a minute). Over it, only such unknown
+      addresses wait: an address that logged into the account in the last 30 days keeps its
+      own limits only, so the account's coach is never locked out by someone else's guesses.
+
+    The address is the TCP peer's, or the ``X-Forwarded-For`` of a proxy listed in
+    ``LEGPRESS_FORWARDED_ALLOW_IPS`` only (``legpress serve``): a header anyone may send
+    would let one guesser pose as many addresses.
+    """
+
+    #: How long a successful login makes its address known to the account [days].
+    KNOWN_DAYS = 30
 
     def __init__(self, settings: Settings) -> None:
         uri = settings.redis_url or "memory://"
         self.storage: Storage = storage_from_string(uri)
         self.limiter = MovingWindowRateLimiter(self.storage)
-        self.per_client = parse(settings.login_rate_limit)
-        # Across addresses an account takes five times the per-client limit.
-        self.per_account = parse(
-            f"{self.per_client.amount * 5}/{self.per_client.multiples} "
-            f"{self.per_client.GRANULARITY.name}"
+        self.per_address_account = parse(settings.login_rate_limit)
+        wider = parse(
+            f"{self.per_address_account.amount * 5}/{self.per_address_account.multiples} "
+            f"{self.per_address_account.GRANULARITY.name}"
         )
+        self.per_address = self.per_account = wider
+        self.known = RateLimitItemPerDay(1, self.KNOWN_DAYS)
+
+    def _limits(self, client: str, email: str) -> list[tuple[RateLimitItem, tuple[str, ...]]]:
+        limits = [
+            (self.per_address_account, ("login-failures", client, email)),
+            (self.per_address, ("login-failures-address", client)),
+        ]
+        if not self.is_known(client, email):
+            limits.append((self.per_account, ("login-failures-account", email)))
+        return limits
+
+    def is_known(self, client: str, email: str) -> bool:
+        """Whether ``client`` logged into the account ``email`` in the last 30 days."""
+        return not self.limiter.test(self.known, "login-known", client, email)
 
     def check(self, client: str, email: str) -> None:
-        """Count one attempt; raise :class:`TooManyRequestsError` when over a limit."""
-        for item, keys in ((self.per_client, (client, email)), (self.per_account, (email,))):
-            if not self.limiter.hit(item, "login", *keys):
-                reset = self.limiter.get_window_stats(item, "login", *keys).reset_time
+        """Raise :class:`TooManyRequestsError` if an attempt now would be over a limit."""
+        for item, keys in self._limits(client, email):
+            if not self.limiter.test(item, *keys):
+                reset = self.limiter.get_window_stats(item, *keys).reset_time
                 wait = max(1, int(reset - dt.datetime.now().timestamp()) + 1)
                 raise TooManyRequestsError(
-                    f"too many login attempts; wait {wait} seconds and try again",
+                    f"too many failed logins; wait {wait} seconds and try again",
                     retry_after_s=wait,
                 )
+
+    def failed(self, client: str, email: str) -> None:
+        """Count a failed login (wrong e-mail or password) against every limit."""
+        for item, keys in self._limits(client, email):
+            self.limiter.hit(item, *keys)
+
+    def succeeded(self, client: str, email: str) -> None:
+        """Remember ``client`` as an address the account logs in from."""
+        if not self.is_known(client, email):
+            self.limiter.hit(self.known, "login-known", client, email)
 
 
 # --- browser sessions ------------------------------------------------------------------------
@@ -205,13 +247,16 @@ def login(
     coach = db.scalar(select(Coach).where(Coach.email == email))
     if coach is None:
         verify_password(password, _dummy_hash())
+        limiter.failed(client, email)
         raise NotAuthenticatedError("wrong e-mail or password", field="email")
     if not verify_password(password, coach.password_hash):
+        limiter.failed(client, email)
         raise NotAuthenticatedError("wrong e-mail or password", field="email")
     if not coach.is_active:
         raise NotAuthenticatedError(
             "this account is disabled; ask your team's owner", field="email"
         )
+    limiter.succeeded(client, email)
     if previous_token:
         logout(db, settings, previous_token)
     token = secrets.token_urlsafe(32)

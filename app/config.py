@@ -65,8 +65,13 @@ class Settings(BaseSettings):
     session_max_age_s: int = 14 * 24 * 3600
     cookie_secure: bool = True
 
-    # Login rate limit (per client address and e-mail), in the `limits` library's notation
+    # Failed logins per client address and e-mail, in the `limits` library's notation (the
+    # wider limits are five times it: app.auth.LoginRateLimiter)
     login_rate_limit: str = "10/minute"
+    # Reverse proxies whose X-Forwarded-For and X-Forwarded-Proto are believed (comma-separated
+    # addresses or networks, e.g. "10.0.0.5" or "172.16.0.0/12"); none by default: the client
+    # is the TCP peer, and a forwarded header anyone can send changes nothing
+    forwarded_allow_ips: str = ""
 
     # Uploads
     # 10 MB as the README and the limit's own message say it (10 MiB read "10.5 MB")

@@ -86,7 +86,10 @@ def serve(
             port=port,
             log_level="warning",
             access_log=False,
-            proxy_headers=True,
+            # X-Forwarded-For only from the configured proxies: believed from anyone (uvicorn
+            # trusts loopback by default), one guesser could pose as many login addresses
+            proxy_headers=bool(settings.forwarded_allow_ips.strip()),
+            forwarded_allow_ips=settings.forwarded_allow_ips.strip() or None,
             workers=web_processes or settings.web_processes,
         )
     finally:

@@ -48,15 +48,15 @@ def test_cookie_writes_need_the_csrf_token(app, team_a) -> None:
 
 def test_login_is_rate_limited(tmp_path, database_url) -> None:
     application = create_app(make_settings(tmp_path, database_url, login_rate_limit="3/minute"))
-    team = make_team(application, "Limited")  # one successful login
+    team = make_team(application, "Limited")  # one successful login (not counted)
     client = TestClient(application, base_url="https://testserver")
     codes = [
         client.post(
             "/api/v1/auth/login", json={"email": team.email, "password": "wrong"}
         ).status_code
-        for _ in range(3)
+        for _ in range(4)
     ]
-    assert codes == [401, 401, 429]
+    assert codes == [401, 401, 401, 429]
     blocked = client.post("/api/v1/auth/login", json={"email": team.email, "password": PASSWORD})
     assert blocked.status_code == 429 and int(blocked.headers["Retry-After"]) >= 1
     assert "wait" in blocked.json()["error"]["message"]
