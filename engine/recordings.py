@@ -342,7 +342,7 @@ def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> R
     t = np.asarray(raw.t, dtype=np.float64) * units.time_factor(raw.time_unit)
     acc = np.asarray(raw.acc, dtype=np.float64)
     rows = _valid_rows(raw, t, acc)
-    t_used = t[rows]
+    t_used = _taken(t, rows)  # t is this function's own: shifted in place
     t_used -= t_used[0]
     _check_span(t_used)
     # scaled in place, without a copy where every row is used (an hour at 500 Hz is 43 MB);
@@ -397,10 +397,11 @@ def _valid_rows(raw: readers.RawSeries, t: np.ndarray, acc: np.ndarray) -> np.nd
         rows = rows[fresh]
     if rows.size == 0:
         raise RecordingError("the acceleration columns hold only zeros: record again")
-    _check_forwards(t[rows])
+    t_rows = _taken(t, rows)
+    _check_forwards(t_rows)
     # equal stamps are kept: Android delivers samples in batches stamped alike (the clock
     # under them is found by engine.clock); only a row repeated whole is a duplicate
-    same = np.flatnonzero(np.diff(t[rows]) == 0)  # few: compare only those rows
+    same = np.flatnonzero(np.diff(t_rows) == 0)  # few: compare only those rows
     if same.size:
         whole = np.all(acc[rows[same]] == acc[rows[same + 1]], axis=1)
         rows = np.delete(rows, same[whole] + 1)
@@ -410,6 +411,12 @@ def _valid_rows(raw: readers.RawSeries, t: np.ndarray, acc: np.ndarray) -> np.nd
             "record the whole set"
         )
     return rows
+
+
+def _taken(values: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``values[rows]``, or ``values`` itself where ``rows`` are all of them in order (the
+    rule for an hour's clean file: no 14 MB copy per use)."""
+    return values if rows.size == values.shape[0] else values[rows]
 
 
 def _check_forwards(t: np.ndarray) -> None:
