@@ -106,7 +106,10 @@ def still_tolerance(sigma: float, fs: float, opts: SignalOptions) -> float:
 
 
 def trim_rests(
-    v_raw: np.ndarray, runs: list[tuple[int, int]], tolerance: float
+    v_raw: np.ndarray,
+    runs: list[tuple[int, int]],
+    tolerance: float,
+    detrend_samples: int | None = None,
 ) -> list[tuple[int, int]]:
     """Cut from each quiet run the edges where the stack already moves.
 
@@ -116,8 +119,11 @@ def trim_rests(
     integrated velocity stays within ``tolerance`` [m/s] of the middle's. A run
     whose middle itself moves by more than twice that (a pause at the top running
     into a slow lowering, all quiet) is split around its middle and each side is
-    trimmed alike.
+    trimmed alike. A run of at least ``detrend_samples`` (default: none) is held to the
+    straight line through its middle third rather than to its level
+    (:func:`_drift_line`); a shorter one may be a steady push, whose slope is movement.
     """
+    detrend_samples = detrend_samples if detrend_samples is not None else v_raw.size + 1
     trimmed = []
     for start, stop in runs:
         length = stop - start
@@ -127,10 +133,14 @@ def trim_rests(
         )
         if np.ptp(v_raw[core_lo:core_hi]) > 2.0 * tolerance and length >= 6:
             # the middle itself moves (a pause running into a slow lowering): try each side
-            trimmed += trim_rests(v_raw, [(start, core_lo), (core_hi, stop)], tolerance)
+            trimmed += trim_rests(
+                v_raw, [(start, core_lo), (core_hi, stop)], tolerance, detrend_samples
+            )
             continue
-        level = float(np.mean(v_raw[core_lo:core_hi]))
-        deviation = v_raw[start:stop] - level  # indexed from the run's start
+        if length >= detrend_samples:
+            deviation = v_raw[start:stop] - _drift_line(v_raw, start, stop, core_lo, core_hi)
+        else:  # a short quiet stretch may be a steady push: its slope is movement
+            deviation = v_raw[start:stop] - float(np.mean(v_raw[core_lo:core_hi]))
         off = np.abs(deviation) > tolerance
         after = np.flatnonzero(off[core_hi - start :])
         before = np.flatnonzero(off[: core_lo - start])
@@ -148,6 +158,21 @@ def trim_rests(
         if new_stop - new_start >= 2:
             trimmed.append((new_start, new_stop))
     return trimmed
+
+
+def _drift_line(v_raw: np.ndarray, start: int, stop: int, core_lo: int, core_hi: int) -> np.ndarray:
+    """The run's still velocity: the straight line through its middle third, over the run.
+
+    A still stack's integrated velocity drifts in a straight line at the rate of the error
+    of the gravity estimate where this rest's level differs from the set's (a sensor whose
+    offset wanders, a tilt that changed); the stack leaving the rest bends away from it.
+    """
+    core = v_raw[core_lo:core_hi]
+    if core.size < 3:
+        return np.full(stop - start, float(np.mean(core)))
+    x = np.arange(core_lo, core_hi) - (core_lo + core_hi - 1) / 2.0
+    slope = float(np.dot(x, core - core.mean()) / np.dot(x, x))
+    return core.mean() + slope * (np.arange(start, stop) - (core_lo + core_hi - 1) / 2.0)
 
 
 def gap_uncertainty(a: np.ndarray, missing: np.ndarray, fs: float) -> np.ndarray:

@@ -483,7 +483,7 @@ def _anchored_velocity(
     walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
     anchor = round(opts.anchor_rest_s * fs)
     rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
-    samples = np.concatenate([np.arange(a, b) for a, b in runs])
+    samples = np.concatenate([np.arange(a, b) for a, b in _longest_runs(runs)])
     robust = True
     moving = ~quiet
     for _ in range(2):
@@ -492,7 +492,7 @@ def _anchored_velocity(
         )
         v_raw, t_v = integrate_samples(a_up, t, fs)
         gaps = gap_uncertainty(a_up, missing, fs)
-        trimmed = trim_rests(v_raw, runs, tolerance)
+        trimmed = trim_rests(v_raw, runs, tolerance, round(DETREND_REST_S * fs))
         rests = confirm_rests(v_raw, trimmed, opts, walk, anchor, gaps, missing, rise)
         if not opts.anchor_between_reps:
             rests = sorted({trimmed[0], trimmed[-1]}) if trimmed else []
@@ -528,6 +528,24 @@ def _anchored_velocity(
 #: lowering: 0.2 m/s² of it in a 0.3 s pause biases gravity enough to drift 0.05 m/s
 #: per second.
 GRAVITY_REST_S = 0.5
+
+
+#: A quiet run at least this long [s] is a rest whose own drift line is the test of where
+#: the stack leaves it (:func:`engine.rests.trim_rests`): a sensor offset that wanders
+#: (0.02-0.03 m/s² over seconds) tilts a long rest's velocity past the tolerance and cut
+#: it short; quiet stretches of steady pushes last up to about a second.
+DETREND_REST_S = 1.5
+#: A first estimate of gravity uses the quiet runs at least this fraction of the longest:
+#: a slow push at a near-steady speed is quiet for 0.5-1 s, and its acceleration of
+#: ~0.1 m/s² in a median over every quiet run biased gravity enough to turn rests into
+#: movements and steady pushes into rests; the set's real rests are the long runs.
+LONG_RUN_FRACTION = 0.5
+
+
+def _longest_runs(runs: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """The quiet runs at least :data:`LONG_RUN_FRACTION` of the longest one's length."""
+    longest = max(b - a for a, b in runs)
+    return [(a, b) for a, b in runs if b - a >= LONG_RUN_FRACTION * longest]
 
 
 def _gravity_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, int]]:

@@ -6,13 +6,20 @@ the fix its comment names.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from engine.params import Athlete, Lift, Machine
 from engine.signal import analyze_bytes
 from engine.simulate import one_rm_at_start_angle_kg
 from engine.synthetic import PhoneArtifacts, SetTiming, synthesize_set
-from engine.synthetic_kinematic import random_case
+from engine.synthetic_kinematic import (
+    KinematicMotion,
+    KinematicPhone,
+    random_case,
+    synthesize_kinematic_set,
+)
 from engine.synthetic_writers import write_recording
 
 
@@ -76,3 +83,27 @@ def test_a_gentle_touch_and_go_set_without_gravity_is_read_the_right_way_up():
         errors += _peak_errors(analysis.reps, s.reps)
     assert exact >= 7
     assert float(np.median(errors)) < 0.03 and max(errors) < 0.15, errors
+
+
+def test_slow_grinding_reps_are_mostly_found():
+    # A push at 0.33-0.4 m/s is quiet for most of a second at a near-steady speed. Gravity
+    # from a median over every quiet stretch took in its acceleration; the drift then made
+    # real rests look like movements and steady pushes like rests (3 of these 8 sets
+    # counted right). Gravity now starts from the long quiet runs: 5 of 8. Still the
+    # weakest class: a grinding push and a rest are nearly alike to an accelerometer.
+    exact = 0
+    for seed in range(8):
+        rng = np.random.default_rng(100 + seed)
+        motion = replace(
+            KinematicMotion.random(rng, style="rest"),
+            n_reps=5,
+            peak_velocity_m_s=float(rng.uniform(0.33, 0.4)),
+            travel_m=0.45,
+        )
+        phone = replace(
+            KinematicPhone.random(rng), sample_rate_hz=float(rng.choice([200.0, 450.0]))
+        )
+        s = synthesize_kinematic_set(motion, phone, rng=rng)
+        analysis = analyze_bytes(write_recording(s, "phyphox-csv"))
+        exact += len(analysis.reps) == len(s.reps)
+    assert exact >= 5
