@@ -46,6 +46,17 @@ Method (no starting guess; every stage is one large call of
    ``benchmarks/fit_accuracy.py`` (≥ 200 cases) and
    ``tests/engine/test_calibration.py``.
 
+6. *Start angles from the travel* (``start_angles="from_travel"``, the default):
+   the start knee angle scatters from rep to rep, and a fit told only the
+   protocol's angle puts that scatter into R (issue 12: at ±4° the median R
+   interval was 0.35 wide). Each rep's angle is estimated from its measured
+   travel and the lock-out (:func:`engine.fit_angles.estimate_start_angles`, at
+   the current R̂, M̂*) and stages 1-5 are run again with every rep at its own
+   angle, :data:`engine.fit_angles.ANGLE_PASSES` times. The result carries the
+   angles and their scatter (:class:`engine.fit_angles.StartAngles`), and its
+   message tells the coach to fix the seat and foot position when the scatter
+   is what limits R. ``start_angles="as_given"`` is the fit before this stage.
+
 Reps that hold several pushes are left out before the fit, and a rep whose
 misfit is far above the others' is left out and the fit repeated; both are
 named in the result and its message.
@@ -62,15 +73,28 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from engine.alignment import Misfit, predict
 from engine.errors import FitError
+from engine.fit_angles import (
+    ANGLE_PASSES,
+    ANGLE_TOLERANCE_DEG,
+    SENSITIVITY_STEP_DEG,
+    StartAngle,
+    StartAngles,
+    angle_scatter_deg,
+    estimate_start_angles,
+    start_angles_of_day,
+    widen_for_angles,
+)
 from engine.fit_problem import (
     _COARSE_DT_S,
     _FINE_DT_S,
     DEFAULT_MACHINE,
+    _angle_sensitivities,
     _residuals,
     _sensitivities,
     _Setup,
@@ -126,6 +150,7 @@ __all__ = [
     "POOR_FIT_MIN_RMS_M_S",
     "POOR_FIT_RELATIVE_RMS",
     "R_UNDETERMINED_WIDTH",
+    "START_ANGLE_MODES",
     "SUGGESTED_LOAD_FRACTIONS",
     "Estimate",
     "ExcludedRep",
@@ -139,6 +164,10 @@ __all__ = [
     "fit_lifts",
     "minimum_one_rm_kg",
 ]
+
+#: How a fit takes each rep's start knee angle: estimated from the rep's travel (stage 6,
+#: the default), or as the lifts give it (the fit before issue 12's finding 3).
+START_ANGLE_MODES = ("from_travel", "as_given")
 
 # Stage 2 (ridge) and stage 3 (profile) stencils: values of R, steps in log M* [-].
 _RIDGE_R = np.linspace(0.0, 1.0, 11)
@@ -165,6 +194,7 @@ def fit_lifts(
     limb_length_m: float = 0.48,
     moment_arm_ratio: float = 0.075,
     machine: Machine = DEFAULT_MACHINE,
+    start_angles: str = "from_travel",
 ) -> FitResult:
     """Fit R and M* to one athlete's lifts of one day (MODEL.md, "The inverse problem").
 
@@ -181,6 +211,10 @@ def fit_lifts(
         Knee moment-arm ratio r/L [-]; 0.075 (thesis table 1).
     machine : Machine, optional
         Ramp angle [rad] and chair mass [kg].
+    start_angles : {"from_travel", "as_given"}, optional
+        "from_travel" (default): each lift's ``knee_angle_deg`` is the protocol's
+        angle, and each rep's own angle is estimated from its travel (stage 6 of
+        the module docstring); "as_given": every rep starts at its lift's angle.
 
     Returns
     -------
@@ -197,6 +231,11 @@ def fit_lifts(
     lifts = list(lifts)
     if not lifts:
         raise FitError("no lifts to fit: give at least one rep's velocity curve")
+    if start_angles not in START_ANGLE_MODES:
+        raise FitError(
+            f"start_angles must be one of {', '.join(START_ANGLE_MODES)}, got {start_angles!r}"
+        )
+    fit = _fit_with_angles if start_angles == "from_travel" else _fit
     excluded = _screen(lifts)
     keep = [i for i in range(len(lifts)) if i not in {e.index for e in excluded}]
     if not keep:
@@ -205,7 +244,7 @@ def fit_lifts(
             "load with a still pause between reps"
         )
     args = (body_mass_kg, limb_length_m, moment_arm_ratio, machine)
-    result = _fit([lifts[i] for i in keep], *args, excluded)
+    result = fit([lifts[i] for i in keep], *args, excluded)
     outliers = _misfit_outliers(result)
     if outliers:
         excluded = excluded + [
@@ -217,8 +256,42 @@ def fit_lifts(
             for i in outliers
         ]
         keep = [k for j, k in enumerate(keep) if j not in set(outliers)]
-        result = _fit([lifts[i] for i in keep], *args, excluded)
+        result = fit([lifts[i] for i in keep], *args, excluded)
     return with_sensitivity(result, machine)  # systematic error beside the intervals
+
+
+def _fit_with_angles(
+    lifts: list[MeasuredLift],
+    body_mass_kg: float,
+    limb_length_m: float,
+    moment_arm_ratio: float,
+    machine: Machine,
+    excluded: list[ExcludedRep],
+) -> FitResult:
+    """Stages 1-5 at the protocol's angles, then stage 6: each rep at the angle its travel
+    gives at the current estimate, refitted :data:`~engine.fit_angles.ANGLE_PASSES` times."""
+    args = (body_mass_kg, limb_length_m, moment_arm_ratio, machine)
+    result = _fit(lifts, *args, excluded)
+    angles: tuple = ()
+    used = [lift.knee_angle_deg for lift in lifts]
+    for _ in range(ANGLE_PASSES):
+        angles = estimate_start_angles(
+            lifts,
+            fast_fraction=result.fast_fraction.estimate,
+            one_rm_kg=result.one_rm_kg.estimate,
+            body_mass_kg=body_mass_kg,
+            limb_length_m=limb_length_m,
+            moment_arm_ratio=moment_arm_ratio,
+            machine=machine,
+        )
+        if np.allclose([a.estimate_deg for a in angles], used, rtol=0.0, atol=ANGLE_TOLERANCE_DEG):
+            break  # the fit already used these angles
+        used = [a.estimate_deg for a in angles]
+        own = [replace(lift, knee_angle_deg=u) for lift, u in zip(lifts, used, strict=True)]
+        result = _fit(own, *args, excluded, protocol=lifts, angles=angles)
+    if result.start_angles is None:  # no rep's travel moved its angle: the first fit stands
+        result = replace(result, start_angles=StartAngles(angles, angle_scatter_deg(angles)))
+    return result
 
 
 def _fit(
@@ -228,8 +301,17 @@ def _fit(
     moment_arm_ratio: float,
     machine: Machine,
     excluded: list[ExcludedRep],
+    protocol: list[MeasuredLift] | None = None,
+    angles: tuple[StartAngle, ...] | None = None,
 ) -> FitResult:
-    """One fit of all the given lifts (see :func:`fit_lifts`)."""
+    """One fit of all the given lifts at their angles (see :func:`fit_lifts`).
+
+    When the angles fitted are each rep's own estimate, ``protocol`` holds the same lifts
+    at the protocol's angle (reported as the day's start angle and inputs) and ``angles``
+    the estimates: their uncertainty widens the intervals
+    (:func:`engine.fit_angles.widen_for_angles`) and the result carries them.
+    """
+    protocol = protocol or lifts
     setup = _setup(lifts, body_mass_kg, limb_length_m, moment_arm_ratio, machine)
     n_parameters = 2 + setup.reps.n_reps
 
@@ -283,6 +365,12 @@ def _fit(
     noise = noise_model(residuals, n_parameters)
     sensitivities = _sensitivities(setup, misfit_all, u_all, (step_r, _SENSITIVITY_STEP_X))
     robust = cluster_robust_thresholds(sensitivities, residuals, noise)
+    day = None
+    if angles is not None:  # each rep at its estimated angle: add that estimate's error
+        g = _angle_sensitivities(setup, r_hat, math.exp(x_hat), SENSITIVITY_STEP_DEG)
+        sd = [a.sd_deg for a in angles]
+        robust, angle_share = widen_for_angles(robust, sensitivities, g, sd, noise)
+        day = start_angles_of_day(angles, angle_share)
     threshold_r, threshold_x = robust.thresholds
 
     # 5. intervals, measured from the minimum of the same (parabola-spline) surface
@@ -298,9 +386,11 @@ def _fit(
 
     reps = _rep_fits(lifts, setup, u, misfit)
     rms = math.sqrt(float(misfit.sse[0]) / int(setup.reps.mask.sum()))
-    knee = Counter(lift.knee_angle_deg for lift in lifts).most_common(1)[0][0]
+    knee = Counter(lift.knee_angle_deg for lift in protocol).most_common(1)[0][0]
     at_start = _one_rm_at_start(strength, knee, setup)
     quality, message = assess(fast, strength, rms, lifts, setup, reps)
+    if day is not None and day.limits_r:
+        message += " " + day.sentence()
     if excluded:
         message += " " + _exclusion_sentence(excluded)
     return FitResult(
@@ -318,6 +408,7 @@ def _fit(
         profile_one_rm=Profile(np.exp(m_grid[::4]), (q_m[::4] - p_hat) / threshold_x),
         robust=robust,
         excluded=tuple(excluded),
+        start_angles=day,
         inputs=FitInputs(
             body_mass_kg=setup.body_mass_kg,
             limb_length_m=setup.limb_length_m,
@@ -325,7 +416,7 @@ def _fit(
             ramp_angle_rad=machine.ramp_angle_rad,
             chair_mass_kg=machine.chair_mass_kg,
             loads_kg=tuple(lift.load_kg for lift in lifts),
-            knee_angles_deg=tuple(lift.knee_angle_deg for lift in lifts),
+            knee_angles_deg=tuple(lift.knee_angle_deg for lift in protocol),
             samples_per_rep=tuple(int(lift.t_s.size) for lift in lifts),
         ),
     )
