@@ -34,7 +34,12 @@ __all__ = [
 
 #: What :func:`find_clock` can find under the stamps: a regular clock stamped with jitter,
 #: a regular clock delivered in bursts of nearly equal stamps, or no regular clock at all.
-CLOCK_KINDS = ("regular", "batched", "irregular")
+CLOCK_KINDS = ("regular", "batched", "bursts", "irregular")
+#: ``"bursts"``: batches whose regular clock was not found (a drop inside a burst, delivery
+#: delays that wander): each burst's samples are placed a period apart back from its last
+#: stamp and taken as the sample times. Measured in ``benchmarks/signal_accuracy.py``
+#: (batching classes of both generators at 25-100 Hz): within the goals, where the raw
+#: stamps (up to ten samples on one time) were refused as too irregular.
 
 #: Samples of the stretch on which the clock's period is searched first.
 CLOCK_SEARCH_SAMPLES = 400
@@ -217,6 +222,8 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
       rebinned onto the grid (:func:`rebin`) so that the running sum still gives the
       velocity integrated against the stamps, exact at every midpoint. With independent
       jitter that integral's error telescopes and does not accumulate.
+    - Bursts whose clock is not found (``"bursts"``): each burst's samples a period apart
+      back from its last stamp, taken as the sample times and rebinned as irregular ones.
     - A clock faster than ``max_rate_hz`` is rebinned onto a grid at ``max_rate_hz``.
 
     Refused only where the benchmark measured the velocity to miss the goals (jittered stamps
@@ -444,9 +451,10 @@ def find_clock(t_s: np.ndarray) -> Clock:
             )
     else:
         straying = np.inf
-    typical = rough if batched else float(np.median(d))
-    jitter = np.inf if batched else stamp_jitter(t)
-    return Clock("irregular", typical, None, t, jitter, straying)
+    if batched:
+        times = np.maximum.accumulate(stamps - stamps[0])  # a burst past the next one's start
+        return Clock("bursts", guess, None, times, stamp_jitter(times), straying)
+    return Clock("irregular", float(np.median(d)), None, t, stamp_jitter(t), straying)
 
 
 def stamp_jitter(t_s: np.ndarray) -> float:

@@ -107,3 +107,28 @@ def test_slow_grinding_reps_are_mostly_found():
         analysis = analyze_bytes(write_recording(s, "phyphox-csv"))
         exact += len(analysis.reps) == len(s.reps)
     assert exact >= 5
+
+
+def test_batched_stamps_with_drops_at_50_hz_are_read_not_refused():
+    # Batches of 2-10 samples on one stamp, with drops inside the bursts, hide the regular
+    # clock; the raw stamps were then refused as "too irregular to trust". Placed a period
+    # apart back from each burst's last stamp, they measure every rep within 4 %.
+    errors: list[float] = []
+    for seed in range(2, 6):  # the four of these seeds refused before
+        rng = np.random.default_rng(seed)
+        athlete = Athlete(75.0, float(rng.uniform(170, 260)), float(rng.uniform(0.2, 0.8)))
+        top = one_rm_at_start_angle_kg(athlete, Machine(), 70.0)
+        s = synthesize_set(
+            athlete,
+            Machine(),
+            Lift(round(float(rng.uniform(0.45, 0.8)) * top, 1)),
+            n_reps=3,
+            artifacts=PhoneArtifacts(
+                sample_rate_hz=50.0, batch_size=(2, 10), drop_fraction=0.02, noise_m_s2=0.08
+            ),
+            rng=rng,
+        )
+        analysis = analyze_bytes(write_recording(s, "generic-csv"))
+        assert len(analysis.reps) == len(s.reps)
+        errors += _peak_errors(analysis.reps, s.reps)
+    assert max(errors) < 0.04, errors
