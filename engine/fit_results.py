@@ -221,6 +221,8 @@ class FitResult:
     excluded : tuple of ExcludedRep
         Reps left out (index into the lifts given) and why: several pushes in
         one rep, or a misfit far above the other reps' (then refitted without).
+    goodness : engine.fit_verdict.GoodnessOfFit or None
+        The verdict's goodness-of-fit statistics (shared misfit, coherence).
     sensitivity : SensitivityBand or None
         How far R̂ and M̂* move over the plausible ranges of the model's and the
         machine's constants (systematic error; None when not computed).
@@ -249,6 +251,7 @@ class FitResult:
     excluded: tuple[ExcludedRep, ...] = ()
     start_angles: Any = None
     sensitivity: SensitivityBand | None = None
+    goodness: Any = None
     model_version: str = MODEL_VERSION
     method: str = field(
         default="profile likelihood, residual variance inflated for autocorrelation"
@@ -293,6 +296,7 @@ class FitResult:
             },
             "start_angles": self.start_angles.to_dict() if self.start_angles else None,
             "sensitivity": self.sensitivity.to_dict() if self.sensitivity else None,
+            "goodness_of_fit": self.goodness.to_dict() if self.goodness else None,
             "inputs": self.inputs.to_dict(),
             "model_version": self.model_version,
             "method": self.method,

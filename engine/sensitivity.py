@@ -137,10 +137,14 @@ def sensitivity_band(
 
 
 def with_sensitivity(result: FitResult, machine: Machine) -> FitResult:
-    """``result`` with its :class:`SensitivityBand` (and the machine's friction in its inputs)."""
+    """``result`` with its :class:`SensitivityBand`, the verdict's goodness-of-fit statistics
+    (:func:`engine.fit_verdict.goodness_of_fit`) and the machine's friction in its inputs."""
+    from engine.fit_verdict import goodness_of_fit
+
     inputs = replace(result.inputs, friction_n=machine.friction_n)
     band = sensitivity_band(result, machine=machine)
-    return replace(result, inputs=inputs, sensitivity=band)
+    goodness = goodness_of_fit(result.reps, result.rms_residual_m_s)
+    return replace(result, inputs=inputs, sensitivity=band, goodness=goodness)
 
 
 def _nominal(name: str, setup: _Setup, tau_ratio: float) -> float:

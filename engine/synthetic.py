@@ -498,6 +498,7 @@ def synthesize_set(
     rng: np.random.Generator | None = None,
     sample_rate_hz: float | None = None,
     noise_m_s2: float | None = None,
+    coupling: str = "thesis",
 ) -> SyntheticSet:
     """Simulate a set of ``n_reps`` reps and the phone's recording of it.
 
@@ -516,6 +517,9 @@ def synthesize_set(
         Source of randomness; ``np.random.default_rng(0)`` if omitted.
     sample_rate_hz, noise_m_s2 : float, optional
         Shortcuts that override the same fields of ``artifacts``.
+    coupling : {"thesis", "work-consistent"}
+        The truth's kinetics coupling (:mod:`engine.dynamics`); the fit assumes the
+        thesis' (a misspecified truth for ``benchmarks/fit_verdict.py``).
 
     Returns
     -------
@@ -555,7 +559,8 @@ def synthesize_set(
         fall = timing.fatigue_fraction * k / (n_reps - 1) if n_reps > 1 else 0.0
         one_rm = athlete.one_rm_kg * (1.0 - fall)
         rep_athlete = replace(athlete, one_rm_kg=one_rm) if fall else athlete
-        return angle, one_rm, _simulate_cached(rep_athlete, machine, Lift(lift.load_kg, angle))
+        lifted = Lift(lift.load_kg, angle)
+        return angle, one_rm, _simulate_cached(rep_athlete, machine, lifted, coupling)
 
     def kind(k: int) -> str:
         if timing.style == "touch_and_go" or (timing.style == "mixed" and k > 0):
@@ -847,8 +852,10 @@ def _rep_angle(angle: float, jitter: float, rng: np.random.Generator) -> float:
 
 
 @functools.lru_cache(maxsize=512)
-def _simulate_cached(athlete: Athlete, machine: Machine, lift: Lift) -> Trajectory:
-    return simulate(athlete, machine, lift)
+def _simulate_cached(
+    athlete: Athlete, machine: Machine, lift: Lift, coupling: str = "thesis"
+) -> Trajectory:
+    return simulate(athlete, machine, lift, coupling=coupling)
 
 
 def _eccentric(displacement_m: float, duration_s: float, end_acc_m_s2: float = 0.0) -> np.ndarray:
