@@ -10,19 +10,26 @@ lose them).
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import os
+import signal
+import sys
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from huey import Huey, RedisHuey, SqliteHuey
+from huey.consumer import Consumer, ProcessEnvironment
 
 from app.config import Settings
 from app.db import Database
 
 log = logging.getLogger(__name__)
+
+#: prctl(2) option: the signal this process gets when the thread that started it ends.
+PR_SET_PDEATHSIG = 1
 
 FIT_TASK = "legpress.fit_session_job"
 
@@ -125,16 +132,56 @@ def start_reaper(settings: Settings, stop: threading.Event) -> threading.Thread:
     return thread
 
 
+def die_with_parent(sig: int) -> None:
+    """Have Linux send ``sig`` to this process when its parent dies, even by SIGKILL.
+
+    ``prctl(PR_SET_PDEATHSIG)`` through ctypes (one call of the C library; elsewhere than
+    Linux nothing is done). The signal comes when the parent's *thread* that started this
+    process ends: start children from a thread that lives as long as they should.
+    """
+    if sys.platform == "linux":
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, sig)
+
+
+class _ChildrenDieWithConsumer(ProcessEnvironment):
+    """Huey's process environment whose workers and scheduler die with their consumer.
+
+    They ignore SIGTERM (Huey's graceful signal is the consumer's alone), so a consumer
+    killed outright left them fitting under PID 1 forever (issue 14, item 4). Each now gets
+    SIGKILL when the consumer dies; its fit job, if any, goes stale and the reaper of the
+    next worker hands it back (the fit is idempotent).
+    """
+
+    def __init__(self, *args: Any) -> None:
+        super().__init__(*args)
+        self.consumer_pid = os.getpid()
+
+    def init_child(self, process: Any) -> None:
+        super().init_child(process)
+        die_with_parent(signal.SIGKILL)
+        if os.getppid() != self.consumer_pid:  # the consumer died before the prctl
+            os._exit(1)
+
+
+class _Consumer(Consumer):
+    def get_environment(self, worker_type: str) -> Any:
+        if worker_type == "process":
+            return _ChildrenDieWithConsumer(self._graceful_sig, self._interrupt_sig)
+        return super().get_environment(worker_type)
+
+
 def run_consumer(settings: Settings, *, workers: int | None = None) -> None:
     """Run a Huey consumer with process workers until SIGINT or SIGTERM.
 
     SIGTERM is graceful: a running fit finishes first. A worker killed outright
     is restarted by the consumer and leaves a stale heartbeat that the reaper
-    (a thread in every worker process) hands back to the queue.
+    (a thread in every worker process) hands back to the queue. The workers and the
+    scheduler die with the consumer, however it ends.
     """
     queue = get_queue(settings)
     polling = {} if settings.redis_url else {"initial_delay": 0.05, "max_delay": 0.25}
-    consumer = queue.huey.create_consumer(
+    consumer = _Consumer(
+        queue.huey,
         workers=workers or settings.worker_processes,
         worker_type="process",
         periodic=False,

@@ -7,6 +7,8 @@ import pathlib
 import signal
 import subprocess
 import sys
+import threading
+import time
 
 import click
 
@@ -74,7 +76,9 @@ def serve(
     settings = _settings()
     _check_port_free(host, port)
     _migrate(settings)
-    worker = None if no_worker else _spawn_worker(workers)
+    worker = None if no_worker else WorkerSupervisor(workers)
+    if worker is not None:
+        worker.start()
     _exit_on_sigterm()
     click.echo(f"legpress: serving on http://{host}:{port}  (API docs: http://{host}:{port}/docs)")
     click.echo(f"legpress: database {_redacted(settings.effective_database_url)}", err=True)
@@ -94,7 +98,7 @@ def serve(
         )
     finally:
         if worker is not None:
-            _stop(worker)
+            worker.stop()
 
 
 def _check_port_free(host: str, port: int) -> None:
@@ -126,22 +130,81 @@ def _exit_on_sigterm() -> None:
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
 
 
-def _spawn_worker(workers: int | None) -> subprocess.Popen[bytes]:
-    args = ["worker"] + ([f"--workers={workers}"] if workers else [])
-    code = f"from app.cli import main; main({args!r})"
-    return subprocess.Popen(
-        [sys.executable, "-c", code],
-        env=os.environ.copy(),
-        preexec_fn=_die_with_parent if sys.platform == "linux" else None,
-    )
+class WorkerSupervisor:
+    """Keeps ``serve``'s fit worker (a ``legpress worker`` process) running.
 
+    A watcher thread starts the worker, waits on it and starts a new one whenever it ends
+    while ``serve`` runs (a worker killed by SIGKILL, the OOM killer, a crash), after a
+    pause that doubles while the worker keeps dying at once. The worker gets SIGTERM when
+    the watcher thread ends, so also when ``serve`` dies, even by SIGKILL
+    (``PR_SET_PDEATHSIG``), and its own workers and scheduler die with it
+    (:func:`app.worker.run_consumer`): no process outlives its parent.
+    """
 
-def _die_with_parent() -> None:
-    """In the worker, before exec: get SIGTERM if ``serve`` dies, even by SIGKILL (Linux)."""
-    import ctypes
+    FIRST_PAUSE_S = 0.5
+    MAX_PAUSE_S = 30.0
+    #: A worker that ran this long was healthy: the next restart waits the first pause again.
+    HEALTHY_RUN_S = 60.0
 
-    pr_set_pdeathsig = 1
-    ctypes.CDLL(None).prctl(pr_set_pdeathsig, signal.SIGTERM)
+    def __init__(self, workers: int | None) -> None:
+        self.args = ["worker"] + ([f"--workers={workers}"] if workers else [])
+        self.process: subprocess.Popen[bytes] | None = None
+        self.restarts = 0
+        self._stopping = threading.Event()
+        self._started = threading.Event()
+        self._thread = threading.Thread(
+            target=self._watch, name="legpress-worker-watch", daemon=True
+        )
+
+    def start(self) -> None:
+        self._thread.start()
+        self._started.wait()
+
+    def stop(self) -> None:
+        """Stop watching, then stop the worker (SIGTERM: a running fit finishes first)."""
+        self._stopping.set()
+        self._thread.join()
+        if self.process is not None:
+            _stop(self.process)
+
+    def _spawn(self) -> subprocess.Popen[bytes]:
+        from app.worker import die_with_parent
+
+        code = f"from app.cli import main; main({self.args!r})"
+        serve_pid = os.getpid()
+
+        def in_the_child() -> None:
+            die_with_parent(signal.SIGTERM)
+            if os.getppid() != serve_pid:  # serve died before the prctl
+                os._exit(1)
+
+        return subprocess.Popen(
+            [sys.executable, "-c", code], env=os.environ.copy(), preexec_fn=in_the_child
+        )
+
+    def _watch(self) -> None:
+        pause = self.FIRST_PAUSE_S
+        while True:
+            started = time.monotonic()
+            self.process = self._spawn()
+            self._started.set()
+            while self.process.poll() is None:
+                if self._stopping.wait(0.2):
+                    return
+            if self._stopping.is_set():
+                return
+            ran = time.monotonic() - started
+            pause = self.FIRST_PAUSE_S if ran > self.HEALTHY_RUN_S else pause
+            click.echo(
+                f"legpress: the fit worker {self.process.pid} ended (exit status "
+                f"{self.process.returncode}) after {ran:.0f} s; starting another in "
+                f"{pause:.1f} s",
+                err=True,
+            )
+            if self._stopping.wait(pause):
+                return
+            pause = min(2 * pause, self.MAX_PAUSE_S)
+            self.restarts += 1
 
 
 def _stop(process: subprocess.Popen[bytes]) -> None:
