@@ -406,11 +406,56 @@ class Interval(BaseModel):
     high: float | None
 
 
+class SensitivityConstantOut(BaseModel):
+    name: str = Field(description="the constant (engine.params.SENSITIVITY_RANGES)")
+    label: str
+    unit: str
+    values: list[float] = Field(description="the two ends of its plausible range")
+    r: list[float | None] = Field(description="R the fit gives with the constant at each end")
+    m_star_kg: list[float | None] = Field(description="M* [kg] at each end")
+
+
+class SensitivityOut(BaseModel):
+    """Systematic error beside the statistical 95 % interval (issue 12, finding 4)."""
+
+    r: list[float] = Field(description="R's band [low, high]: shifts added in quadrature")
+    m_star_kg: list[float] = Field(description="M*'s band [kg]")
+    constants: list[SensitivityConstantOut]
+
+    @classmethod
+    def from_result(cls, result: dict[str, Any] | None) -> SensitivityOut | None:
+        """From the engine's ``FitResult.to_dict()`` (None for fits stored without it)."""
+        band = (result or {}).get("sensitivity")
+        if not band:
+            return None
+        return cls(
+            r=band["fast_fraction"],
+            m_star_kg=band["one_rm_kg"],
+            constants=[
+                SensitivityConstantOut(
+                    name=c["name"],
+                    label=c["label"],
+                    unit=c["unit"],
+                    values=c["values"],
+                    r=c["fast_fraction"],
+                    m_star_kg=c["one_rm_kg"],
+                )
+                for c in band["constants"]
+            ],
+        )
+
+
 class FitResultOut(BaseModel):
     job_id: int
     model_version: str
     r: Interval
     m_star_kg: Interval
+    sensitivity: SensitivityOut | None = Field(
+        default=None,
+        description="how far R and M* move over the plausible ranges of the model's and the "
+        "machine's constants (tau1/tau2, r/L, chair mass, friction, start angle): systematic "
+        "error, beside the 95 % interval; null for fits made before it existed",
+    )
     e1rm_kg: float | None
     created_at: dt.datetime
     quality: str | None = Field(
