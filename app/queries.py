@@ -166,6 +166,24 @@ def latest_result(db: Session, session_id: int) -> FitResult | None:
     )
 
 
+def latest_sensitivity(db: Session, session_ids: list[int]) -> dict[int, Any]:
+    """The sensitivity band (engine ``FitResult.to_dict()["sensitivity"]``) of each session's
+    latest fit; sessions whose latest fit has none are left out."""
+    if not session_ids:
+        return {}
+    latest = (
+        select(func.max(FitResult.job_id))
+        .where(FitResult.session_id.in_(session_ids))
+        .group_by(FitResult.session_id)
+    )
+    rows = db.execute(
+        select(FitResult.session_id, FitResult.result["sensitivity"]).where(
+            FitResult.job_id.in_(latest)
+        )
+    )
+    return {session_id: band for session_id, band in rows if band}
+
+
 def anthropometrics_on(athlete_row: Athlete, day: dt.date) -> Any:
     """The athlete's latest measures on or before ``day`` (else the earliest ones)."""
     rows = athlete_row.anthropometrics

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Query
 
 from app import queries
-from app.auth import CurrentActor, DbSession
+from app.auth import CurrentActor, DbSession, OwnerActor
 from app.schemas import (
     FitJobOut,
     FitOut,
@@ -15,6 +15,7 @@ from app.schemas import (
     Page,
     PathId,
     QueryId,
+    SensitivityOut,
     SessionCreate,
     SessionOut,
     SessionUpdate,
@@ -60,7 +61,7 @@ def update_session(
 
 
 @router.delete("/{session_id}", status_code=204)
-def delete_session(session_id: PathId, actor: CurrentActor, db: DbSession) -> None:
+def delete_session(session_id: PathId, actor: OwnerActor, db: DbSession) -> None:
     sessions.delete_session(db, actor.team_id, session_id)
 
 
@@ -78,6 +79,7 @@ def fit_out(state: fitting.FitState) -> FitOut:
                 m_star_kg=Interval(
                     value=result.m_star_kg, low=result.m_star_low_kg, high=result.m_star_high_kg
                 ),
+                sensitivity=SensitivityOut.from_result(result.result),
                 e1rm_kg=result.e1rm_kg,
                 created_at=result.created_at,
                 quality=(result.result or {}).get("quality"),

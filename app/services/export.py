@@ -40,6 +40,11 @@ FIT_COLUMNS = (
     "m_star_kg",
     "m_star_low_kg",
     "m_star_high_kg",
+    # the sensitivity band (engine.sensitivity): R and M* over the constants' plausible ranges
+    "r_systematic_low",
+    "r_systematic_high",
+    "m_star_systematic_low_kg",
+    "m_star_systematic_high_kg",
     "e1rm_kg",
     "reps",
     "fitted_at",
@@ -94,6 +99,8 @@ def reps_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
 def fits_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
     if athlete_id is not None:
         queries.athlete(db, team_id, athlete_id)
+    fits = list(queries.export_fits(db, team_id, athlete_id))
+    bands = queries.latest_sensitivity(db, [s.id for _name, s in fits])
     rows = (
         (
             name,
@@ -106,10 +113,18 @@ def fits_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
             s.fit_m_star_kg,
             s.fit_m_star_low_kg,
             s.fit_m_star_high_kg,
+            *_band_cells(bands.get(s.id)),
             s.e1rm_kg,
             s.rep_count,
             s.fitted_at.isoformat() if s.fitted_at else None,
         )
-        for name, s in queries.export_fits(db, team_id, athlete_id)
+        for name, s in fits
     )
     return _csv(rows, FIT_COLUMNS)
+
+
+def _band_cells(band: dict | None) -> tuple[object, ...]:
+    """R's and M*'s systematic band, or blanks for a fit made before the band existed."""
+    if not band:
+        return (None, None, None, None)
+    return (*band["fast_fraction"], *band["one_rm_kg"])
