@@ -30,7 +30,7 @@ from app.main import create_app
 from app.models import Recording
 from engine.errors import RecordingError
 from engine.recordings import MAX_SAMPLES, read_recording
-from tests.app.conftest import seed_session
+from tests.app.conftest import database_url, seed_session  # noqa: F401 - a fixture
 from tests.hardening.conftest import make_settings, make_team
 
 #: Rows of the issue's zip: 12.25 M rows of ``0,0``/``0,1`` (49 MB unpacked, 2.8 MB packed).
@@ -103,8 +103,10 @@ class Gate:
 
 
 @pytest.fixture
-def world(tmp_path, sqlite_url, monkeypatch) -> Iterator[tuple]:
-    app = create_app(make_settings(tmp_path, sqlite_url, sqlite_busy_timeout_ms=BUSY_TIMEOUT_MS))
+def world(tmp_path, database_url, monkeypatch) -> Iterator[tuple]:  # noqa: F811 - the fixture
+    """The app on SQLite and on PostgreSQL, two teams, a session of the uploading team."""
+    settings = make_settings(tmp_path, database_url, sqlite_busy_timeout_ms=BUSY_TIMEOUT_MS)
+    app = create_app(settings)
     uploader, other = make_team(app, "Uploaders"), make_team(app, "Others")
     ids = seed_session(uploader.api)
     yield app, uploader, other, ids, Gate(monkeypatch)
@@ -133,11 +135,14 @@ def _timed(function):
 
 
 def test_another_teams_write_goes_on_while_an_api_upload_is_analysed(world, recordings):
-    _app, uploader, other, ids, gate = world
+    app, uploader, other, ids, gate = world
     session_id = ids["session_id"]
     thread, uploaded = _in_thread(lambda: _api_upload(uploader, session_id, recordings[110.0]))
     try:
         assert gate.started.wait(30), "the analysis did not start"
+        # no transaction open, so no connection held (on PostgreSQL, a pool's worth of
+        # uploads would otherwise hold every connection while they are analysed)
+        assert app.state.db.engine.pool.checkedout() == 0
         made, elapsed = _timed(lambda: other.api.post("/api/v1/machines", json={"name": "Sled"}))
         assert made.status_code == 201, made.text
         assert elapsed < BUSY_TIMEOUT_MS / 1000, f"the write waited {elapsed:.1f} s"
@@ -171,6 +176,7 @@ def test_another_teams_write_goes_on_while_a_page_upload_is_analysed(world, reco
     thread, uploaded = _in_thread(page_upload)
     try:
         assert gate.started.wait(30), "the analysis did not start"
+        assert app.state.db.engine.pool.checkedout() == 0
         made, elapsed = _timed(lambda: other.api.post("/api/v1/machines", json={"name": "Sled"}))
         assert made.status_code == 201, made.text
         assert elapsed < BUSY_TIMEOUT_MS / 1000, f"the write waited {elapsed:.1f} s"
