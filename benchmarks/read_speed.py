@@ -15,12 +15,16 @@ files, and each file's analysis is judged against the goal: one PASS/FAIL line
 for CPU time, wall time and peak memory each (the CPU time is the fair figure
 on a shared machine; the wall time shows the load).
 
-Two earlier trees are quoted (they are no longer in the tree): the reader that
-built Python lists per row, and the numpy reader and analysis before the
-pandas reader and the analysis's performance work (issue 11, item 7).
+Three earlier trees are quoted (they are no longer in the tree): the reader that
+built Python lists per row, the numpy reader and analysis before the pandas
+reader and the analysis's performance work (issue 11, item 7), and the pandas
+reader on translated chunks before it read each chunk's own text.
+``--blas-threads 1`` also analyses with OpenBLAS on one thread (its threads spin
+on a busy machine in the rests' ``np.dot``).
 
     python benchmarks/read_speed.py               # read and analyze, 3 runs each
     python benchmarks/read_speed.py --read-only   # read only (faster)
+    python benchmarks/read_speed.py --blas-threads 1   # also with one BLAS thread
     PYTHONPATH=<old checkout> python benchmarks/read_speed.py --runs 1  # another tree
 """
 
@@ -28,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import statistics
 import subprocess
@@ -66,6 +71,20 @@ PREVIOUS = {
     "phyphox-csv": {
         "read": {"wall": 11.36, "cpu": 3.84, "mb": 419},
         "analyze": {"wall": 33.69, "cpu": 6.54, "mb": 641},
+    },
+}
+
+#: The tree before the pandas reader read each chunk's own text (commit 660e31d: pandas on
+#: translated chunks, the rows checked in numpy), measured with this script, 1 run, on the
+#: same machine (load average 2-6), 2026-12-17.
+BEFORE_OWN_TEXT = {
+    "generic-csv": {
+        "read": {"wall": 4.46, "cpu": 2.01, "mb": 349},
+        "analyze": {"wall": 13.14, "cpu": 4.51, "mb": 441},
+    },
+    "phyphox-csv": {
+        "read": {"wall": 8.78, "cpu": 3.11, "mb": 424},
+        "analyze": {"wall": 9.74, "cpu": 3.88, "mb": 518},
     },
 }
 
@@ -120,7 +139,12 @@ def write_phyphox(path: pathlib.Path, t: np.ndarray, acc: np.ndarray) -> None:
         np.savetxt(f, values, fmt="%.9E", delimiter=",")
 
 
-def measure(path: pathlib.Path, what: str, n_runs: int) -> list[dict[str, float]]:
+def measure(
+    path: pathlib.Path, what: str, n_runs: int, blas_threads: int | None = None
+) -> list[dict[str, float]]:
+    env = dict(os.environ)
+    if blas_threads:
+        env["OPENBLAS_NUM_THREADS"] = str(blas_threads)
     runs = []
     for _ in range(n_runs):
         out = subprocess.run(
@@ -128,6 +152,7 @@ def measure(path: pathlib.Path, what: str, n_runs: int) -> list[dict[str, float]
             check=True,
             capture_output=True,
             text=True,
+            env=env,
         )
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
     return runs
@@ -175,6 +200,13 @@ def main() -> None:
     parser.add_argument("--read-only", action="store_true", help="time the read only")
     parser.add_argument("--analyze", action="store_true", help=argparse.SUPPRESS)  # the default
     parser.add_argument("--runs", type=int, default=RUNS, help="runs per measurement")
+    parser.add_argument(
+        "--blas-threads",
+        type=int,
+        default=None,
+        help="also analyse with OPENBLAS_NUM_THREADS set to this (np.dot of the rests' drift "
+        "lines costs ~0.6 s of CPU an hour in OpenBLAS' threads on a busy 2-core machine)",
+    )
     args = parser.parse_args()
     rng = np.random.default_rng(11)
     t, acc = _motion(rng)
@@ -194,11 +226,17 @@ def main() -> None:
                 print(_quoted(f"{what} list reader (quoted)", before))
             for what, before in PREVIOUS[name].items():
                 print(_quoted(f"{what} 3134e4d (quoted)", before))
+            for what, before in BEFORE_OWN_TEXT[name].items():
+                print(_quoted(f"{what} 660e31d (quoted)", before))
             print(_line("read_recording", measure(path, "read", args.runs)))
             if not args.read_only:
                 runs = measure(path, "analyze", args.runs)
                 print(_line("analyze_bytes (read+signal)", runs))
                 verdicts += _verdicts(name, runs)
+                if args.blas_threads:
+                    runs = measure(path, "analyze", args.runs, args.blas_threads)
+                    print(_line(f"  with {args.blas_threads} BLAS thread(s)", runs))
+                    verdicts += _verdicts(f"{name} BLAS {args.blas_threads}", runs)
     print(f"\ngoal (whole analysis): <= {GOAL_S:g} s and <= {GOAL_MB:g} MB peak")
     print("\n".join(verdicts))
 
