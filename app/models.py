@@ -400,6 +400,10 @@ class Rep(Base):
     flags: Mapped[list[str]] = mapped_column(JSON, default=list, server_default=text("'[]'"))
     confidence: Mapped[float] = mapped_column(Float, default=1.0, server_default="1")
     coach_decided: Mapped[bool] = mapped_column(default=False, server_default=false())
+    # The start knee angle the session's latest fit read off this rep's travel, and its SD
+    # [deg] (engine.fit_angles); None until a fit used the rep, or when the latest did not.
+    start_knee_angle_deg: Mapped[float | None] = mapped_column(Float, default=None)
+    start_knee_angle_sd_deg: Mapped[float | None] = mapped_column(Float, default=None)
 
     recording: Mapped[Recording] = relationship(back_populates="reps")
 

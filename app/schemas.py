@@ -356,6 +356,18 @@ class RepOut(Out):
     fittable: bool = Field(
         description="whether it may be fitted at all (false: touch-and-go or partial)"
     )
+    start_knee_angle_deg: float | None = Field(
+        default=None,
+        description="this rep's start knee angle [deg] as the session's latest fit read it off "
+        "the rep's travel (the angle scatters from rep to rep; the session's angle is the "
+        "protocol's); null until a fit used the rep",
+    )
+    start_knee_angle_sd_deg: float | None = Field(
+        default=None,
+        description="standard uncertainty of that angle [deg]; null where the fit kept the "
+        "session's angle because the travel could not be read",
+    )
+
 
 
 class RepUpdate(BaseModel):

@@ -27,7 +27,7 @@ from sqlalchemy.orm import Session
 from app import queries
 from app.config import Settings
 from app.db import PENDING_FIT_JOBS, Database
-from app.models import FitJob, FitResult, TestSession, utcnow
+from app.models import FitJob, FitResult, Recording, Rep, TestSession, utcnow
 from app.services import summaries, verdict
 from engine.errors import LegpressError
 
@@ -327,6 +327,7 @@ def _compute(inputs: FitInputs) -> FitOutcome:
     # The verdict every reader shows (never "good" with a flagged rep); the engine's is kept.
     as_dict["engine_verdict"] = {"quality": as_dict["quality"], "message": as_dict["message"]}
     as_dict["quality"], as_dict["message"] = verdict.judge(result, inputs.flags)
+    _name_reps_of_angles(as_dict, result, inputs.record)
     return FitOutcome(
         result=as_dict,
         model_version=result.model_version,
@@ -334,6 +335,39 @@ def _compute(inputs: FitInputs) -> FitOutcome:
         e1rm_kg=profile["one_rm_kg"] if profile else None,
         profile=profile,
     )
+
+
+def _name_reps_of_angles(as_dict: dict[str, Any], result: Any, record: dict[str, Any]) -> None:
+    """Give each start-angle estimate its rep's id: the engine lists them in the order of the
+    lifts it used, the lifts given less the reps it left out."""
+    angles = as_dict.get("start_angles")
+    if not angles:
+        return
+    left_out = {e.index for e in result.excluded}
+    used = [lift for i, lift in enumerate(record["lifts"]) if i not in left_out]
+    for lift, angle in zip(used, angles["reps"], strict=True):
+        angle["rep_id"] = lift["rep_id"]
+
+
+def _store_rep_angles(db: Session, session_id: int, result: dict[str, Any]) -> None:
+    """Each rep's start angle as this fit estimated it; none for the reps it did not use."""
+    recordings = select(Recording.id).where(Recording.session_id == session_id)
+    db.execute(
+        update(Rep)
+        .where(Rep.recording_id.in_(recordings))
+        .values(start_knee_angle_deg=None, start_knee_angle_sd_deg=None)
+        .execution_options(synchronize_session=False)
+    )
+    for angle in (result.get("start_angles") or {}).get("reps", []):
+        db.execute(
+            update(Rep)
+            .where(Rep.id == angle["rep_id"])
+            .values(
+                start_knee_angle_deg=angle["estimate_deg"],
+                start_knee_angle_sd_deg=angle["sd_deg"],  # None (JSON's nan) at the protocol's
+            )
+            .execution_options(synchronize_session=False)
+        )
 
 
 def _profile(inputs: FitInputs) -> dict[str, Any] | None:
@@ -424,6 +458,7 @@ def _store(
         session_row.e1rm_kg = outcome.e1rm_kg
         session_row.body_mass_kg = inputs.body_mass_kg
         session_row.fitted_at = now
+        _store_rep_angles(db, session_row.id, outcome.result)
         summaries.refresh_athlete(db, session_row.athlete_id)
         return True
 
