@@ -96,7 +96,7 @@ def reprocess_session(session_id: PathId, actor: CurrentActor, db: DbSession) ->
     your choice where a rep is found again at its index (a touch-and-go or partial rep is
     never fitted); every other rep follows its new flags.
     """
-    recordings = ingest.reprocess_session(db, actor.team_id, session_id)
+    recordings = ingest.reprocess_session(db, actor.team_id, session_id, release_lock=True)
     return [RecordingOut.model_validate(r) for r in recordings]
 
 

@@ -425,7 +425,9 @@ def delete_recording(db: Session, team_id: int, recording_id: int) -> None:
     fitting.fit_or_clear(db, session_row)
 
 
-def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Recording]:
+def reprocess_session(
+    db: Session, team_id: int, session_id: int, *, release_lock: bool = False
+) -> list[Recording]:
     """Re-analyse every raw recording of a session from its stored bytes and re-fit.
 
     The file is read with the unit stated at upload. The coach's choices are kept by rep
@@ -433,23 +435,36 @@ def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Record
     rep the coach included stays included (unless it is now touch-and-go or partial, which
     are never fitted). Every other rep takes its default from its new flags, so a rep now
     flagged is left out and a rep no longer flagged is fitted.
-    """
-    from engine.signal import analyze_bytes
 
+    With ``release_lock`` (a request's own session, not yet written to), as for an upload:
+    the files are read in the transaction open so far, which is then committed, analysed with
+    no transaction open, and the reps replaced in a new, short one. There the session is read
+    again (a session deleted meanwhile is a NotFoundError), the coach's choices are read as
+    they are then, a recording deleted meanwhile is left out and one stored meanwhile (by its
+    own upload, with this analysis) is kept as it is.
+    """
+    session_row = queries.session(db, team_id, session_id)
+    stored = [
+        (rec.id, rec.sha256, rec.content, rec.original_filename, rec.format, rec.units)
+        for rec in queries.recordings_of_session(db, session_row.id)
+    ]
+    if release_lock:
+        db.commit()
+    analysed = {}
+    for rec_id, sha, content, name, fmt, units in stored:
+        prefix = f"recording {rec_id} ({name}): "
+        analysed[rec_id] = (sha, _analysed_rows(content, name, fmt, units, prefix=prefix))
+    del stored
     session_row = queries.session(db, team_id, session_id)
     recordings = queries.recordings_of_session(db, session_row.id)
     for rec in recordings:
+        sha, found = analysed.get(rec.id, (None, None))
+        if found is None or sha != rec.sha256:
+            continue  # stored meanwhile, by an upload that analysed it with this version
         chosen = {r.index: r.excluded for r in rec.reps if r.coach_decided}
-        try:
-            analysis = analyze_bytes(
-                rec.content, filename=rec.original_filename, format=rec.format, units=rec.units
-            )
-        except RecordingError as exc:
-            raise refusal(exc, prefix=f"recording {rec.id} ({rec.original_filename}): ") from None
-        rec.trace_t_s, rec.trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
+        (rec.trace_t_s, rec.trace_v_m_s), rows = found
         rec.reps.clear()
         db.flush()
-        rows = [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]
         for row in rows:
             if row.index in chosen and (chosen[row.index] or row.fittable):
                 row.excluded, row.coach_decided = chosen[row.index], True
@@ -458,3 +473,17 @@ def reprocess_session(db: Session, team_id: int, session_id: int) -> list[Record
     refresh_summaries(db, session_row)
     fitting.fit_or_clear(db, session_row)
     return recordings
+
+
+def _analysed_rows(
+    content: bytes, name: str, fmt: str | None, units: str | None, *, prefix: str = ""
+) -> tuple[tuple[np.ndarray, np.ndarray], list[Rep]]:
+    """A stored file analysed again: its display trace and new rep rows (no database)."""
+    from engine.signal import analyze_bytes
+
+    try:
+        analysis = analyze_bytes(content, filename=name, format=fmt, units=units)
+    except RecordingError as exc:
+        raise refusal(exc, prefix=prefix) from None
+    trace = display_trace(analysis.t_s, analysis.v_m_s)
+    return trace, [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]

@@ -111,7 +111,8 @@ def request_refit(db: Session, team_id: int, session_id: int) -> None:
 
 def reprocess(db: Session, team_id: int, session_id: int) -> None:
     """Find the reps again in the session's stored files (exclusions kept) and re-fit."""
-    ingest_service.reprocess_session(db, team_id, session_id)
+    # the analyses hold no transaction (the page's own so far only read the coach)
+    ingest_service.reprocess_session(db, team_id, session_id, release_lock=True)
 
 
 def fit_state(db: Session, team_id: int, session_id: int) -> fitting.FitState:

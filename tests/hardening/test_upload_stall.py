@@ -88,10 +88,13 @@ def test_the_issues_zip_answers_422_naming_the_limit_at_once(tmp_path, sqlite_ur
 
 
 class Gate:
-    """Holds every analysis at its start until opened (the real analysis then runs)."""
+    """Holds every analysis at its start until opened (the real analysis then runs); open,
+    and so letting analyses through, while :meth:`arm` was not called."""
 
-    def __init__(self, monkeypatch) -> None:
+    def __init__(self, monkeypatch, *, armed: bool = True) -> None:
         self.started, self.opened = threading.Event(), threading.Event()
+        if not armed:
+            self.opened.set()
         real = engine.signal.analyze_bytes
 
         def gated(*args, **kwargs):
@@ -100,6 +103,10 @@ class Gate:
             return real(*args, **kwargs)
 
         monkeypatch.setattr(engine.signal, "analyze_bytes", gated)
+
+    def arm(self) -> None:
+        self.started.clear()
+        self.opened.clear()
 
 
 @pytest.fixture
@@ -204,3 +211,25 @@ def test_a_session_deleted_during_the_analysis_is_not_written_to(world, recordin
     assert f"no test session {session_id}" in uploaded[0].json()["error"]["message"]
     with app.state.db.read() as db:
         assert db.query(Recording).count() == 0
+
+
+def test_another_teams_write_goes_on_while_a_session_is_read_again(world, recordings):
+    app, uploader, other, ids, gate = world
+    session_id = ids["session_id"]
+    gate.opened.set()  # the upload itself goes through
+    assert _api_upload(uploader, session_id, recordings[110.0]).status_code == 201
+    gate.arm()
+    thread, reread = _in_thread(
+        lambda: uploader.api.post(f"/api/v1/sessions/{session_id}/reprocess")
+    )
+    try:
+        assert gate.started.wait(30), "the analysis did not start"
+        assert app.state.db.engine.pool.checkedout() == 0
+        made, elapsed = _timed(lambda: other.api.post("/api/v1/machines", json={"name": "Sled"}))
+        assert made.status_code == 201, made.text
+        assert elapsed < BUSY_TIMEOUT_MS / 1000, f"the write waited {elapsed:.1f} s"
+    finally:
+        gate.opened.set()
+        thread.join(60)
+    assert reread and reread[0].status_code == 200, reread[0].text
+    assert reread[0].json()[0]["reps"], reread[0].text
