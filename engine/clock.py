@@ -273,18 +273,22 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
         typical = 1.0 / float(np.median(steps[steps > 0]))  # the rate within the bursts
         expected = span * min(max(fs, typical), max_rate_hz)
         raise RecordingError(MOSTLY_GAPS.format(missing=max(0.0, 1.0 - t.size / expected)))
-    if clock.ticks is not None:
-        grid, out, missing = _on_ticks(clock.ticks, values, clock.period_s, fs)
+    kind, period_s, jitter = clock.kind, clock.period_s, clock.jitter_periods
+    ticks, times = clock.ticks, clock.times_s
+    del clock  # its times (14 MB an hour) go before the grid is made, where ticks are used
+    if ticks is not None:
+        del times
+        grid, out, missing = _on_ticks(ticks, values, period_s, fs)
     else:
-        grid, out, missing = _on_stamps(clock.times_s, values, fs)
+        grid, out, missing = _on_stamps(times, values, fs)
     return SampleGrid(
         t_s=grid,
         acc_m_s2=out.reshape((grid.size, *acc.shape[1:])),
         missing=missing,
         rate_hz=float(fs),
-        clock=clock.kind,
-        clock_rate_hz=1.0 / clock.period_s,
-        jitter_periods=clock.jitter_periods,
+        clock=kind,
+        clock_rate_hz=1.0 / period_s,
+        jitter_periods=jitter,
     )
 
 
@@ -314,7 +318,9 @@ def _on_ticks(
     if n == ticks.size and fs * period_s > 1.0 - 1e-9 and values.flags.c_contiguous:
         # no tick dropped: the samples are the grid's as they are (no copy of 43 MB an hour
         # at 500 Hz; row-major as the filled copy would be, so every reduction sums alike)
-        return np.arange(n) * period_s, values, np.zeros(n, dtype=bool)
+        grid = np.arange(n, dtype=np.float64)  # np.arange(n) * period_s, with no int array
+        grid *= period_s
+        return grid, values, np.zeros(n, dtype=bool)
     missing = np.ones(n, dtype=bool)
     missing[ticks] = False
     full = np.empty((n, values.shape[1]))
@@ -417,44 +423,62 @@ def find_clock(t_s: np.ndarray) -> Clock:
     t_s : numpy.ndarray, shape (N,)
         The stamps [s], in sample order.
     """
+    # Memory: an hour at 500 Hz is 14 MB an array, and this function's arrays were the peak
+    # of a whole analysis; each goes once used, and the steps work in place (same numbers)
     t = np.asarray(t_s, dtype=np.float64) - t_s[0]
     d = np.diff(t)
     rough = _rough_period(t)
     short = d < BURST_INTERVAL * rough
-    stamps, guess = t, float(np.median(d))
+    median_interval = float(np.median(d))
+    stamps, guess = t, median_interval
     batched = bool(np.mean(short) >= BATCHED_SHARE)
+    burst_ends = 0
     if batched:
         unbatched, period = _unbatch(t, rough)
         # a burst's stamps are nearly equal; runs of samples a tick apart between gaps are not
         batched = float(np.median(d[short])) < BURST_SPREAD * period
+        burst_ends = int(np.count_nonzero(d >= BURST_INTERVAL * rough))
         if batched:
             stamps, guess = unbatched, period
+        del unbatched
+    del d, short
     if t.size >= 3 and guess > 0:
         ticks, fitted = _track(stamps, guess, search=not batched)
         period = _line(ticks, stamps)[0]
-        residual = (stamps - fitted) / period
-        # a burst's stamps share one delivery delay: average over as many bursts as stamps
-        burst = t.size / (1 + np.count_nonzero(d >= BURST_INTERVAL * rough)) if batched else 1
-        window = min(round(PERSISTENT_WINDOW * burst), t.size)
-        running = np.concatenate(([0.0], np.cumsum(residual)))
-        persistent = (running[window:] - running[:-window]) / window
+        residual = stamps - fitted
+        residual /= period
         jitter = float(np.std(residual))
-        straying = float(np.max(np.abs(persistent)))
+        # a burst's stamps share one delivery delay: average over as many bursts as stamps
+        burst = t.size / (1 + burst_ends) if batched else 1
+        window = min(round(PERSISTENT_WINDOW * burst), t.size)
+        running = np.empty(residual.size + 1)
+        running[0] = 0.0
+        np.cumsum(residual, out=running[1:])
+        del residual
+        persistent = running[window:] - running[:-window]
+        del running
+        persistent /= window
+        # the largest |x| with no copy for np.abs (a NaN kept, as np.max(np.abs(x)) keeps it)
+        straying = float(np.maximum(persistent.max(), -persistent.min()))
+        del persistent
         if straying <= PERSISTENT_LIMIT and jitter <= MAX_CLOCK_JITTER:
+            ticks -= ticks[0]
+            fitted -= fitted[0]
             return Clock(
                 kind="batched" if batched else "regular",
                 period_s=period,
-                ticks=ticks - ticks[0],
-                times_s=fitted - fitted[0],
+                ticks=ticks,
+                times_s=fitted,
                 jitter_periods=jitter,
                 straying_periods=straying,
             )
+        del ticks, fitted
     else:
         straying = np.inf
     if batched:
         times = np.maximum.accumulate(stamps - stamps[0])  # a burst past the next one's start
         return Clock("bursts", guess, None, times, stamp_jitter(times), straying)
-    return Clock("irregular", float(np.median(d)), None, t, stamp_jitter(t), straying)
+    return Clock("irregular", median_interval, None, t, stamp_jitter(t), straying)
 
 
 def stamp_jitter(t_s: np.ndarray) -> float:
@@ -586,7 +610,8 @@ def _track(t: np.ndarray, guess_s: float, *, search: bool) -> tuple[np.ndarray, 
         if stop == first:
             break
         stop = min(round(FIT_GROWTH * stop), first)
-    ticks = np.concatenate((_ticks_within(t, 0, stop, start, period), np.zeros(n - stop, np.int64)))
+    ticks = np.empty(n, np.int64)  # the rest set block by block below, each before it is read
+    ticks[:stop] = _ticks_within(t, 0, stop, start, period)
     period, start = _line(ticks[:stop], t[:stop])
     fitted = np.empty(n)
     fitted[:stop] = start + period * ticks[:stop]
