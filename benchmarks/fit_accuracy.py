@@ -24,6 +24,13 @@ first finding: before the fix heavy sets covered 17 % / 50 % there).
     python benchmarks/fit_accuracy.py --full          # 200 cases per protocol
     python benchmarks/fit_accuracy.py --protocols default --cases 40
     python benchmarks/fit_accuracy.py --angle-scatter 0 --noiseless
+    python benchmarks/fit_accuracy.py --compare-angles 4 0 --angles-only --cases 24
+
+``--compare-angles`` fits the default protocol's days twice on the same reps (issue 12,
+finding 3): every rep at the protocol's 70° (``start_angles="as_given"``, the fit
+before) and each rep at the angle read off its travel (``"from_travel"``, the default),
+with the rep angles' errors against the truth and the goal (median R width <= 0.15,
+coverage 90-98 %) at each scatter given.
 
 16 cases give a coverage to ±20 % or so (the Wilson interval is printed); use
 ``--full`` before drawing conclusions.
@@ -128,7 +135,9 @@ def run_protocol_case(
     return _fit_case(R, M, body_mass, rate, recorded, lifts, mean_v, start_1rm, error)
 
 
-def _fit_case(R, M, body_mass, rate, recorded, lifts, mean_v, start_1rm, error) -> CaseResult:
+def _fit_case(
+    R, M, body_mass, rate, recorded, lifts, mean_v, start_1rm, error, start_angles="from_travel"
+) -> CaseResult:
     lv = None
     if mean_v:
         try:
@@ -139,13 +148,118 @@ def _fit_case(R, M, body_mass, rate, recorded, lifts, mean_v, start_1rm, error) 
     fit = None
     if lifts:
         try:
-            fit = fit_lifts(lifts, body_mass_kg=body_mass)
+            fit = fit_lifts(lifts, body_mass_kg=body_mass, start_angles=start_angles)
         except LegpressError as exc:
             error = str(exc)
     else:
         error = error or "no rep read back"
     seconds = time.process_time() - started
     return CaseResult(R, M, body_mass, rate, recorded, fit, error, seconds, lv, start_1rm)
+
+
+def run_angle_case(
+    rng: np.random.Generator,
+    folder: pathlib.Path,
+    index: int,
+    fractions: Sequence[float],
+    angle_scatter_deg: float,
+) -> tuple[CaseResult, CaseResult, list[tuple[float, float, float]]]:
+    """One synthetic test day fitted both ways: today's fit told the protocol's 70° for
+    every rep (``start_angles="as_given"``), and each rep's angle from its travel
+    (``"from_travel"``, issue 12 finding 3), on the same reps.
+
+    Returns both cases and, per rep whose set was read back rep for rep, (estimated angle,
+    true angle, stated uncertainty) [deg].
+    """
+    R = float(rng.uniform(0.05, 0.95))
+    M = float(rng.uniform(130.0, 280.0))
+    body_mass = float(rng.uniform(60.0, 100.0))
+    rate = float(rng.uniform(50.0, 100.0))
+    athlete = Athlete(body_mass, M, R)
+    timing = SetTiming(knee_angle_jitter_deg=angle_scatter_deg)
+    lifts: list[MeasuredLift] = []
+    truths: list[float | None] = []
+    mean_v: list[float] = []
+    recorded, error = 0, None
+    for k, fraction in enumerate(fractions):
+        load = round(fraction * M / 2.5) * 2.5
+        n_reps = int(rng.integers(1, 5))
+        recorded += n_reps
+        artifacts = PhoneArtifacts.random(rng, sample_rate_hz=rate)
+        try:
+            recording = synthesize_set(
+                athlete,
+                Machine(),
+                Lift(load),
+                n_reps=n_reps,
+                artifacts=artifacts,
+                timing=timing,
+                rng=rng,
+            )
+            data = write_recording(recording, CASE_FORMATS[(index + k) % len(CASE_FORMATS)])
+            analysis = analyze_bytes(data, filename=f"case{index}-{k}.csv")
+        except LegpressError as exc:
+            error = error or f"set {k}: {exc}"
+            continue
+        same = len(analysis.reps) == len(recording.reps)
+        lifts += [MeasuredLift.from_rep(rep, load) for rep in analysis.reps]
+        truths += (
+            [t.knee_angle_deg for t in recording.reps] if same else [None] * len(analysis.reps)
+        )
+        mean_v += [rep.mean_velocity_m_s for rep in analysis.reps]
+    start_1rm = one_rm_at_start_angle_kg(athlete, Machine(), 70.0)
+    cases = [
+        _fit_case(R, M, body_mass, rate, recorded, lifts, mean_v, start_1rm, error, mode)
+        for mode in ("as_given", "from_travel")
+    ]
+    angles = []
+    fit = cases[1].fit
+    if fit is not None and fit.start_angles is not None:
+        used = [i for i in range(len(lifts)) if i not in {e.index for e in fit.excluded}]
+        for i, a in zip(used, fit.start_angles.reps, strict=True):
+            if truths[i] is not None:
+                angles.append((a.estimate_deg, float(truths[i]), a.sd_deg))
+    return cases[0], cases[1], angles
+
+
+def _print_angle_comparison(scatter_deg: float, results, fractions: Sequence[float]) -> None:
+    given = [r[0] for r in results]
+    travel = [r[1] for r in results]
+    angles = np.array([a for r in results for a in r[2]], dtype=float).reshape(-1, 3)
+    loads = "/".join(f"{100 * f:g}" for f in fractions)
+    print(
+        f"== start angles at ±{scatter_deg:g}° scatter ({loads} % M*), the same reps fitted twice"
+    )
+    _print_summary("today: every rep at the protocol's 70° (as_given)", summarize(given), [])
+    s = summarize(travel)
+    _print_summary("each rep's angle from its travel (from_travel)", s, [])
+    if angles.size:
+        error = angles[:, 0] - angles[:, 1]
+        within = np.mean(np.abs(error) <= 2.0 * angles[:, 2])
+        print(
+            f"   rep angle error [deg] over {len(error)} reps: median |e| "
+            f"{np.median(np.abs(error)):.2f}, p95 {np.percentile(np.abs(error), 95):.2f}, "
+            f"max {np.max(np.abs(error)):.2f}, mean {np.mean(error):+.2f}; stated SD median "
+            f"{np.nanmedian(angles[:, 2]):.2f}; within 2 SD {100 * within:.0f} %"
+        )
+    limits = sum(bool(c.fit.start_angles.limits_r) for c in travel if c.fit and c.fit.start_angles)
+    print(f"   fits whose message tells the coach to fix seat and feet: {limits}/{len(travel)}")
+    shared = sum(bool(c.fit.start_angles.shared) for c in travel if c.fit and c.fit.start_angles)
+    print(f"   fits whose reps shared one angle (travels agreeing): {shared}/{len(travel)}")
+    low, high = wilson(s.coverage_r, s.n_fitted)
+    width_ok = s.median_r_width <= 0.15
+    coverage = (
+        "within"
+        if 0.90 <= s.coverage_r <= 0.98
+        else "consistent with (Wilson interval overlaps)"
+        if low <= 0.98 and high >= 0.90
+        else "outside"
+    )
+    print(
+        f"   goal: median R width <= 0.15: {'PASS' if width_ok else 'FAIL'} "
+        f"({s.median_r_width:.3f}); R coverage {100 * s.coverage_r:.1f} % "
+        f"(Wilson {100 * low:.1f}-{100 * high:.1f} %) is {coverage} 90-98 %"
+    )
 
 
 def run_noiseless_case(
@@ -231,6 +345,17 @@ def main() -> None:
     parser.add_argument(
         "--noiseless", action="store_true", help="also fit noiseless model curves per protocol"
     )
+    parser.add_argument(
+        "--compare-angles",
+        nargs="*",
+        type=float,
+        metavar="SCATTER",
+        help="also fit the default protocol's sets with the protocol's angle and with each "
+        "rep's angle from its travel, at these start-angle scatters [deg] (default 4)",
+    )
+    parser.add_argument(
+        "--angles-only", action="store_true", help="only the --compare-angles tables"
+    )
     args = parser.parse_args()
     n = args.cases or (200 if args.full else 16)
     print(
@@ -241,6 +366,19 @@ def main() -> None:
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, "
         f"python {platform.python_version()}"
     )
+    scatters = args.compare_angles
+    if scatters == [] or (scatters is None and args.angles_only):
+        scatters = [DEFAULT_ANGLE_SCATTER_DEG]
+    for scatter in scatters or []:
+        rng = np.random.default_rng(args.seed)
+        with tempfile.TemporaryDirectory(prefix="legpress-angles-") as tmp:
+            results = [
+                run_angle_case(rng, pathlib.Path(tmp), i, PROTOCOLS["default"], scatter)
+                for i in range(n)
+            ]
+        _print_angle_comparison(scatter, results, PROTOCOLS["default"])
+    if args.angles_only:
+        return
     for name in args.protocols:
         fractions = PROTOCOLS[name]
         rng = np.random.default_rng(args.seed)

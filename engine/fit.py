@@ -52,7 +52,9 @@ Method (no starting guess; every stage is one large call of
    interval was 0.35 wide). Each rep's angle is estimated from its measured
    travel and the lock-out (:func:`engine.fit_angles.estimate_start_angles`, at
    the current R̂, M̂*) and stages 1-5 are run again with every rep at its own
-   angle, :data:`engine.fit_angles.ANGLE_PASSES` times. The result carries the
+   angle, :data:`engine.fit_angles.ANGLE_PASSES` times; reps whose travels agree
+   within their uncertainty share one angle, their weighted mean
+   (:func:`engine.fit_angles.share_if_consistent`). The result carries the
    angles and their scatter (:class:`engine.fit_angles.StartAngles`), and its
    message tells the coach to fix the seat and foot position when the scatter
    is what limits R. ``start_angles="as_given"`` is the fit before this stage.
@@ -87,6 +89,7 @@ from engine.fit_angles import (
     StartAngles,
     angle_scatter_deg,
     estimate_start_angles,
+    share_if_consistent,
     start_angles_of_day,
     widen_for_angles,
 )
@@ -284,11 +287,12 @@ def _fit_with_angles(
             moment_arm_ratio=moment_arm_ratio,
             machine=machine,
         )
+        angles, shared = share_if_consistent(angles)
         if np.allclose([a.estimate_deg for a in angles], used, rtol=0.0, atol=ANGLE_TOLERANCE_DEG):
             break  # the fit already used these angles
         used = [a.estimate_deg for a in angles]
         own = [replace(lift, knee_angle_deg=u) for lift, u in zip(lifts, used, strict=True)]
-        result = _fit(own, *args, excluded, protocol=lifts, angles=angles)
+        result = _fit(own, *args, excluded, protocol=lifts, angles=angles, shared=shared)
     if result.start_angles is None:  # no rep's travel moved its angle: the first fit stands
         result = replace(result, start_angles=StartAngles(angles, angle_scatter_deg(angles)))
     return result
@@ -303,6 +307,7 @@ def _fit(
     excluded: list[ExcludedRep],
     protocol: list[MeasuredLift] | None = None,
     angles: tuple[StartAngle, ...] | None = None,
+    shared: bool = False,
 ) -> FitResult:
     """One fit of all the given lifts at their angles (see :func:`fit_lifts`).
 
@@ -369,8 +374,8 @@ def _fit(
     if angles is not None:  # each rep at its estimated angle: add that estimate's error
         g = _angle_sensitivities(setup, r_hat, math.exp(x_hat), SENSITIVITY_STEP_DEG)
         sd = [a.sd_deg for a in angles]
-        robust, angle_share = widen_for_angles(robust, sensitivities, g, sd, noise)
-        day = start_angles_of_day(angles, angle_share)
+        robust, angle_share = widen_for_angles(robust, sensitivities, g, sd, noise, shared)
+        day = start_angles_of_day(angles, angle_share, shared)
     threshold_r, threshold_x = robust.thresholds
 
     # 5. intervals, measured from the minimum of the same (parabola-spline) surface

@@ -37,6 +37,10 @@ each rep at its own angle (:func:`engine.fit.fit_lifts`, ``start_angles=
 - A(θ₀) depends on R and M* only weakly (≈ 0.5° per 0.05 in R, 1.3° per 5 %
   in M*), so two passes reach a fixed point (:data:`ANGLE_PASSES`).
 
+When the reps' own angles agree within their uncertainty (the seat and feet did
+not move), every rep is fitted at their weighted mean, whose error is the travels'
+over √n (:func:`share_if_consistent`).
+
 The angle's remaining error (the travel's) varies from rep to rep; the fit's
 cluster-robust thresholds (:func:`engine.intervals.cluster_robust_thresholds`)
 widen the intervals for it as for any other rep-to-rep variation.
@@ -84,6 +88,9 @@ SCATTER_LIMITS_R_DEG = 2.0
 #: threshold (the rest being the phone's noise). The error is one travel's per rep because
 #: each rep has its own angle; at one angle for the set every rep's travel would measure it.
 ANGLE_SHARE_LIMITS_R = 0.5
+#: The reps' own angles are taken for one angle when their spread's χ² lies below this
+#: quantile (:func:`share_if_consistent`).
+SHARED_ANGLE_CONFIDENCE = 0.95
 #: Step in the start angle for the fit's angle sensitivities [deg] (negative: a less bent
 #: knee keeps every load liftable).
 SENSITIVITY_STEP_DEG = -0.5
@@ -111,6 +118,9 @@ class StartAngle:
         all (the protocol's angle kept: the trace does not hold a whole concentric
         phase, :func:`_whole_phase`, or no reading lies within
         :data:`MAX_ANGLE_DEVIATION_DEG`).
+    own_deg : float
+        The angle this rep's travel alone gives [deg]; ``estimate_deg`` differs from it
+        where the day's reps share one angle (:func:`share_if_consistent`).
     """
 
     protocol_deg: float
@@ -118,6 +128,11 @@ class StartAngle:
     sd_deg: float
     travel_m: float
     reading: str
+    own_deg: float = math.nan
+
+    def __post_init__(self) -> None:
+        if math.isnan(self.own_deg):
+            object.__setattr__(self, "own_deg", self.estimate_deg)
 
     def to_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -140,12 +155,16 @@ class StartAngles:
         interval threshold (:func:`widen_for_angles`).
     angle_share_r : float
         That share [-] (nan when the angles were not estimated).
+    shared : bool
+        Whether the reps' travels agreed within their uncertainty, so that every rep was
+        fitted at one angle for the day (:func:`share_if_consistent`).
     """
 
     reps: tuple[StartAngle, ...]
     scatter_deg: float
     limits_r: bool = False
     angle_share_r: float = math.nan
+    shared: bool = False
 
     @property
     def estimates_deg(self) -> tuple[float, ...]:
@@ -167,6 +186,7 @@ class StartAngles:
             "scatter_deg": self.scatter_deg,
             "limits_r": self.limits_r,
             "angle_share_r": self.angle_share_r,
+            "shared": self.shared,
             "message": self.sentence(),
             "reps": [a.to_dict() for a in self.reps],
         }
@@ -319,9 +339,43 @@ def _lock_out_angle(travel_m: float, limb_length_m: float):
 
 
 def angle_scatter_deg(angles: Sequence[StartAngle]) -> float:
-    """Standard deviation [deg] of the estimated angles (0 for fewer than two reps)."""
-    values = np.array([a.estimate_deg for a in angles])
+    """Standard deviation [deg] of the reps' own angles (0 for fewer than two reps)."""
+    values = np.array([a.own_deg for a in angles])
     return float(np.std(values, ddof=1)) if values.size > 1 else 0.0
+
+
+def share_if_consistent(angles: Sequence[StartAngle]) -> tuple[tuple[StartAngle, ...], bool]:
+    """One angle for the day when the reps' own angles agree within their uncertainty.
+
+    With the seat and the feet where they were for every rep, the angles are equal and
+    each rep's travel is one more measurement of the same angle: their weighted mean has
+    the SD σ/√n, not σ (a fit of 3 loads × 3 reps at 0° scatter otherwise widened R's
+    interval by half). The angles agree when Σ (θ_i − θ̄)²/σ_i² lies below the χ²
+    quantile :data:`SHARED_ANGLE_CONFIDENCE` with n − 1 degrees of freedom; reps at the
+    protocol's angle (no reading) take no part.
+
+    Returns
+    -------
+    (tuple of StartAngle, bool)
+        The angles (each rep's ``own_deg`` kept), and whether they are shared.
+    """
+    from dataclasses import replace
+
+    from scipy import stats
+
+    read = [a for a in angles if math.isfinite(a.sd_deg)]
+    if len(read) < 2:
+        return tuple(angles), False
+    x = np.array([a.own_deg for a in read])
+    w = 1.0 / np.array([a.sd_deg for a in read]) ** 2
+    mean = float(np.sum(w * x) / np.sum(w))
+    if np.sum(w * (x - mean) ** 2) > stats.chi2.ppf(SHARED_ANGLE_CONFIDENCE, x.size - 1):
+        return tuple(angles), False
+    sd = float(1.0 / math.sqrt(np.sum(w)))
+    shared = tuple(
+        replace(a, estimate_deg=mean, sd_deg=sd) if math.isfinite(a.sd_deg) else a for a in angles
+    )
+    return shared, True
 
 
 def widen_for_angles(
@@ -330,6 +384,7 @@ def widen_for_angles(
     angle_sensitivities: Sequence[NDArray[np.float64]],
     sd_deg: Sequence[float],
     noise: Any,
+    shared: bool = False,
 ) -> Any:
     """The interval thresholds with the estimated angles' own uncertainty added.
 
@@ -353,6 +408,9 @@ def widen_for_angles(
         Each rep's velocity derivative to its own start angle [m/s per deg].
     sd_deg : sequence of float
         Each rep's angle SD [deg]; NaN for a rep at the protocol's angle (not widened).
+    shared : bool
+        The reps share one angle (:func:`share_if_consistent`): one error for them all,
+        W = σ² (Σ_i S_iᵀ g_i)(Σ_i S_iᵀ g_i)ᵀ.
     noise : NoiseModel
         The model-based noise (its threshold Δ and quantile).
 
@@ -367,10 +425,14 @@ def widen_for_angles(
     if not np.all(np.isfinite(H)) or np.linalg.cond(H) > 1e12:
         return robust, math.nan
     W = np.zeros((2, 2))
+    total, sd_shared = np.zeros(2), math.nan
     for S, g, sd in zip(sensitivities, angle_sensitivities, sd_deg, strict=True):
         if math.isfinite(sd):
             w = S.T @ g
             W += sd**2 * np.outer(w, w)
+            total, sd_shared = total + w, sd
+    if shared and math.isfinite(sd_shared):
+        W = sd_shared**2 * np.outer(total, total)
     H_inv = np.linalg.inv(H)
     V = H_inv @ W @ H_inv
     q = noise.threshold / (noise.sigma_m_s**2 * noise.long_run_factor)
@@ -381,8 +443,10 @@ def widen_for_angles(
     return replace(robust, thresholds=widened), float(added[0] / widened[0])
 
 
-def start_angles_of_day(angles: Sequence[StartAngle], angle_share_r: float) -> StartAngles:
+def start_angles_of_day(
+    angles: Sequence[StartAngle], angle_share_r: float, shared: bool = False
+) -> StartAngles:
     """The day's :class:`StartAngles`: their scatter, and whether it limits R."""
     scatter = angle_scatter_deg(angles)
     limits = scatter >= SCATTER_LIMITS_R_DEG and angle_share_r >= ANGLE_SHARE_LIMITS_R
-    return StartAngles(tuple(angles), scatter, bool(limits), angle_share_r)
+    return StartAngles(tuple(angles), scatter, bool(limits and not shared), angle_share_r, shared)

@@ -23,6 +23,7 @@ from engine.fit_angles import (
     ballistic_apex_m,
     estimate_start_angles,
     lock_out_travel_m,
+    share_if_consistent,
 )
 from engine.params import Athlete, Lift, Machine
 from engine.signal import analyze_bytes
@@ -197,3 +198,18 @@ def test_an_unknown_start_angle_mode_is_refused():
     t, v = _rest_to_rest(1.0, 0.5)
     with pytest.raises(FitError, match="start_angles must be one of"):
         fit_lifts([MeasuredLift(100.0, 70.0, t, v)], body_mass_kg=80.0, start_angles="guess")
+
+
+def test_reps_whose_travels_agree_share_one_angle():
+    agree = [StartAngle(70.0, a, 0.7, 0.6, "coast") for a in (69.6, 70.5, 70.1, 69.9)]
+    shared, is_shared = share_if_consistent(agree)
+    assert is_shared
+    assert [a.estimate_deg for a in shared] == [pytest.approx(70.025)] * 4
+    assert shared[0].sd_deg == pytest.approx(0.35) and shared[0].own_deg == 69.6
+    scattered = [StartAngle(70.0, a, 0.7, 0.6, "coast") for a in (66.0, 70.0, 74.0)]
+    kept, is_shared = share_if_consistent(scattered)
+    assert not is_shared and [a.estimate_deg for a in kept] == [66.0, 70.0, 74.0]
+    # a rep at the protocol's angle (no reading) takes no part and keeps it
+    mixed = [*agree, StartAngle(70.0, 70.0, math.nan, 0.3, "protocol")]
+    shared, is_shared = share_if_consistent(mixed)
+    assert is_shared and math.isnan(shared[-1].sd_deg)
