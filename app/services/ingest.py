@@ -222,15 +222,9 @@ def analyse_upload(
 ) -> AnalysedUpload:
     """Read and analyse the file: CPU work that touches no database, so that no transaction
     (and, on SQLite, no write lock) is held meanwhile. InvalidError names the file's fault."""
-    from engine.signal import analyze_bytes
-
     units = check_units(units)
     label = safe_filename(filename)
-    try:
-        analysis = analyze_bytes(data, filename=label, format=format or None, units=units)
-    except RecordingError as exc:
-        raise refusal(exc) from None
-    trace_t_s, trace_v_m_s = display_trace(analysis.t_s, analysis.v_m_s)
+    analysis, (trace_t_s, trace_v_m_s), reps = _analysed(data, label, format or None, units)
     return AnalysedUpload(
         data=data,
         label=label,
@@ -241,7 +235,7 @@ def analyse_upload(
         message=analysis.message or "",
         trace_t_s=trace_t_s,
         trace_v_m_s=trace_v_m_s,
-        reps=tuple(_rep_row(i, rep) for i, rep in enumerate(analysis.reps)),
+        reps=tuple(reps),
     )
 
 
@@ -453,7 +447,8 @@ def reprocess_session(
     analysed = {}
     for rec_id, sha, content, name, fmt, units in stored:
         prefix = f"recording {rec_id} ({name}): "
-        analysed[rec_id] = (sha, _analysed_rows(content, name, fmt, units, prefix=prefix))
+        _, trace, rows = _analysed(content, name, fmt, units, prefix=prefix)
+        analysed[rec_id] = (sha, (trace, rows))
     del stored
     session_row = queries.session(db, team_id, session_id)
     recordings = queries.recordings_of_session(db, session_row.id)
@@ -475,10 +470,12 @@ def reprocess_session(
     return recordings
 
 
-def _analysed_rows(
+def _analysed(
     content: bytes, name: str, fmt: str | None, units: str | None, *, prefix: str = ""
-) -> tuple[tuple[np.ndarray, np.ndarray], list[Rep]]:
-    """A stored file analysed again: its display trace and new rep rows (no database)."""
+) -> tuple[Any, tuple[np.ndarray, np.ndarray], list[Rep]]:
+    """A file analysed (no database): the analysis, its display trace and its rep rows.
+
+    Raises InvalidError naming the file's fault (``prefix`` first)."""
     from engine.signal import analyze_bytes
 
     try:
@@ -486,4 +483,4 @@ def _analysed_rows(
     except RecordingError as exc:
         raise refusal(exc, prefix=prefix) from None
     trace = display_trace(analysis.t_s, analysis.v_m_s)
-    return trace, [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]
+    return analysis, trace, [_rep_row(i, rep) for i, rep in enumerate(analysis.reps)]
