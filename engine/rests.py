@@ -119,11 +119,11 @@ def trim_rests(
     integrated velocity stays within ``tolerance`` [m/s] of the middle's. A run
     whose middle itself moves by more than twice that (a pause at the top running
     into a slow lowering, all quiet) is split around its middle and each side is
-    trimmed alike. A run of at least ``detrend_samples`` (default: none) is held to the
+    trimmed alike. A run of at least ``detrend_samples`` (default: none), and one that
+    opens or closes the recording (a set starts and ends at rest), is held to the
     straight line through its middle third rather than to its level
     (:func:`_drift_line`); a shorter one may be a steady push, whose slope is movement.
     """
-    detrend_samples = detrend_samples if detrend_samples is not None else v_raw.size + 1
     trimmed = []
     for start, stop in runs:
         length = stop - start
@@ -137,7 +137,9 @@ def trim_rests(
                 v_raw, [(start, core_lo), (core_hi, stop)], tolerance, detrend_samples
             )
             continue
-        if length >= detrend_samples:
+        if detrend_samples is not None and (
+            length >= detrend_samples or start == 0 or stop == v_raw.size
+        ):
             deviation = v_raw[start:stop] - _drift_line(v_raw, start, stop, core_lo, core_hi)
         else:  # a short quiet stretch may be a steady push: its slope is movement
             deviation = v_raw[start:stop] - float(np.mean(v_raw[core_lo:core_hi]))

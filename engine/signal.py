@@ -314,7 +314,7 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         anchored.rests,
     )
     if not recording.includes_gravity or np.linalg.norm(acc.mean(0)) < 4.9:
-        sign = _upward_sign(v, a_up, rests)
+        sign = _upward_sign(v, a_up, rests, fs)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
         anchored = replace(anchored, v_m_s=v, v_raw_m_s=sign * anchored.v_raw_m_s)
     reps, aside = sort_segments(t_v, v, a_up, anchored.anchors, opts)
@@ -695,31 +695,50 @@ def integrate_samples(a: np.ndarray, t: np.ndarray, fs: float) -> tuple[np.ndarr
 COAST_BAND, COAST_MAJORITY = 0.1, 2.0
 #: Fewest samples in that band that tell the sign.
 MIN_COAST_SAMPLES = 3
-
-
+#: A dwell at -g this long [s] is a coast beyond doubt: it outweighs the set's end. A
+#: landing on the pile passes through the band for a sample or two each way, so a few
+#: samples of dwell may be the landing of a set read upside down.
+SURE_COAST_S = 0.05
 #: The set's last movement counts once the speed passes this fraction of its top speed: a
-#: controlled lowering may be under half the push's peak speed.
-LAST_MOVEMENT_FRACTION = 0.25
+#: controlled lowering may be a fifth of the push's peak speed.
+LAST_MOVEMENT_FRACTION = 0.1
 
 
-def _upward_sign(v: np.ndarray, a: np.ndarray, rests: list[tuple[int, int]]) -> float:
+def _upward_sign(v: np.ndarray, a: np.ndarray, rests: list[tuple[int, int]], fs: float) -> float:
     """Which way is up where gravity does not say (an export with gravity removed).
 
     A weight stack is never pulled down faster than it falls, and after each push it
     coasts at -g (MODEL.md, lock-out): the sign that puts the acceleration's dwell at -g,
-    not at +g, is up. Where the motion is too gentle to coast, the set's end says it: a
-    stack cannot stay up without the athlete, so every set ends by lowering it onto its
-    pile, the last movement before the last rest (a set may start at the top, held
-    there for a touch-and-go first rep, so its first movement says nothing).
+    not at +g, is up. And a stack cannot stay up without the athlete, so every set ends
+    by lowering it onto its pile: the last movement before the last rest is downward (a
+    set may start at the top, held there for a touch-and-go first rep, so its first
+    movement says nothing). Where the two disagree, a dwell of :data:`SURE_COAST_S` or
+    more decides; a shorter one may be a landing.
     """
+    coast, dwell = _coast_sign(a)
+    last = _last_movement_sign(v, rests)
+    if coast and (not last or last == coast or dwell >= SURE_COAST_S * fs):
+        return coast
+    return last or 1.0
+
+
+def _coast_sign(a: np.ndarray) -> tuple[float, int]:
+    """The sign that puts the acceleration's dwell at -g (0 where it does not tell), and
+    how many samples dwell there."""
     band = COAST_BAND * G_M_S2
     down = int(np.count_nonzero(np.abs(a + G_M_S2) < band))
     up = int(np.count_nonzero(np.abs(a - G_M_S2) < band))
     if max(down, up) >= MIN_COAST_SAMPLES and max(down, up) > COAST_MAJORITY * min(down, up):
-        return 1.0 if down > up else -1.0
+        return (1.0 if down > up else -1.0), max(down, up)
+    return 0.0, 0
+
+
+def _last_movement_sign(v: np.ndarray, rests: list[tuple[int, int]]) -> float:
+    """The sign that makes the last movement before the last rest a lowering (0 where
+    there is no movement)."""
     within = v[: rests[-1][0]] if rests and rests[-1][0] > 0 else v
     if not within.size or not np.any(within):
-        return 1.0
+        return 0.0
     moving = np.flatnonzero(np.abs(within) > LAST_MOVEMENT_FRACTION * np.max(np.abs(within)))
     return -1.0 if within[moving[-1]] > 0 else 1.0
 

@@ -132,3 +132,21 @@ def test_batched_stamps_with_drops_at_50_hz_are_read_not_refused():
         assert len(analysis.reps) == len(s.reps)
         errors += _peak_errors(analysis.reps, s.reps)
     assert max(errors) < 0.04, errors
+
+
+def test_gravity_free_sets_are_read_upright_from_their_coast_or_their_end():
+    # Without gravity, up came from a dwell at -g of 3 samples or more, else from the first
+    # big movement. A landing passes through +g for a sample or two each way, and a
+    # touch-and-go set starts with a lowering: sets were read upside down. Now a short
+    # dwell yields to the set's end (its last movement, down onto the pile, counted from a
+    # tenth of the top speed: a lowering may be a fifth of the push's).
+    upright = 0
+    for nuisance in ("mixed", "touch_and_go", "drops"):
+        for seed in range(8):
+            _, s = random_case(np.random.default_rng(seed), nuisance)
+            analysis = analyze_bytes(write_recording(s, "sensorlogger-accelerometer"))
+            upright += len(analysis.reps) == len(s.reps) and all(
+                abs(rep.start_s - true.start_s) < 0.2
+                for rep, true in zip(analysis.reps, s.reps, strict=True)
+            )
+    assert upright >= 22  # 19 of these 24 before
