@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import shutil
 import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -43,7 +44,8 @@ def recordings() -> dict[float, bytes]:
 
 @pytest.fixture(scope="session")
 def postgres_server_url() -> Iterator[str]:
-    """A fresh PostgreSQL database for this test session (dropped at the end)."""
+    """A fresh PostgreSQL database for this test session (dropped at the end, with the migrated
+    template that ``database_url`` makes beside it)."""
     base = os.environ.get("LEGPRESS_TEST_DATABASE_URL")
     if not base:
         pytest.skip("PostgreSQL tests need LEGPRESS_TEST_DATABASE_URL (set by .ci/run)")
@@ -56,27 +58,64 @@ def postgres_server_url() -> Iterator[str]:
         yield url.set(database=name).render_as_string(hide_password=False)
     finally:
         with admin.connect() as conn:
-            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+            for database in (name, _template_name(name)):
+                conn.execute(text(f'DROP DATABASE IF EXISTS "{database}" WITH (FORCE)'))
         admin.dispose()
 
 
-def _reset_postgres(url: str) -> None:
-    engine = create_engine(url)
-    with engine.begin() as conn:
-        conn.execute(text("DROP SCHEMA public CASCADE"))
-        conn.execute(text("CREATE SCHEMA public"))
-    engine.dispose()
+# Each test gets its own migrated database, copied from one migrated at the first such test of
+# the session: the same schema and alembic_version as its own `upgrade` would make (migrating
+# is tested in test_migrations.py), for ~10 ms (SQLite file) or ~0.3 s (PostgreSQL template)
+# instead of ~0.6 s and ~1 s to run the migrations for every test.
+
+
+def sqlite_template(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
+    """An SQLite file migrated to head, made once per session (per xdist worker)."""
+    template = tmp_path_factory.getbasetemp() / "legpress-migrated.db"
+    if not template.exists():
+        making = template.with_name(f"making-{uuid.uuid4().hex[:8]}.db")
+        upgrade(f"sqlite:///{making}")
+        # Alembic's engine is disposed, so its WAL is checkpointed: the file holds everything.
+        assert not making.with_name(making.name + "-wal").exists(), "migration left a WAL"
+        making.rename(template)
+    return template
+
+
+def _template_name(database: str) -> str:
+    return f"{database}_migrated"
+
+
+def _fresh_postgres(url: str) -> None:
+    """Make the database of ``url`` anew as a copy of its migrated template (made at first)."""
+    url_ = make_url(url)
+    name, template = url_.database, _template_name(url_.database)
+    base = make_url(os.environ["LEGPRESS_TEST_DATABASE_URL"])
+    admin = create_engine(base, isolation_level="AUTOCOMMIT")
+    try:
+        with admin.connect() as conn:
+            exists = conn.execute(
+                text("SELECT 1 FROM pg_database WHERE datname = :name"), {"name": template}
+            ).first()
+        if not exists:
+            with admin.connect() as conn:
+                conn.execute(text(f'CREATE DATABASE "{template}"'))
+            upgrade(url_.set(database=template).render_as_string(hide_password=False))
+        with admin.connect() as conn:
+            conn.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+            conn.execute(text(f'CREATE DATABASE "{name}" TEMPLATE "{template}"'))
+    finally:
+        admin.dispose()
 
 
 @pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
 def database_url(request: pytest.FixtureRequest, tmp_path: pathlib.Path) -> str:
     """A migrated, empty database: SQLite in tmp_path, or the session's PostgreSQL database."""
     if request.param == "sqlite":
-        url = f"sqlite:///{tmp_path / 'legpress.db'}"
-    else:
-        url = request.getfixturevalue("postgres_server_url")
-        _reset_postgres(url)
-    upgrade(url)
+        path = tmp_path / "legpress.db"
+        shutil.copyfile(sqlite_template(request.getfixturevalue("tmp_path_factory")), path)
+        return f"sqlite:///{path}"
+    url = request.getfixturevalue("postgres_server_url")
+    _fresh_postgres(url)
     return url
 
 

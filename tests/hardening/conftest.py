@@ -6,10 +6,10 @@ The service tests' fixtures (synthetic recordings, the PostgreSQL database) are 
 
 from __future__ import annotations
 
-import collections
 import contextlib
 import os
 import pathlib
+import shutil
 import signal
 import socket
 import subprocess
@@ -25,15 +25,16 @@ from sqlalchemy import text
 
 from app.config import Settings
 from app.main import create_app
-from app.migrate import upgrade
 from app.services.fitting import run_fit_job
 from tests.app.conftest import (  # noqa: F401 - fixtures re-exported for this package
     make_settings,
     make_team,
     postgres_server_url,
     recordings,
+    sqlite_template,
     upload,
 )
+from tests.conftest import FIGURES  # noqa: F401 - the figures the tests record, re-exported
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 LEGPRESS = ROOT / ".venv" / "bin" / "legpress"
@@ -58,25 +59,16 @@ FUZZ_PROFILE = (
     "hardening-ci" if os.environ.get("CI", "").lower() in ("1", "true") else ("hardening-dev")
 )
 
-#: Figures the tests record (printed at the end of the run for the issue's closing note).
-FIGURES: dict[str, int] = collections.Counter()
-
-
-def pytest_terminal_summary(terminalreporter) -> None:
-    if FIGURES:
-        terminalreporter.section("hardening figures")
-        for name, value in sorted(FIGURES.items()):
-            terminalreporter.write_line(f"{name}: {value}")
-
 
 # --- the app on a migrated embedded database --------------------------------------------------
 
 
 @pytest.fixture
-def sqlite_url(tmp_path: pathlib.Path) -> str:
-    url = f"sqlite:///{tmp_path / 'legpress.db'}"
-    upgrade(url)
-    return url
+def sqlite_url(tmp_path: pathlib.Path, tmp_path_factory: pytest.TempPathFactory) -> str:
+    """A migrated, empty SQLite database (a copy of the session's migrated one)."""
+    path = tmp_path / "legpress.db"
+    shutil.copyfile(sqlite_template(tmp_path_factory), path)
+    return f"sqlite:///{path}"
 
 
 @pytest.fixture
