@@ -23,9 +23,12 @@ run: install
 	$(BIN)/legpress demo
 	$(BIN)/legpress serve --host $(HOST) --port $(PORT)
 
-## test: set up, then run the linters and the whole test suite
+## test: set up, then run the linters and the whole test suite, on every core (pytest-xdist;
+## TEST_WORKERS=0 runs it in one process). Tests sharing a resource stay on one worker, the
+## longest groups first: see tests/conftest.py.
+TEST_WORKERS ?= auto
 test: install lint
-	$(BIN)/pytest
+	$(BIN)/pytest -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 lint: install
 	$(BIN)/ruff check .
