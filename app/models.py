@@ -47,6 +47,10 @@ ACCELERATION_UNITS = ("m/s^2", "g")
 START_KINDS = ("rest", "touch_and_go")
 SEXES = ("female", "male", "other")
 JOB_STATUSES = ("queued", "running", "done", "failed")
+#: Every table's ids only grow on SQLite (``AUTOINCREMENT``, migration 0006): a deleted row's
+#: id is never handed to another team's new row, so an id a tool kept never points at another
+#: team's data. PostgreSQL's identities never reuse an id anyway.
+SQLITE_IDS = {"sqlite_autoincrement": True}
 
 
 def utcnow() -> dt.datetime:
@@ -117,6 +121,7 @@ def _created() -> Mapped[dt.datetime]:
 
 class Team(Base):
     __tablename__ = "teams"
+    __table_args__ = SQLITE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     name: Mapped[str] = mapped_column(String(120), unique=True)
@@ -127,7 +132,7 @@ class Coach(Base):
     """A coach's account, in exactly one team."""
 
     __tablename__ = "coaches"
-    __table_args__ = (CheckConstraint(f"role IN {ROLES!r}", name="role"),)
+    __table_args__ = (CheckConstraint(f"role IN {ROLES!r}", name="role"), SQLITE_IDS)
 
     id: Mapped[int] = mapped_column(primary_key=True)
     team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
@@ -145,6 +150,7 @@ class LoginSession(Base):
     """A browser session: the cookie holds a random id, the table holds its hash."""
 
     __tablename__ = "login_sessions"
+    __table_args__ = SQLITE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
@@ -159,14 +165,17 @@ class ApiToken(Base):
     """A named bearer token of one team, stored hashed; revoked tokens stay for the record."""
 
     __tablename__ = "api_tokens"
+    __table_args__ = SQLITE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
     name: Mapped[str] = mapped_column(String(120))
     token_hash: Mapped[str] = mapped_column(String(64), unique=True)
     prefix: Mapped[str] = mapped_column(String(16))
+    #: The coach who made the token: it dies with their account (None: made with
+    #: ``legpress create-token``, the team's own).
     created_by_coach_id: Mapped[int | None] = mapped_column(
-        ForeignKey("coaches.id", ondelete="SET NULL")
+        ForeignKey("coaches.id", ondelete="CASCADE")
     )
     created_at: Mapped[dt.datetime] = _created()
     revoked_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
@@ -174,6 +183,7 @@ class ApiToken(Base):
 
 class TrainingPlan(Base):
     __tablename__ = "training_plans"
+    __table_args__ = SQLITE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
@@ -195,6 +205,7 @@ class TrainingPlan(Base):
 
 class PlanPhase(Base):
     __tablename__ = "plan_phases"
+    __table_args__ = SQLITE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     plan_id: Mapped[int] = mapped_column(
@@ -213,6 +224,7 @@ class Athlete(Base):
     __table_args__ = (
         CheckConstraint(f"sex IS NULL OR sex IN {SEXES!r}", name="sex"),
         Index(None, "team_id", "name"),
+        SQLITE_IDS,
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -249,6 +261,7 @@ class Anthropometrics(Base):
         CheckConstraint("body_mass_kg > 0", name="body_mass_positive"),
         CheckConstraint("limb_length_m > 0", name="limb_length_positive"),
         CheckConstraint("moment_arm_ratio > 0", name="moment_arm_ratio_positive"),
+        SQLITE_IDS,
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -263,7 +276,7 @@ class Anthropometrics(Base):
 
 class Machine(Base):
     __tablename__ = "machines"
-    __table_args__ = (UniqueConstraint("team_id", "name"),)
+    __table_args__ = (UniqueConstraint("team_id", "name"), SQLITE_IDS)
 
     id: Mapped[int] = mapped_column(primary_key=True)
     team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"))
@@ -283,6 +296,7 @@ class TestSession(Base):
         Index(None, "athlete_id", "test_date"),
         Index(None, "team_id", "test_date"),
         CheckConstraint(f"fit_status IS NULL OR fit_status IN {JOB_STATUSES!r}", name="fit_status"),
+        SQLITE_IDS,
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -330,6 +344,7 @@ class Recording(Base):
         UniqueConstraint("session_id", "sha256"),
         CheckConstraint("load_kg > 0", name="load_positive"),
         CheckConstraint(f"units IS NULL OR units IN {ACCELERATION_UNITS!r}", name="units"),
+        SQLITE_IDS,
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -379,6 +394,7 @@ class Rep(Base):
         UniqueConstraint("recording_id", "index"),
         CheckConstraint(f"start_kind IN {START_KINDS!r}", name="start_kind"),
         CheckConstraint("confidence >= 0 AND confidence <= 1", name="confidence_range"),
+        SQLITE_IDS,
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -427,6 +443,7 @@ class FitJob(Base):
     __table_args__ = (
         CheckConstraint(f"status IN {JOB_STATUSES!r}", name="status"),
         Index(None, "status", "heartbeat_at"),
+        SQLITE_IDS,
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)
@@ -447,6 +464,7 @@ class FitResult(Base):
     """Everything the engine's fit returned, with its model version and the inputs it used."""
 
     __tablename__ = "fit_results"
+    __table_args__ = SQLITE_IDS
 
     id: Mapped[int] = mapped_column(primary_key=True)
     job_id: Mapped[int] = mapped_column(ForeignKey("fit_jobs.id", ondelete="CASCADE"), unique=True)
