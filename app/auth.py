@@ -437,7 +437,11 @@ def team_for_api_token(db: Session, settings: Settings, raw: str) -> ApiToken | 
 
 @dataclass(frozen=True)
 class Actor:
-    """Who is calling: always one team; a coach (cookie) or an API token."""
+    """Who is calling: always one team; a coach (cookie) or an API token.
+
+    A token acts with its creator's role (a team token, made with ``legpress create-token``,
+    with the owner's), on data only: no token ever creates or revokes tokens.
+    """
 
     team_id: int
     coach_id: int | None = None
@@ -446,7 +450,36 @@ class Actor:
 
     @property
     def is_owner(self) -> bool:
-        return self.role == "owner" or self.token_id is not None
+        return self.role == "owner"
+
+    @property
+    def manages_tokens(self) -> bool:
+        return self.is_owner and self.token_id is None
+
+
+#: The permission model (README, Security): what each kind of caller may do.
+OWNER_ONLY_MESSAGE = (
+    "only the team's owner deletes athletes, machines, plans and test days "
+    "(a coach may correct them); ask your team's owner"
+)
+TOKEN_MANAGEMENT_MESSAGE = (
+    "only the team's owner, logged in, creates and revokes API tokens (a token never does, "
+    "so a leaked one cannot outlive its revocation)"
+)
+
+
+def require_owner(actor: CurrentActor) -> Actor:
+    """The caller, if they may delete what other records hang on (owners); else 403."""
+    if not actor.is_owner:
+        raise ForbiddenError(OWNER_ONLY_MESSAGE)
+    return actor
+
+
+def require_token_manager(actor: CurrentActor) -> Actor:
+    """The caller, if they may create and revoke tokens (an owner's session); else 403."""
+    if not actor.manages_tokens:
+        raise ForbiddenError(TOKEN_MANAGEMENT_MESSAGE)
+    return actor
 
 
 def reads_inline(request: Request) -> bool:
@@ -517,7 +550,7 @@ def _authenticate(request: Request, db: Session) -> Actor:
         token = team_for_api_token(db, settings, credentials.strip())
         if token is None:
             raise NotAuthenticatedError("this API token is unknown or revoked; create a new one")
-        return Actor(team_id=token.team_id, token_id=token.id)
+        return _token_actor(db, token)
     cookie = request.cookies.get(settings.session_cookie_name)
     coach = coach_for_session_token(db, settings, cookie) if cookie else None
     if coach is None:
@@ -529,4 +562,20 @@ def _authenticate(request: Request, db: Session) -> Actor:
     return Actor(team_id=coach.team_id, coach_id=coach.id, role=coach.role)
 
 
+def _token_actor(db: Session, token: ApiToken) -> Actor:
+    """A token's caller: it dies with its creator's account (deactivated, deleted or moved
+    to another team) and acts with their role; a team token (no creator) as the owner."""
+    if token.created_by_coach_id is None:
+        return Actor(team_id=token.team_id, token_id=token.id, role="owner")
+    creator = db.get(Coach, token.created_by_coach_id)
+    if creator is None or not creator.is_active or creator.team_id != token.team_id:
+        raise NotAuthenticatedError(
+            "this API token's creator no longer has an active account in the team, and "
+            "the token ended with it; ask your team's owner for a new token"
+        )
+    return Actor(team_id=token.team_id, token_id=token.id, role=creator.role)
+
+
 CurrentActor = Annotated[Actor, Depends(get_actor)]
+OwnerActor = Annotated[Actor, Depends(require_owner)]
+TokenManager = Annotated[Actor, Depends(require_token_manager)]

@@ -6,7 +6,7 @@ from fastapi import APIRouter, Query, Request, Response
 
 from app import queries
 from app.api.responses import json_response
-from app.auth import CurrentActor, DbSession, run_db
+from app.auth import CurrentActor, DbSession, OwnerActor, run_db
 from app.schemas import (
     AnthropometricsIn,
     AnthropometricsOut,
@@ -54,7 +54,7 @@ def update_athlete(
 
 
 @router.delete("/{athlete_id}", status_code=204)
-def delete_athlete(athlete_id: PathId, actor: CurrentActor, db: DbSession) -> None:
+def delete_athlete(athlete_id: PathId, actor: OwnerActor, db: DbSession) -> None:
     """Delete the athlete and all their data (sessions, recordings, fits, measures)."""
     athletes.delete_athlete(db, actor.team_id, athlete_id)
 

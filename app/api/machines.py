@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Query
 
 from app import queries
-from app.auth import CurrentActor, DbSession
+from app.auth import CurrentActor, DbSession, OwnerActor
 from app.schemas import MachineCreate, MachineOut, MachineUpdate, Offset, Page, PathId
 from app.services import machines
 
@@ -43,5 +43,5 @@ def update_machine(
 
 
 @router.delete("/{machine_id}", status_code=204)
-def delete_machine(machine_id: PathId, actor: CurrentActor, db: DbSession) -> None:
+def delete_machine(machine_id: PathId, actor: OwnerActor, db: DbSession) -> None:
     machines.delete_machine(db, actor.team_id, machine_id)

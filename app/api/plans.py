@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Query
 
 from app import queries
-from app.auth import CurrentActor, DbSession
+from app.auth import CurrentActor, DbSession, OwnerActor
 from app.schemas import Offset, Page, PathId, PlanCreate, PlanOut, PlanUpdate
 from app.services import plans
 
@@ -41,6 +41,6 @@ def update_plan(plan_id: PathId, body: PlanUpdate, actor: CurrentActor, db: DbSe
 
 
 @router.delete("/{plan_id}", status_code=204)
-def delete_plan(plan_id: PathId, actor: CurrentActor, db: DbSession) -> None:
+def delete_plan(plan_id: PathId, actor: OwnerActor, db: DbSession) -> None:
     """Delete the plan and its phases; its athletes stay, without a plan."""
     plans.delete_plan(db, actor.team_id, plan_id)

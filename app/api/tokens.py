@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Request
 
 from app import auth
-from app.auth import CurrentActor, DbSession
+from app.auth import CurrentActor, DbSession, TokenManager
 from app.schemas import PathId, TokenCreated, TokenIn, TokenOut
 
 router = APIRouter(prefix="/tokens", tags=["tokens"])
@@ -18,7 +18,7 @@ def list_tokens(actor: CurrentActor, db: DbSession) -> list[TokenOut]:
 
 @router.post("", response_model=TokenCreated, status_code=201)
 def create_token(
-    body: TokenIn, actor: CurrentActor, request: Request, db: DbSession
+    body: TokenIn, actor: TokenManager, request: Request, db: DbSession
 ) -> TokenCreated:
     """Create a token; the response holds the token itself, this once."""
     row, raw = auth.create_api_token(
@@ -32,7 +32,7 @@ def create_token(
 
 
 @router.delete("/{token_id}", response_model=TokenOut)
-def revoke_token(token_id: PathId, actor: CurrentActor, db: DbSession) -> TokenOut:
+def revoke_token(token_id: PathId, actor: TokenManager, db: DbSession) -> TokenOut:
     return TokenOut.model_validate(
         auth.revoke_api_token(db, team_id=actor.team_id, token_id=token_id)
     )

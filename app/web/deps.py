@@ -11,6 +11,7 @@ from starlette.datastructures import FormData
 
 from app.auth import DbSession, csrf_token, current_coach, verify_csrf
 from app.models import Coach
+from app.services.errors import ForbiddenError
 from app.web.templating import render
 
 
@@ -29,6 +30,19 @@ def require_coach(request: Request, db: DbSession) -> Coach:
 
 
 PageCoach = Annotated[Coach, Depends(require_coach)]
+
+
+def require_owner_coach(coach: PageCoach) -> Coach:
+    """The signed-in coach if they own the team (deletions, API tokens); else a 403 page."""
+    if coach.role != "owner":
+        raise ForbiddenError(
+            "only the team's owner deletes athletes and creates or revokes API tokens; "
+            "ask your team's owner"
+        )
+    return coach
+
+
+OwnerCoach = Annotated[Coach, Depends(require_owner_coach)]
 
 
 async def checked_form(request: Request) -> FormData:

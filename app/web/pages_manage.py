@@ -31,7 +31,7 @@ from app.services import machines as machine_service
 from app.services import plans as plan_service
 from app.services.errors import NotFoundError, ServiceError
 from app.web import queries
-from app.web.deps import CheckedForm, PageCoach, page
+from app.web.deps import CheckedForm, OwnerCoach, PageCoach, page
 from app.web.errors import PageRoute
 
 router = APIRouter(prefix="/manage", route_class=PageRoute)
@@ -185,7 +185,7 @@ def athlete_delete_measures(
 
 @router.post("/athletes/{athlete_id}/delete")
 def athlete_delete(
-    request: Request, athlete_id: int, db: DbSession, coach: PageCoach, data: CheckedForm
+    request: Request, athlete_id: int, db: DbSession, coach: OwnerCoach, data: CheckedForm
 ) -> Response:
     athlete = queries.athlete(db, coach.team_id, athlete_id)
     if str(data.get("confirm", "")).strip() != athlete.name:
@@ -368,7 +368,7 @@ def tokens_page(request: Request, db: DbSession, coach: PageCoach) -> HTMLRespon
 
 
 @router.post("/tokens", response_class=HTMLResponse)
-def token_create(request: Request, db: DbSession, coach: PageCoach, data: CheckedForm) -> Response:
+def token_create(request: Request, db: DbSession, coach: OwnerCoach, data: CheckedForm) -> Response:
     try:
         body = TokenIn.model_validate({"name": str(data.get("name", "")).strip()})
         row, raw = auth.create_api_token(
@@ -386,7 +386,7 @@ def token_create(request: Request, db: DbSession, coach: PageCoach, data: Checke
 
 @router.post("/tokens/{token_id}/revoke")
 def token_revoke(
-    request: Request, token_id: int, db: DbSession, coach: PageCoach, _form: CheckedForm
+    request: Request, token_id: int, db: DbSession, coach: OwnerCoach, _form: CheckedForm
 ) -> Response:
     auth.revoke_api_token(db, team_id=coach.team_id, token_id=token_id)
     return RedirectResponse("/manage/tokens", status_code=303)

@@ -26,6 +26,9 @@ PARAM = re.compile(r"{(\w+)}")
 #: Path parameters that are not ids (filled with each of these values).
 NON_ID_PARAMS = {"kind": ("reps", "fits")}
 
+#: Token management, which no API token does (a 403 before any id is looked at).
+TOKEN_MANAGEMENT = {"DELETE /api/v1/tokens/{token_id}"}
+
 #: Routes that need no login (nothing of a team's behind them).
 PUBLIC = {
     ("POST", "/api/v1/auth/login"),
@@ -227,9 +230,12 @@ def _check_cross_team(app, callers: list[Caller], mine: dict, victim, recording:
                     k: v.format(**theirs) for k, v in PAGE_FORMS.get(route, {}).items() if "{" in v
                 }
                 response = _request(caller, method, url, route, recording, form=form)
-                assert response.status_code == 404, (caller.label, route, response.text[:300])
+                # no token manages tokens, its own team's or any (test_permissions.py)
+                refused = 403 if not caller.cookie and route in TOKEN_MANAGEMENT else 404
+                assert response.status_code == refused, (caller.label, route, response.text[:300])
                 if _is_api(path):
-                    assert response.json()["error"]["code"] == "not_found"
+                    code = "forbidden" if refused == 403 else "not_found"
+                    assert response.json()["error"]["code"] == code
                 checked += 1
     for (method, path), how in ID_FIELDS:
         route = f"{method} {path}"
@@ -392,4 +398,6 @@ def test_out_of_range_ids_name_no_row(app, two_teams, recordings) -> None:
             for url in _urls(path, ids | {"athlete_name": "x"}):
                 response = _request(caller, method, url, route, recording)
                 expected = {404, 422} if _is_api(path) else {404}
+                if not caller.cookie and route in TOKEN_MANAGEMENT:
+                    expected = {403}
                 assert response.status_code in expected, (route, huge, response.text[:200])

@@ -95,7 +95,6 @@ API_WRITES = [
         | {"phases": [{"name": f"P{NUL}", "start_date": "2026-01-05", "end_date": "2026-01-31"}]},
         "phases.0.name",
     ),
-    ("POST", "/api/v1/tokens", {"name": f"t{NUL}"}, "name"),
     ("PATCH", "/api/v1/sessions/{session}", {"notes": f"x{NUL}"}, "notes"),
 ]
 
@@ -104,6 +103,12 @@ API_WRITES = [
 def test_api_text_with_nul_is_a_422_naming_the_field(team, ids, method, path, body, field):
     response = team.api.request(method, path.format(**ids), json=body)
     _refused(response, field)
+
+
+def test_api_token_name_with_nul_is_a_422(team) -> None:
+    """Tokens are made by the owner's session (an API token makes none: a 403)."""
+    body = {"name": f"t{NUL}"}
+    _refused(team.browser.post("/api/v1/tokens", json=body, headers=team.cookie_headers()), "name")
 
 
 def test_api_session_notes_with_nul_is_a_422(team, ids) -> None:
