@@ -173,7 +173,8 @@ def _drift_line(v_raw: np.ndarray, start: int, stop: int, core_lo: int, core_hi:
     if core.size < 3:
         return np.full(stop - start, float(np.mean(core)))
     x = np.arange(core_lo, core_hi) - (core_lo + core_hi - 1) / 2.0
-    slope = float(np.dot(x, core - core.mean()) / np.dot(x, x))
+    # elementwise sums, not np.dot: no BLAS threads spun up for each rest
+    slope = float(np.sum(x * (core - core.mean())) / np.sum(x * x))
     return core.mean() + slope * (np.arange(start, stop) - (core_lo + core_hi - 1) / 2.0)
 
 

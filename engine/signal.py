@@ -287,6 +287,8 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         if world
         else acc
     )
+    clipped = clipped_times(recording.t_s, recording.acc_m_s2)
+    hidden = _clip_allowance(t, clipped, fs)
     anchored = (
         _anchored_velocity(
             t,
@@ -298,12 +300,15 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
             opts,
             scale_one_axis=not world,
             noise_m_s2=None if world else noise,  # the world's vertical has its own
+            hidden_m_s=hidden,
         )
         if runs
         else None
     )
     if anchored is None:
-        anchored = _turnaround_velocity(t, along, fs, missing, runs, opts, scale_one_axis=not world)
+        anchored = _turnaround_velocity(
+            t, along, fs, missing, runs, opts, scale_one_axis=not world, hidden_m_s=hidden
+        )
     if anchored is None:
         return replace(empty, message=NO_REST)
     t_v, v, a_up, vertical, rests = (
@@ -318,7 +323,6 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
         anchored = replace(anchored, v_m_s=v, v_raw_m_s=sign * anchored.v_raw_m_s)
     reps, aside = sort_segments(t_v, v, a_up, anchored.anchors, opts)
-    clipped = clipped_times(recording.t_s, recording.acc_m_s2)
     turned = None
     if not world and acc.shape[1] == 3 and recording.includes_gravity:
         tilt = tilt_without_gyro(acc, quiet, fs, vertical=vertical)
@@ -469,13 +473,15 @@ def _anchored_velocity(
     *,
     scale_one_axis: bool = True,
     noise_m_s2: float | None = None,
+    hidden_m_s: np.ndarray | None = None,
 ) -> _Anchored | None:
     """Velocity anchored on the rests (the anchors are the rests), or None when no quiet
     stretch proves to be a rest.
 
-    Gravity and offset come first from all quiet stretches (median), then again
+    Gravity and offset come first from the long quiet stretches (median), then again
     from the confirmed rests only (mean). ``noise_m_s2``: :func:`noise_level` of ``acc``
-    where the caller has it.
+    where the caller has it. ``hidden_m_s``: what each sample may hide of the velocity
+    besides dropped samples (:func:`_clip_allowance`).
     """
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
     sigma = noise_level(acc, fs, cutoff) if noise_m_s2 is None else noise_m_s2
@@ -492,6 +498,8 @@ def _anchored_velocity(
         )
         v_raw, t_v = integrate_samples(a_up, t, fs)
         gaps = gap_uncertainty(a_up, missing, fs)
+        if hidden_m_s is not None:
+            gaps += hidden_m_s
         trimmed = trim_rests(v_raw, runs, tolerance, round(DETREND_REST_S * fs))
         rests = confirm_rests(v_raw, trimmed, opts, walk, anchor, gaps, missing, rise)
         if not opts.anchor_between_reps:
@@ -555,6 +563,23 @@ def _gravity_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, i
     return long or rests
 
 
+#: How much of the acceleration beyond the rail a clipped sample may hide [g]: touchdown
+#: ringing of 4-15 m/s² on a +-2 g range, a push's peak just past it.
+CLIP_HIDDEN_G = 1.0
+
+
+def _clip_allowance(t: np.ndarray, clipped_s: np.ndarray, fs: float) -> np.ndarray:
+    """What each grid sample may hide of the velocity [m/s] because the accelerometer sat
+    at its range limit there: :data:`CLIP_HIDDEN_G` over one period at each clipped
+    sample, zero elsewhere. The zero-velocity update puts a closing error there first,
+    as it does at dropped samples, not as a ramp over the pushes."""
+    allowance = np.zeros(t.size)
+    if clipped_s.size:
+        at = np.clip(np.searchsorted(t, clipped_s), 0, t.size - 1)
+        allowance[at] = CLIP_HIDDEN_G * G_M_S2 / fs
+    return allowance
+
+
 #: Two rests further apart than this [s] leave a stretch of touch-and-go reps over which a
 #: straight line may no longer be the drift (a tilt that drifts, an offset that changes
 #: with the sensor's temperature).
@@ -591,6 +616,7 @@ def _turnaround_velocity(
     opts: SignalOptions,
     *,
     scale_one_axis: bool = True,
+    hidden_m_s: np.ndarray | None = None,
 ) -> _Anchored | None:
     """Velocity of a set lifted without rests between its reps, anchored on its turnarounds
     (:mod:`engine.turnarounds`); None when it shows fewer than two.
@@ -612,6 +638,8 @@ def _turnaround_velocity(
     if len(anchors) < 2:
         return None
     gaps = gap_uncertainty(a_up, missing, fs)
+    if hidden_m_s is not None:
+        gaps += hidden_m_s
     rise = round(0.4 * fs)
     v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
     rests = [(a, b) for a, b in runs if float(np.median(np.abs(v[a:b]))) < STILL_M_S]
@@ -666,15 +694,23 @@ def vertical_acceleration(
         vertical = rest / magnitude
         if acc.shape[1] == 1 and scale_one_axis:
             # one axis sees g cos(tilt) at rest: undo the tilt's cos, taking local g as G_M_S2
-            return vertical, (acc @ vertical - magnitude) * max(G_M_S2 / magnitude, 1.0)
-        return vertical, acc @ vertical - magnitude
+            return vertical, (_along(acc, vertical) - magnitude) * max(G_M_S2 / magnitude, 1.0)
+        return vertical, _along(acc, vertical) - magnitude
     centred = acc - rest
     if acc.shape[1] == 1:
         return np.ones(1), centred[:, 0]
     motion = centred[moving] if moving.sum() >= 3 else centred
     _, _, vt = np.linalg.svd(motion, full_matrices=False)
     vertical = vt[0]
-    return vertical, centred @ vertical
+    return vertical, _along(centred, vertical)
+
+
+def _along(acc: np.ndarray, unit: np.ndarray) -> np.ndarray:
+    """``acc @ unit`` column by column: no BLAS threads, no (N, 3) temporary."""
+    out = acc[:, 0] * unit[0]
+    for k in range(1, acc.shape[1]):
+        out += acc[:, k] * unit[k]
+    return out
 
 
 def integrate_samples(a: np.ndarray, t: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:

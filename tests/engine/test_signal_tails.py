@@ -150,3 +150,15 @@ def test_gravity_free_sets_are_read_upright_from_their_coast_or_their_end():
                 for rep, true in zip(analysis.reps, s.reps, strict=True)
             )
     assert upright >= 22  # 19 of these 24 before
+
+
+def test_a_clipped_landing_takes_the_closing_error_not_the_push():
+    # A landing clipped at +-2 g loses part of its velocity change; between two rests the
+    # zero-velocity update spread that loss as a ramp over the push before it. A clipped
+    # sample now takes it first, as a dropped one does.
+    errors: list[float] = []
+    for seed in range(8):
+        _, s = random_case(np.random.default_rng(400 + seed), "clipping")
+        errors += _peak_errors(analyze_bytes(write_recording(s, "generic-csv")).reps, s.reps)
+    assert float(np.median(errors)) < 0.012  # 0.0145 before
+    assert float(np.percentile(errors, 90)) < 0.09  # 0.099 before
