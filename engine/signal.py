@@ -489,7 +489,7 @@ def _anchored_velocity(
     walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
     anchor = round(opts.anchor_rest_s * fs)
     rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
-    samples = np.concatenate([np.arange(a, b) for a, b in _longest_runs(runs)])
+    samples = _mask(_longest_runs(runs), t.size)
     robust = True
     moving = ~quiet
     for _ in range(2):
@@ -506,14 +506,14 @@ def _anchored_velocity(
             rests = sorted({trimmed[0], trimmed[-1]}) if trimmed else []
         if len(rests) < 2:
             return None  # one rest anchors nothing: the set is read by its turnarounds
-        samples = np.concatenate([np.arange(a, b) for a, b in _gravity_rests(rests, fs)])
+        samples = _mask(_gravity_rests(rests, fs), t.size)
         robust = False
         # the motion's axis (without gravity) from the set alone: the phone handled before
         # the first rest or after the last moves along every axis
         moving = ~quiet
         moving[: rests[0][0]] = False
         moving[rests[-1][1] :] = False
-    del samples  # the rests' indices (up to 14 MB an hour) are not needed again
+    del samples  # the rests' mask is not needed again
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     for _ in range(MAX_REST_REVISIONS):
         # a quiet stretch in mid-stroke is a steady lowering: drop the worst, anchor again
@@ -548,6 +548,15 @@ DETREND_REST_S = 1.5
 #: ~0.1 m/s² in a median over every quiet run biased gravity enough to turn rests into
 #: movements and steady pushes into rests; the set's real rests are the long runs.
 LONG_RUN_FRACTION = 0.5
+
+
+def _mask(runs: list[tuple[int, int]], n: int) -> np.ndarray:
+    """Boolean mask of ``n`` samples, True inside the half-open ``runs`` (a byte a sample,
+    where an index array of the same samples takes eight)."""
+    mask = np.zeros(n, dtype=bool)
+    for a, b in runs:
+        mask[a:b] = True
+    return mask
 
 
 def _longest_runs(runs: list[tuple[int, int]]) -> list[tuple[int, int]]:
@@ -628,7 +637,7 @@ def _turnaround_velocity(
     """
     # gravity from the quiet runs where there are any (a recording that stops mid-set has
     # a mean acceleration that is not zero), else from the whole recording
-    quiet = np.concatenate([np.arange(a, b) for a, b in runs]) if runs else np.arange(t.size)
+    quiet = _mask(runs, t.size) if runs else np.ones(t.size, dtype=bool)
     vertical, a_up = vertical_acceleration(
         acc, quiet, np.ones(t.size, bool), robust=bool(runs), scale_one_axis=scale_one_axis
     )
