@@ -39,6 +39,7 @@ from engine.calibration import CASE_FORMATS
 from engine.errors import LegpressError
 from engine.fit import DEFAULT_MACHINE, MeasuredLift, _setup, fit_lifts
 from engine.params import Athlete, Lift
+from engine.sensitivity import sensitivity_band
 from engine.signal import analyze_bytes
 from engine.simulate import simulate
 from engine.synthetic import PhoneArtifacts, synthesize_set, write_recording
@@ -130,11 +131,15 @@ def main() -> None:
         sessions = [session(rng, pathlib.Path(tmp), i) for i in range(n)]
     fit_lifts(sessions[0][3], body_mass_kg=sessions[0][2])  # warm-up (imports, caches)
     fast_wall, fast_cpu, base_wall, base_cpu, worse, d_r = [], [], [], [], 0, []
+    band_cpu: list[float] = []
     for _, _, bm, lifts in sessions:
         w, c = time.perf_counter(), time.process_time()
         fit = fit_lifts(lifts, body_mass_kg=bm)
         fast_wall.append(time.perf_counter() - w)
         fast_cpu.append(time.process_time() - c)
+        c = time.process_time()  # the sensitivity band fit_lifts computed, timed on its own
+        sensitivity_band(fit)
+        band_cpu.append(time.process_time() - c)
         w, c = time.perf_counter(), time.process_time()
         R_b, M_b, setup = baseline(lifts, bm)
         base_wall.append(time.perf_counter() - w)
@@ -158,6 +163,10 @@ def main() -> None:
     print(
         f"fit_lifts (grid + profile + intervals): median {med(fast_wall):.3f} s wall, "
         f"{med(fast_cpu):.3f} s CPU   (goal <= 0.5 s)"
+    )
+    print(
+        f"  of which the sensitivity band (engine.sensitivity): median {med(band_cpu):.3f} s CPU; "
+        f"fit without it {med(f - b for f, b in zip(fast_cpu, band_cpu, strict=True)):.3f} s CPU"
     )
     print(
         f"naive baseline (least_squares + solve_ivp, no intervals): median "
