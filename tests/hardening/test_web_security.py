@@ -120,11 +120,14 @@ def test_production_sends_hsts(tmp_path, sqlite_url) -> None:
 def test_session_cookie_flags_and_logout_clears_it(app, seeded, path) -> None:
     from fastapi.testclient import TestClient
 
+    from tests.app.web_fixtures import login_form_token
+
     team_a, _ = seeded
     client = TestClient(app, base_url="https://testserver")
     credentials = {"email": team_a.team.email, "password": PASSWORD}
     if path == "/login":
-        response = client.post(path, data=credentials, follow_redirects=False)
+        form = credentials | {"csrf_token": login_form_token(client)}
+        response = client.post(path, data=form, follow_redirects=False)
         assert response.status_code == 303
     else:
         response = client.post(path, json=credentials)
