@@ -527,7 +527,8 @@ def _anchored_velocity(
         anchors = sorted(anchors)
         v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
     del gaps  # not needed again: 14 MB an hour less at the filter's peak below
-    a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
+    a_filtered = _at_interval_ends(lowpass(a_up, fs, cutoff))
+    del a_up
     return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, anchors)
 
 
@@ -657,7 +658,7 @@ def _turnaround_velocity(
         anchors = sorted(rests + outside)
         v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
-    a_filtered = np.interp(t_v, t, lowpass(a_up, fs, cutoff))
+    a_filtered = _at_interval_ends(lowpass(a_up, fs, cutoff))
     return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, anchors, turnarounds=True)
 
 
@@ -720,6 +721,15 @@ def _along(acc: np.ndarray, unit: np.ndarray) -> np.ndarray:
     for k in range(1, acc.shape[1]):
         out += acc[:, k] * unit[k]
     return out
+
+
+def _at_interval_ends(a: np.ndarray) -> np.ndarray:
+    """Samples on a uniform grid moved half a period on, to the velocity's times
+    (:func:`integrate_samples`): each the mean of two neighbours, the last held; in place
+    (what ``np.interp`` gives there, without its 14 MB an hour)."""
+    a[:-1] += a[1:]
+    a[:-1] *= 0.5
+    return a
 
 
 def integrate_samples(a: np.ndarray, t: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
