@@ -283,6 +283,8 @@ class Machine(Base):
     name: Mapped[str] = mapped_column(String(200))
     ramp_angle_deg: Mapped[float] = mapped_column(Float)
     chair_mass_kg: Mapped[float] = mapped_column(Float, default=0.0)
+    #: Measured friction of the moving parts [N] (engine.params.Machine.friction_n; migration 0007).
+    friction_n: Mapped[float] = mapped_column(Float, default=0.0, server_default="0")
     notes: Mapped[str] = mapped_column(Text, default="")
     created_at: Mapped[dt.datetime] = _created()
 

@@ -227,6 +227,14 @@ class MachineCreate(BaseModel):
     name: Line = Field(min_length=1, max_length=200)
     ramp_angle_deg: float = Field(default=30.0, ge=0, le=90)
     chair_mass_kg: float = Field(default=0.0, ge=0, le=1000)
+    friction_n: float = Field(
+        default=0.0,
+        ge=0,
+        le=2000,
+        description="measured friction of the sled or stack [N], a constant force against the "
+        "motion (pull the unloaded stack up slowly with a spring scale: the reading above its "
+        "weight); 0 when not measured",
+    )
     notes: Text = Field(default="", max_length=10_000)
 
 
@@ -234,6 +242,7 @@ class MachineUpdate(BaseModel):
     name: Line | None = Field(default=None, min_length=1, max_length=200)
     ramp_angle_deg: float | None = Field(default=None, ge=0, le=90)
     chair_mass_kg: float | None = Field(default=None, ge=0, le=1000)
+    friction_n: float | None = Field(default=None, ge=0, le=2000)
     notes: Text | None = Field(default=None, max_length=10_000)
 
 
@@ -242,6 +251,7 @@ class MachineOut(Out):
     name: str
     ramp_angle_deg: float
     chair_mass_kg: float
+    friction_n: float
     notes: str
 
 
@@ -367,7 +377,6 @@ class RepOut(Out):
         description="standard uncertainty of that angle [deg]; null where the fit kept the "
         "session's angle because the travel could not be read",
     )
-
 
 
 class RepUpdate(BaseModel):

@@ -268,6 +268,7 @@ def _gather_inputs(db: Session, job_id: int) -> FitInputs:
             "name": machine.name,
             "ramp_angle_deg": machine.ramp_angle_deg,
             "chair_mass_kg": machine.chair_mass_kg,
+            "friction_n": machine.friction_n,
         },
         "start_knee_angle_deg": session_row.start_knee_angle_deg,
         "lifts": [
@@ -289,6 +290,7 @@ def _gather_inputs(db: Session, job_id: int) -> FitInputs:
         machine=EngineMachine(
             ramp_angle_rad=math.radians(machine.ramp_angle_deg),
             chair_mass_kg=machine.chair_mass_kg,
+            friction_n=machine.friction_n,
         ),
         record=record,
         loads_kg=[rec.load_kg for _rep, rec in reps],

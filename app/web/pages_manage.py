@@ -197,13 +197,13 @@ def athlete_delete(
 
 # --- machines ---------------------------------------------------------------------------------
 
-MACHINE_FIELDS = ("name", "ramp_angle_deg", "chair_mass_kg", "notes")
+MACHINE_FIELDS = ("name", "ramp_angle_deg", "chair_mass_kg", "friction_n", "notes")
 
 
 def _machines_page(request, db, coach, values=None, errors=None, status_code=200, edit=None):
     context = {
         "machines": queries.machines(db, coach.team_id),
-        "values": values or {"ramp_angle_deg": "30", "chair_mass_kg": "0"},
+        "values": values or {"ramp_angle_deg": "30", "chair_mass_kg": "0", "friction_n": "0"},
         "errors": errors or {},
         "edit": edit,
     }
@@ -223,6 +223,7 @@ def machines_page(
             "name": m.name,
             "ramp_angle_deg": f"{m.ramp_angle_deg:g}",
             "chair_mass_kg": f"{m.chair_mass_kg:g}",
+            "friction_n": f"{m.friction_n:g}",
             "notes": m.notes,
         }
     return _machines_page(request, db, coach, values, edit=edit)
