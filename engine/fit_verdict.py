@@ -64,8 +64,9 @@ COHERENCE_POINTS = 32
 #: Fewest reps for the coherence to judge (with two, one shared wiggle is chance).
 COHERENCE_MIN_REPS = 3
 #: Shared misfit (RMS of the reps' mean residual curve over the median peak velocity)
-#: above this: the model misses every rep the same way. Sound synthetic fits stay below
-#: 0.003 (0.0012 median); the work-consistent coupling in the truth gives 0.024.
+#: above this: the model misses every rep the same way. Sound synthetic phone days stay
+#: below 0.004 (0.0012 median, 0 of 24 flagged); the work-consistent coupling in the truth
+#: gives 0.025 (21 of 24 flagged; ``benchmarks/fit_verdict.py``).
 SHARED_MISFIT_LIMIT = 0.006
 
 
