@@ -285,6 +285,11 @@ def confirm_rests(
         anchor = rest[1] - 1
         return way(anchor, start, level, v_raw[anchor], v_raw[anchor])
 
+    if long_runs and runs[0][1] - runs[0][0] < anchor_samples:
+        # a short quiet moment before the first long rest is often the phone lying
+        # elsewhere before it was handled onto the stack: judged from it, the real first
+        # rest failed across the handling. The set starts at its first long rest.
+        runs = runs[runs.index(long_runs[0]) :]
     rests, fits = [runs[0]], [0.0]
     for start, stop in runs[1:]:
         level = float(np.mean(v_raw[start:stop]))

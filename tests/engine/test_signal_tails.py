@@ -162,3 +162,18 @@ def test_a_clipped_landing_takes_the_closing_error_not_the_push():
         errors += _peak_errors(analyze_bytes(write_recording(s, "generic-csv")).reps, s.reps)
     assert float(np.median(errors)) < 0.012  # 0.0145 before
     assert float(np.percentile(errors, 90)) < 0.09  # 0.099 before
+
+
+def test_a_phone_handled_onto_the_stack_starts_the_set_at_its_first_long_rest():
+    # A short quiet moment before the handling (the phone lying elsewhere) was the first
+    # rest; the set's real first rest was then judged across the handling's large motion,
+    # failed, and the handling became "reps" while the first rep was left unanchored.
+    read = 0
+    for seed in range(24):
+        _, s = random_case(np.random.default_rng(seed), "handling")
+        analysis = analyze_bytes(write_recording(s, "sensorlogger-accelerometer"))
+        read += len(analysis.reps) == len(s.reps) and all(
+            abs(rep.start_s - true.start_s) < 0.2
+            for rep, true in zip(analysis.reps, s.reps, strict=True)
+        )
+    assert read >= 16  # 13 of these 24 before
