@@ -36,33 +36,50 @@ def _peak_errors(found, truth) -> list[float]:
     return errors
 
 
+def _project_set(
+    seed: int,
+    body_mass_kg: float,
+    n_reps: int,
+    artifacts: PhoneArtifacts,
+    timing: SetTiming | None = None,
+):
+    """A set of the project generator at 45-80 % of the 1RM from 70 deg."""
+    rng = np.random.default_rng(seed)
+    athlete = Athlete(body_mass_kg, float(rng.uniform(170, 260)), float(rng.uniform(0.2, 0.8)))
+    top = one_rm_at_start_angle_kg(athlete, Machine(), 70.0)
+    return synthesize_set(
+        athlete,
+        Machine(),
+        Lift(round(float(rng.uniform(0.45, 0.8)) * top, 1)),
+        n_reps=n_reps,
+        timing=timing or SetTiming(),
+        artifacts=artifacts,
+        rng=rng,
+    )
+
+
 def test_short_top_pauses_do_not_set_gravity():
     # A top pause of 0.2-0.3 s between touch-and-go reps takes in the lowering's slow first
     # tenths of a second; gravity measured over it too drifted the velocity 0.05 m/s per
     # second, and the zero-velocity update put that drift into the lock-out: reps 4-8 % off.
     worst = []
     for seed in range(8):
-        rng = np.random.default_rng(seed)
-        athlete = Athlete(80.0, float(rng.uniform(170, 260)), float(rng.uniform(0.2, 0.8)))
-        top = one_rm_at_start_angle_kg(athlete, Machine(), 70.0)
-        s = synthesize_set(
-            athlete,
-            Machine(),
-            Lift(round(float(rng.uniform(0.45, 0.8)) * top, 1)),
-            n_reps=4,
-            timing=SetTiming(
-                style="touch_and_go",
-                touch_and_go_top_pause_s=(0.15, 0.3),
-                top_pause_probability=1.0,
-            ),
-            artifacts=PhoneArtifacts(
+        s = _project_set(
+            seed,
+            80.0,
+            4,
+            PhoneArtifacts(
                 noise_m_s2=0.12,
                 tilt_deg=4.0,
                 offset_m_s2=0.04,
                 drop_fraction=0.025,
                 jitter_fraction=0.05,
             ),
-            rng=rng,
+            SetTiming(
+                style="touch_and_go",
+                touch_and_go_top_pause_s=(0.15, 0.3),
+                top_pause_probability=1.0,
+            ),
         )
         analysis = analyze_bytes(write_recording(s, "generic-csv"))
         assert len(analysis.reps) == len(s.reps)
@@ -115,19 +132,10 @@ def test_batched_stamps_with_drops_at_50_hz_are_read_not_refused():
     # apart back from each burst's last stamp, they measure every rep within 4 %.
     errors: list[float] = []
     for seed in range(2, 6):  # the four of these seeds refused before
-        rng = np.random.default_rng(seed)
-        athlete = Athlete(75.0, float(rng.uniform(170, 260)), float(rng.uniform(0.2, 0.8)))
-        top = one_rm_at_start_angle_kg(athlete, Machine(), 70.0)
-        s = synthesize_set(
-            athlete,
-            Machine(),
-            Lift(round(float(rng.uniform(0.45, 0.8)) * top, 1)),
-            n_reps=3,
-            artifacts=PhoneArtifacts(
-                sample_rate_hz=50.0, batch_size=(2, 10), drop_fraction=0.02, noise_m_s2=0.08
-            ),
-            rng=rng,
+        artifacts = PhoneArtifacts(
+            sample_rate_hz=50.0, batch_size=(2, 10), drop_fraction=0.02, noise_m_s2=0.08
         )
+        s = _project_set(seed, 75.0, 3, artifacts)
         analysis = analyze_bytes(write_recording(s, "generic-csv"))
         assert len(analysis.reps) == len(s.reps)
         errors += _peak_errors(analysis.reps, s.reps)
