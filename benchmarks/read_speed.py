@@ -111,10 +111,13 @@ print(json.dumps({"s": elapsed, "cpu": cpu, "mb": peak_mb, "base": base_mb, "n":
 """
 
 
-def _motion(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """An hour of a phone on a stack: gravity, sensor noise, a set of 8 reps every 3 min."""
-    t = np.arange(N_SAMPLES) / RATE_HZ
-    acc = rng.normal(0.0, 0.03, size=(N_SAMPLES, 3))
+def stack_motion(
+    rng: np.random.Generator, n_samples: int = N_SAMPLES, rate_hz: float = RATE_HZ
+) -> tuple[np.ndarray, np.ndarray]:
+    """A phone on a stack (an hour by default): gravity, sensor noise, a set of 8 reps every
+    3 min; times [s] and specific force [m/s²]. ``benchmarks/upload_stall.py`` uploads it."""
+    t = np.arange(n_samples) / rate_hz
+    acc = rng.normal(0.0, 0.03, size=(n_samples, 3))
     acc[:, 2] += 9.81
     phase = t % 180.0
     in_set = phase < 8 * 2.5
@@ -209,7 +212,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     rng = np.random.default_rng(11)
-    t, acc = _motion(rng)
+    t, acc = stack_motion(rng)
     print(f"read speed: 1 h at {RATE_HZ:g} Hz ({N_SAMPLES:,} samples), {args.runs} runs each")
     verdicts = []
     with tempfile.TemporaryDirectory() as folder:

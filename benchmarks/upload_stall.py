@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 
 import httpx
 import numpy as np
+from read_speed import stack_motion  # the same hour of a stack as the read benchmark
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -87,14 +88,7 @@ def _bits_rows(rows: int) -> bytes:
 
 def _recording(seconds: float, rate_hz: float = 500.0, header: str = GENERIC_HEADER) -> bytes:
     """A CSV of a phone on a stack: gravity, noise, a set of 8 reps every 3 min."""
-    n = int(seconds * rate_hz)
-    rng = np.random.default_rng(11)
-    t = np.arange(n) / rate_hz
-    acc = rng.normal(0.0, 0.03, size=(n, 3))
-    acc[:, 2] += 9.81
-    phase = t % 180.0
-    in_set = phase < 8 * 2.5
-    acc[in_set, 2] += 2.0 * np.sin(2 * np.pi * phase[in_set] / 2.5)
+    t, acc = stack_motion(np.random.default_rng(11), int(seconds * rate_hz), rate_hz)
     text = io.StringIO()
     np.savetxt(text, np.column_stack([t, acc]), fmt=["%.3f", "%.2f", "%.2f", "%.2f"], delimiter=",")
     return (header + "\n" + text.getvalue()).encode()
