@@ -38,6 +38,18 @@ def _set(seed: int, **timing: object) -> SyntheticSet:
     )
 
 
+def _three_reps(base: SyntheticSet, artifacts: PhoneArtifacts, seed: int) -> SyntheticSet:
+    """Three reps of ``base``'s athlete, machine and load, recorded with ``artifacts``."""
+    return synthesize_set(
+        base.athlete,
+        base.machine,
+        base.lift,
+        n_reps=3,
+        artifacts=artifacts,
+        rng=np.random.default_rng(seed),
+    )
+
+
 def _matched(found, truth):
     """Each true rep with the found rep that overlaps it most (None if none does)."""
     pairs = []
@@ -93,14 +105,7 @@ def test_a_partial_rep_is_flagged_partial_and_never_fitted():
 
 def test_accelerometer_clipping_on_touchdown_flags_the_reps_it_touches():
     s = _set(2, style="rest")
-    clipped = synthesize_set(
-        s.athlete,
-        s.machine,
-        s.lift,
-        n_reps=3,
-        artifacts=PhoneArtifacts(clip_g=2.0, ringing_m_s2=30.0, tilt_deg=5.0),
-        rng=np.random.default_rng(4),
-    )
+    clipped = _three_reps(s, PhoneArtifacts(clip_g=2.0, ringing_m_s2=30.0, tilt_deg=5.0), 4)
     assert np.any(np.abs(clipped.acc_m_s2) >= 2.0 * 9.80665 - 1e-6)
     analysis = analyze_bytes(write_recording(clipped, "generic-csv"))
     hits = clipped_times(clipped.t_s - clipped.t_s[0], clipped.acc_m_s2)
@@ -161,15 +166,7 @@ def test_without_its_gyroscope_the_turning_sensor_is_named_on_every_rep():
 
 def test_the_phone_put_down_and_picked_up_makes_no_rep():
     # handling before the first rest and after the last gave two extra "reps" (seed 0)
-    base = _set(0)
-    s = synthesize_set(
-        base.athlete,
-        base.machine,
-        base.lift,
-        n_reps=3,
-        artifacts=PhoneArtifacts(handling_s=(1.5, 3.0), noise_m_s2=0.08),
-        rng=np.random.default_rng(0),
-    )
+    s = _three_reps(_set(0), PhoneArtifacts(handling_s=(1.5, 3.0), noise_m_s2=0.08), 0)
     analysis = analyze_bytes(write_recording(s, "generic-csv"))
     assert len(analysis.reps) == 3
     assert [true is not None for true, _ in _matched(analysis.reps, s.reps)] == [True] * 3
@@ -178,15 +175,7 @@ def test_the_phone_put_down_and_picked_up_makes_no_rep():
 
 def test_batched_stamps_are_read_not_refused():
     # Android delivers samples in bursts stamped alike: refused as '5e+04 per second'
-    base = _set(6)
-    s = synthesize_set(
-        base.athlete,
-        base.machine,
-        base.lift,
-        n_reps=3,
-        artifacts=PhoneArtifacts(sample_rate_hz=100.0, batch_size=(2, 10)),
-        rng=np.random.default_rng(6),
-    )
+    s = _three_reps(_set(6), PhoneArtifacts(sample_rate_hz=100.0, batch_size=(2, 10)), 6)
     assert np.any(np.diff(s.t_s) < 1e-3)  # bursts
     analysis = analyze_bytes(write_recording(s, "generic-csv"))
     assert len(analysis.reps) == 3
