@@ -329,41 +329,62 @@ def progress_rows(db: Session, athlete_id: int) -> list[Row[Any]]:
     return list(db.connection().execute(_PROGRESS_ROWS, {"athlete_id": athlete_id}))
 
 
-_REPS = func.sum(Recording.rep_count)
-_VELOCITY_BY_LOAD = (
-    select(
-        Recording.session_id,
-        Recording.load_kg,
-        func.sum(Recording.mean_velocity_m_s * Recording.rep_count) / _REPS,
-        _REPS,
-    )
+_INCLUDED_VELOCITIES = (
+    select(Recording.session_id, Recording.load_kg, Rep.mean_velocity_m_s)
+    .join(Rep, Rep.recording_id == Recording.id)
     .join(TestSession, TestSession.id == Recording.session_id)
-    .where(TestSession.athlete_id == bindparam("athlete_id"), Recording.rep_count > 0)
-    .group_by(Recording.session_id, Recording.load_kg)
-    .order_by(Recording.session_id, Recording.load_kg)
+    .where(TestSession.athlete_id == bindparam("athlete_id"), Rep.excluded.is_(False))
+    .order_by(Recording.session_id, Recording.id, Rep.index)
 )
 
 
-def velocity_by_load(db: Session, athlete_id: int) -> list[Row[Any]]:
-    """(session id, load, mean concentric velocity of the included reps, their number)."""
-    return list(db.connection().execute(_VELOCITY_BY_LOAD, {"athlete_id": athlete_id}))
+def included_velocities(db: Session, athlete_id: int) -> list[Row[Any]]:
+    """(session id, load, mean concentric velocity) of each included rep of the athlete."""
+    return list(db.connection().execute(_INCLUDED_VELOCITIES, {"athlete_id": athlete_id}))
+
+
+_BODY_MASSES = (
+    select(Anthropometrics.athlete_id, Anthropometrics.measured_on, Anthropometrics.body_mass_kg)
+    .join(Athlete, Athlete.id == Anthropometrics.athlete_id)
+    .where(Athlete.team_id == bindparam("team_id"))
+    .order_by(Anthropometrics.athlete_id, Anthropometrics.measured_on)
+)
+
+
+def body_masses(db: Session, team_id: int) -> list[Row[Any]]:
+    """(athlete id, measured on, body mass) of every measure of the team, oldest first."""
+    return list(db.connection().execute(_BODY_MASSES, {"team_id": team_id}))
+
+
+def latest_verdicts(db: Session, session_ids: list[int]) -> dict[int, tuple[Any, Any]]:
+    """(quality, message) of each session's latest stored fit (app.services.verdict's)."""
+    if not session_ids:
+        return {}
+    latest = (
+        select(func.max(FitResult.job_id))
+        .where(FitResult.session_id.in_(session_ids))
+        .group_by(FitResult.session_id)
+    )
+    rows = db.execute(
+        select(
+            FitResult.session_id,
+            FitResult.result["quality"].as_string(),
+            FitResult.result["message"].as_string(),
+        ).where(FitResult.job_id.in_(latest))
+    )
+    return {session_id: (quality, message) for session_id, quality, message in rows}
 
 
 def _overview_statement() -> Select[Any]:
     latest, previous = aliased(TestSession), aliased(TestSession)
-    current_mass = (
-        select(Anthropometrics.body_mass_kg)
-        .where(Anthropometrics.athlete_id == Athlete.id)
-        .order_by(Anthropometrics.measured_on.desc())
-        .limit(1)
-        .scalar_subquery()
-    )
     return (
         select(
             Athlete.id.label("athlete_id"),
             Athlete.name,
             Athlete.test_count,
-            current_mass.label("current_body_mass_kg"),
+            latest.id.label("session_id"),
+            latest.machine_id.label("machine_id"),
+            latest.start_knee_angle_deg.label("start_knee_angle_deg"),
             latest.test_date.label("last_test_date"),
             latest.body_mass_kg.label("body_mass_kg"),
             latest.fit_r.label("r"),
@@ -375,9 +396,14 @@ def _overview_statement() -> Select[Any]:
             latest.e1rm_kg.label("e1rm_kg"),
             latest.mean_peak_velocity_m_s.label("mean_peak_velocity_m_s"),
             latest.mean_time_to_peak_s.label("mean_time_to_peak_s"),
+            previous.id.label("previous_session_id"),
             previous.test_date.label("previous_test_date"),
             previous.fit_r.label("previous_r"),
+            previous.fit_r_low.label("previous_r_low"),
+            previous.fit_r_high.label("previous_r_high"),
             previous.fit_m_star_kg.label("previous_m_star_kg"),
+            previous.fit_m_star_low_kg.label("previous_m_star_low_kg"),
+            previous.fit_m_star_high_kg.label("previous_m_star_high_kg"),
         )
         .outerjoin(latest, latest.id == Athlete.latest_session_id)
         .outerjoin(previous, previous.id == Athlete.previous_session_id)

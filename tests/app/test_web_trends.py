@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from app.web import trends
+from app.team import trends
 
 
 def test_noise_of_difference_adds_standard_errors_in_quadrature():

@@ -1,0 +1,507 @@
+"""One read model of an athlete's progress and the team overview, verdicts included.
+
+The API (:mod:`app.services.progress`) and the pages (:mod:`app.web.pages_team`) both render
+what :func:`athlete_progress` and :func:`team_overview` return, so they cannot disagree. Both
+read only precomputed summaries (the sessions' latest-fit columns, the included reps' mean
+velocities, each latest fit's stored verdict) as Core rows: team tools poll them.
+
+The rules where the API and the pages used to disagree (issue 13):
+
+- **Body mass of a test day**: the one its fit used (the session's ``body_mass_kg``); for a day
+  without one, the measures valid on that day. An athlete without a fitted day shows their
+  latest measured body mass.
+- **Measures valid on a date**: the latest measured on or before it, else the earliest (the
+  rule the fit itself uses, :func:`app.queries.anthropometrics_on`).
+- **Velocity per load**: loads rounded to 0.5 kg (220 lb = 99.8 kg and 100 kg are one load),
+  the mean of the included reps of that load on that day.
+
+Trust travels with the number: every day and athlete carries its fit's ``quality``. Only good
+fits (quality ``"good"``) enter the trends and the team's smallest worthwhile changes (and the
+leaderboards, :func:`leaderboards`), each of which says how many fits it left out:
+
+- a day's change is judged against the previous day with a good fit, and only when its own
+  fit is good;
+- the overview judges the latest fit against the previous one when both are good;
+- velocity per load is judged over the days with a good fit only (a recording that fits
+  poorly, hand gestures say, has no real reps to compare).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as dt
+import statistics
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app import queries
+from app.models import TrainingPlan
+from app.team import trends
+from app.team.trends import Change
+
+GOOD = "good"
+#: How a quality code reads beside a number (the stored message says why).
+QUALITY_LABELS = {
+    GOOD: "good fit",
+    "poor_fit": "poor fit",
+    "r_undetermined": "R undetermined",
+    "flagged_reps": "used flagged reps",
+}
+# Floors of the smallest worthwhile change when the team is too small to estimate it.
+SWC_FLOOR_R = 0.05
+SWC_FLOOR_M_STAR_KG = 5.0
+SWC_FLOOR_VELOCITY_M_S = 0.03
+LOAD_STEP_KG = 0.5
+
+
+def quality_label(quality: str | None) -> str:
+    """The quality code in words ("no verdict stored" for a fit stored without one)."""
+    return QUALITY_LABELS.get(quality or "", quality or "no verdict stored")
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A value with its 95 % interval; any may be missing."""
+
+    value: float | None
+    low: float | None
+    high: float | None
+
+    def bounds(self) -> tuple[float, float]:
+        """(low, high), the value standing in for a missing end (a fit without an interval)."""
+        assert self.value is not None
+        return (
+            self.low if self.low is not None else self.value,
+            self.high if self.high is not None else self.value,
+        )
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """The team's smallest worthwhile changes, from the latest good fits only."""
+
+    r: float
+    m_star_kg: float
+    velocity_m_s: float
+    fits_used: int
+    fits_left_out: int
+
+
+@dataclass(frozen=True)
+class LoadVelocity:
+    """The included reps of one load (rounded to 0.5 kg) on one test day."""
+
+    load_kg: float
+    velocities_m_s: tuple[float, ...]
+
+    @property
+    def mean_velocity_m_s(self) -> float:
+        return statistics.fmean(self.velocities_m_s)
+
+    @property
+    def reps(self) -> int:
+        return len(self.velocities_m_s)
+
+
+@dataclass(frozen=True)
+class Day:
+    """One test day of an athlete: its latest fit, its verdict, velocity per load, changes."""
+
+    session_id: int
+    test_date: dt.date
+    fit_status: str | None
+    quality: str | None
+    quality_message: str | None
+    r: Interval
+    m_star_kg: Interval
+    e1rm_kg: float | None
+    body_mass_kg: float | None
+    mean_velocity_by_load: tuple[LoadVelocity, ...]
+    #: Since the previous day with a good fit; None when this fit or no earlier one is good.
+    r_change: Change | None = None
+    m_star_change: Change | None = None
+
+    @property
+    def fitted(self) -> bool:
+        return self.r.value is not None and self.m_star_kg.value is not None
+
+    @property
+    def good(self) -> bool:
+        return self.fitted and self.quality == GOOD
+
+    @property
+    def quality_label(self) -> str:
+        return quality_label(self.quality)
+
+
+@dataclass(frozen=True)
+class VelocityChange(Change):
+    """Mean velocity at one load: the last good-fit day against the one before."""
+
+    load_kg: float
+
+
+@dataclass(frozen=True)
+class Progress:
+    """An athlete's test days, oldest first, with the verdicts on their changes."""
+
+    athlete_id: int
+    name: str
+    plan: TrainingPlan | None
+    points: tuple[Day, ...]
+    thresholds: Thresholds
+    typical_error_m_s: float | None
+    velocity_changes: tuple[VelocityChange, ...]
+    #: Fitted days whose fit is not good: in the table, not in the trends.
+    fits_left_out: int
+
+
+@dataclass(frozen=True)
+class AthleteOverview:
+    """An athlete with their latest fitted test and the verdict on the change since the one
+    before (the fields the API lists, plus the latest fit's setup for the team map)."""
+
+    athlete_id: int
+    name: str
+    tests: int
+    last_test_date: dt.date | None
+    body_mass_kg: float | None
+    session_id: int | None
+    quality: str | None
+    quality_message: str | None
+    r: Interval
+    m_star_kg: Interval
+    e1rm_kg: float | None
+    previous_test_date: dt.date | None
+    previous_quality: str | None
+    r_verdict: Change | None
+    m_star_verdict: Change | None
+    trend_note: str | None
+    mean_peak_velocity_m_s: float | None
+    mean_time_to_peak_s: float | None
+    machine_id: int | None
+    start_knee_angle_deg: float | None
+
+    @property
+    def fitted(self) -> bool:
+        return self.r.value is not None and self.m_star_kg.value is not None
+
+    @property
+    def good(self) -> bool:
+        return self.fitted and self.quality == GOOD
+
+    @property
+    def quality_label(self) -> str:
+        return quality_label(self.quality)
+
+    @property
+    def m_star_per_kg(self) -> float | None:
+        m, bm = self.m_star_kg.value, self.body_mass_kg
+        return m / bm if m and bm else None
+
+    @property
+    def r_change(self) -> float | None:
+        return self.r_verdict.delta if self.r_verdict else None
+
+    @property
+    def m_star_change_kg(self) -> float | None:
+        return self.m_star_verdict.delta if self.m_star_verdict else None
+
+
+@dataclass(frozen=True)
+class Overview:
+    team_id: int
+    team_name: str
+    thresholds: Thresholds
+    athletes: tuple[AthleteOverview, ...]
+
+
+# --- body mass ------------------------------------------------------------------------------
+
+
+def measures_on(masses: Sequence[tuple[dt.date, float]], day: dt.date) -> float | None:
+    """Body mass valid on ``day`` from (measured on, body mass) oldest first: the latest on or
+    before it, else the earliest."""
+    before = [mass for measured_on, mass in masses if measured_on <= day]
+    if before:
+        return before[-1]
+    return masses[0][1] if masses else None
+
+
+def _masses_by_athlete(db: Session, team_id: int) -> dict[int, list[tuple[dt.date, float]]]:
+    out: dict[int, list[tuple[dt.date, float]]] = defaultdict(list)
+    for athlete_id, measured_on, mass in queries.body_masses(db, team_id):
+        out[athlete_id].append((measured_on, mass))
+    return out
+
+
+# --- the verdicts ---------------------------------------------------------------------------
+
+
+def change_between(
+    what: str, before: Interval, after: Interval, swc: float, *, digits: int, unit: str = ""
+) -> Change:
+    """The verdict on ``after - before`` of two fits, noise from their 95 % intervals."""
+    assert before.value is not None and after.value is not None
+    return trends.classify(
+        what,
+        before.value,
+        after.value,
+        noise=trends.noise_of_difference_from_intervals(before.bounds(), after.bounds()),
+        smallest_worthwhile=swc,
+        digits=digits,
+        unit=unit,
+        noise_source="from the two fits' 95 % intervals",
+    )
+
+
+def _r_change(before: Interval, after: Interval, t: Thresholds) -> Change:
+    return change_between("R", before, after, t.r, digits=2)
+
+
+def _m_star_change(before: Interval, after: Interval, t: Thresholds) -> Change:
+    return change_between("M*", before, after, t.m_star_kg, digits=1, unit="kg")
+
+
+def _thresholds(rows: Iterable[Any], verdicts: dict[int, tuple[Any, Any]]) -> Thresholds:
+    """SWCs of the team's latest fits that are good; the others are counted, not used."""
+    good, left_out = [], 0
+    for row in rows:
+        if row.session_id is None or row.r is None or row.m_star_kg is None:
+            continue
+        if verdicts.get(row.session_id, (None, None))[0] == GOOD:
+            good.append(row)
+        else:
+            left_out += 1
+    velocities = [r.mean_peak_velocity_m_s for r in good if r.mean_peak_velocity_m_s is not None]
+    return Thresholds(
+        r=trends.smallest_worthwhile_change([r.r for r in good], SWC_FLOOR_R),
+        m_star_kg=trends.smallest_worthwhile_change(
+            [r.m_star_kg for r in good], SWC_FLOOR_M_STAR_KG
+        ),
+        velocity_m_s=trends.smallest_worthwhile_change(velocities, SWC_FLOOR_VELOCITY_M_S),
+        fits_used=len(good),
+        fits_left_out=left_out,
+    )
+
+
+def _team_rows(db: Session, team_id: int) -> tuple[list[Any], dict[int, tuple[Any, Any]]]:
+    rows = queries.overview_rows(db, team_id)
+    ids = [i for row in rows for i in (row.session_id, row.previous_session_id) if i]
+    return rows, queries.latest_verdicts(db, ids)
+
+
+# --- an athlete's progress ------------------------------------------------------------------
+
+
+def _load_days(rows: Iterable[Any]) -> dict[int, tuple[LoadVelocity, ...]]:
+    """Included reps per session and load rounded to 0.5 kg."""
+    groups: dict[int, dict[float, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for session_id, load, velocity in rows:
+        groups[session_id][round(load / LOAD_STEP_KG) * LOAD_STEP_KG].append(velocity)
+    return {
+        session_id: tuple(LoadVelocity(load, tuple(v)) for load, v in sorted(by_load.items()))
+        for session_id, by_load in groups.items()
+    }
+
+
+def _with_changes(days: list[Day], t: Thresholds) -> list[Day]:
+    """Each good day with its changes since the previous good day."""
+    out, before = [], None
+    for day in days:
+        if day.good and before is not None:
+            day = dataclasses.replace(
+                day,
+                r_change=_r_change(before.r, day.r, t),
+                m_star_change=_m_star_change(before.m_star_kg, day.m_star_kg, t),
+            )
+        out.append(day)
+        before = day if day.good else before
+    return out
+
+
+def velocity_changes(
+    days: Sequence[Day], swc: float
+) -> tuple[float | None, tuple[VelocityChange, ...]]:
+    """(typical error, per load seen on two or more good-fit days: last against previous)."""
+    good = [d for d in days if d.good]
+    te = trends.typical_error([lv.velocities_m_s for d in good for lv in d.mean_velocity_by_load])
+    by_load: dict[float, list[LoadVelocity]] = defaultdict(list)
+    for d in good:
+        for lv in d.mean_velocity_by_load:
+            by_load[lv.load_kg].append(lv)
+    out = []
+    for load, series in sorted(by_load.items()):
+        if len(series) < 2 or te is None:
+            continue
+        before, after = series[-2], series[-1]
+        change = trends.classify(
+            f"Mean velocity at {load:g} kg",
+            before.mean_velocity_m_s,
+            after.mean_velocity_m_s,
+            noise=trends.noise_of_difference_of_means(te, before.reps, after.reps),
+            smallest_worthwhile=swc,
+            digits=3,
+            unit="m/s",
+            noise_source=f"typical error {te:.3f} m/s from repeated reps",
+        )
+        out.append(VelocityChange(**dataclasses.asdict(change), load_kg=load))
+    return te, tuple(out)
+
+
+def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
+    """R, M* (with intervals and quality), e1RM and velocity per load per test day, and the
+    verdicts on their changes (raises NotFoundError for another team's athlete)."""
+    athlete = queries.athlete_header(db, team_id, athlete_id)
+    rows = queries.progress_rows(db, athlete.id)
+    team, team_verdicts = _team_rows(db, team_id)
+    thresholds = _thresholds(team, team_verdicts)
+    verdicts = queries.latest_verdicts(db, [row.id for row in rows])
+    loads = _load_days(queries.included_velocities(db, athlete.id))
+    masses = _masses_by_athlete(db, team_id).get(athlete.id, [])
+    days = [
+        Day(
+            session_id=row.id,
+            test_date=row.test_date,
+            fit_status=row.fit_status,
+            quality=(verdict := verdicts.get(row.id, (None, None)))[0],
+            quality_message=verdict[1],
+            r=Interval(row.fit_r, row.fit_r_low, row.fit_r_high),
+            m_star_kg=Interval(row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg),
+            e1rm_kg=row.e1rm_kg,
+            body_mass_kg=row.body_mass_kg or measures_on(masses, row.test_date),
+            mean_velocity_by_load=loads.get(row.id, ()),
+        )
+        for row in rows
+    ]
+    days = _with_changes(days, thresholds)
+    te, by_load = velocity_changes(days, thresholds.velocity_m_s)
+    plan = queries.plan(db, team_id, athlete.plan_id) if athlete.plan_id else None
+    return Progress(
+        athlete_id=athlete.id,
+        name=athlete.name,
+        plan=plan,
+        points=tuple(days),
+        thresholds=thresholds,
+        typical_error_m_s=te,
+        velocity_changes=by_load,
+        fits_left_out=sum(1 for d in days if d.fitted and not d.good),
+    )
+
+
+# --- the team -------------------------------------------------------------------------------
+
+
+def _trend(row: Any, quality: Any, previous_quality: Any, t: Thresholds) -> tuple[Any, Any, Any]:
+    """(R verdict, M* verdict, why none) of the latest fit against the previous one."""
+    if row.r is None or row.m_star_kg is None or row.previous_r is None:
+        return None, None, "needs two fitted tests"
+    if quality != GOOD:
+        return None, None, f"not judged: the latest fit is not good ({quality_label(quality)})"
+    if previous_quality != GOOD:
+        label = quality_label(previous_quality)
+        return None, None, f"not judged: the previous fit is not good ({label})"
+    before_r = Interval(row.previous_r, row.previous_r_low, row.previous_r_high)
+    before_m = Interval(
+        row.previous_m_star_kg, row.previous_m_star_low_kg, row.previous_m_star_high_kg
+    )
+    return (
+        _r_change(before_r, Interval(row.r, row.r_low, row.r_high), t),
+        _m_star_change(before_m, Interval(row.m_star_kg, row.m_star_low_kg, row.m_star_high_kg), t),
+        None,
+    )
+
+
+def team_overview(db: Session, team_id: int) -> Overview:
+    """Every athlete with their latest fitted test, its quality and the verdict on the change
+    since the one before."""
+    team_name = queries.team_name(db, team_id)
+    rows, verdicts = _team_rows(db, team_id)
+    thresholds = _thresholds(rows, verdicts)
+    masses = _masses_by_athlete(db, team_id)
+    athletes = []
+    for row in rows:
+        quality, message = verdicts.get(row.session_id, (None, None))
+        previous_quality = verdicts.get(row.previous_session_id, (None, None))[0]
+        r_verdict, m_verdict, note = _trend(row, quality, previous_quality, thresholds)
+        measured = masses.get(row.athlete_id, [])
+        if row.last_test_date is not None:
+            body_mass = row.body_mass_kg or measures_on(measured, row.last_test_date)
+        else:
+            body_mass = measured[-1][1] if measured else None
+        athletes.append(
+            AthleteOverview(
+                athlete_id=row.athlete_id,
+                name=row.name,
+                tests=row.test_count,
+                last_test_date=row.last_test_date,
+                body_mass_kg=body_mass,
+                session_id=row.session_id,
+                quality=quality if row.session_id else None,
+                quality_message=message if row.session_id else None,
+                r=Interval(row.r, row.r_low, row.r_high),
+                m_star_kg=Interval(row.m_star_kg, row.m_star_low_kg, row.m_star_high_kg),
+                e1rm_kg=row.e1rm_kg,
+                previous_test_date=row.previous_test_date,
+                previous_quality=previous_quality if row.previous_session_id else None,
+                r_verdict=r_verdict,
+                m_star_verdict=m_verdict,
+                trend_note=note,
+                mean_peak_velocity_m_s=row.mean_peak_velocity_m_s,
+                mean_time_to_peak_s=row.mean_time_to_peak_s,
+                machine_id=row.machine_id,
+                start_knee_angle_deg=row.start_knee_angle_deg,
+            )
+        )
+    return Overview(team_id, team_name, thresholds, tuple(athletes))
+
+
+# --- leaderboards ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One athlete on a leaderboard: the value and its 95 % interval."""
+
+    name: str
+    value: float
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class Leaderboards:
+    """M*, M* per kg and R of the latest good fits, best first; ``left_out`` fits are not good."""
+
+    m_star: tuple[Entry, ...]
+    m_star_per_kg: tuple[Entry, ...]
+    r: tuple[Entry, ...]
+    left_out: tuple[AthleteOverview, ...]
+
+
+def leaderboards(overview: Overview) -> Leaderboards:
+    """The latest good fits ranked; athletes whose latest fit is not good are left out."""
+    good = [a for a in overview.athletes if a.good]
+    m, mk, r = [], [], []
+    for a in good:
+        m_low, m_high = a.m_star_kg.bounds()
+        m.append(Entry(a.name, a.m_star_kg.value, m_low, m_high))  # type: ignore[arg-type]
+        if a.body_mass_kg:
+            bm = a.body_mass_kg
+            mk.append(Entry(a.name, a.m_star_kg.value / bm, m_low / bm, m_high / bm))  # type: ignore[operator]
+        r.append(Entry(a.name, a.r.value, *a.r.bounds()))  # type: ignore[arg-type]
+
+    def order(rows: list[Entry]) -> tuple[Entry, ...]:
+        return tuple(sorted(rows, key=lambda e: e.value, reverse=True))
+
+    left_out = tuple(a for a in overview.athletes if a.fitted and not a.good)
+    return Leaderboards(order(m), order(mk), order(r), left_out)
+
+
+def changes_by_day(progress: Progress) -> list[Day]:
+    """The days with a verdict on their change, oldest first."""
+    return [d for d in progress.points if d.r_change is not None]
