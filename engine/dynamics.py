@@ -294,49 +294,12 @@ def rhs_dimensional(
 
 # ----------------------------------------------------------------------------- batched stepping
 #
-# The batched integrator (engine.simulate.simulate_batch) spends its time in
-# element-wise numpy kernels, where a sin or cos costs about fifty
-# multiplications. The kernels below therefore avoid transcendental functions
-# inside the step: sin φ and cos φ are carried along and rotated by the small
-# angle increments of each stage, and the kinetic matrix exponential is summed
-# as an (entire) power series. Both series are truncated adaptively to below
-# 1e-16 relative error, with a closed-form fallback for large arguments.
-
-_SERIES_TERMS = 14
-
-
-def _cos_sin_small(delta: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """cos δ and sin δ by their Taylor series, to ~1e-16 for |δ| ≤ 0.5 (else np.cos/np.sin).
-
-    The number of terms follows the largest |δ| of the batch, so the O(h²)
-    increments of :func:`split_step` cost only two or three terms.
-    """
-    big = float(np.max(np.abs(delta), initial=0.0))
-    if big > 0.5:
-        return np.cos(delta), np.sin(delta)
-    u = delta * delta
-    # number of nested levels so that the first omitted term is below 1e-16
-    levels, term, k = 0, 1.0, 0
-    while True:
-        term *= big * big / ((2 * k + 1) * (2 * k + 2))
-        k += 1
-        if term < 1e-16 or k >= _SERIES_TERMS:
-            break
-        levels += 1
-    if levels == 0:
-        return np.ones_like(delta), np.array(delta, dtype=float)
-    cos = 1.0 - u * (1.0 / ((2 * levels - 1) * (2 * levels)))
-    sin = 1.0 - u * (1.0 / ((2 * levels) * (2 * levels + 1)))
-    for j in range(levels - 1, 0, -1):
-        cos = 1.0 - u * (cos / ((2 * j - 1) * (2 * j)))
-        sin = 1.0 - u * (sin / ((2 * j) * (2 * j + 1)))
-    return cos, delta * sin
-
-
-def rotate(s, c, delta):
-    """(sin(φ + δ), cos(φ + δ)) from (sin φ, cos φ) and a small increment δ."""
-    cd, sd = _cos_sin_small(delta)
-    return s * cd + c * sd, c * cd - s * sd
+# The batched integrator (engine.simulate.simulate_batch) runs a few hundred small
+# element-wise numpy kernels per step on at most a few thousand lifts, so the cost of a
+# step is mostly the number of kernel calls (about half a microsecond each), not their
+# arithmetic. The step below therefore takes sin φ, cos φ and the kinetic matrix
+# exponential in closed form (one call each) and works on constants prepared once per
+# batch; a power series of the same functions cost 5-10 calls per term.
 
 
 @dataclass
@@ -347,7 +310,10 @@ class BatchConstants:
     ----------
     B : (1 + 2μ_T) sinγ + 2μ_w + 2μ_f;  cg : cos γ;  S2 : 2S;  mu4 : 4(μ_T + μ_w)
     k_g : k G (coupling factor times G);  a : 1/τ̄₁;  b : 1/τ̄₂;  rho1 : 1 + τ̄₁/τ̄₂
-    h : step in t̄ (0 freezes a lift)
+    h : step in t̄ (0 freezes a lift; :meth:`freeze`)
+
+    The kinetic step's derived constants (−k G, ½(b − a), −½(a + b), h/2) are
+    prepared on construction.
     """
 
     B: NDArray[np.float64]
@@ -360,9 +326,22 @@ class BatchConstants:
     rho1: NDArray[np.float64]
     h: NDArray[np.float64]
 
+    def __post_init__(self) -> None:
+        self.neg_k_g = -self.k_g
+        self.half_b_minus_a = 0.5 * (self.b - self.a)
+        self.neg_half_a_plus_b = -0.5 * (self.a + self.b)
+        self.half_h = 0.5 * self.h
+
     def take(self, idx: NDArray[np.intp]) -> BatchConstants:
         """The constants of a subset of lifts."""
-        return BatchConstants(**{k: v[idx] for k, v in vars(self).items()})
+        return BatchConstants(
+            **{k: getattr(self, k)[idx] for k in self.__dataclass_fields__}  # type: ignore[arg-type]
+        )
+
+    def freeze(self, idx: NDArray[np.intp]) -> None:
+        """Stop lifts ``idx`` (step 0: their state no longer changes)."""
+        self.h[idx] = 0.0
+        self.half_h[idx] = 0.0
 
 
 def knee_acceleration_sc(s, c, w, force, k: BatchConstants):
@@ -370,45 +349,54 @@ def knee_acceleration_sc(s, c, w, force, k: BatchConstants):
     return (k.B * s - k.cg * c - k.S2 * force - k.mu4 * (s * c) * (w * w)) / (1.0 + k.mu4 * (s * s))
 
 
-def kinetics_step_series(n, m, vt, k: BatchConstants, h):
-    """:func:`kinetics_step` without transcendental functions but one exp (batched).
+def _knee_acceleration_2f(s, c, w, two_f_s, k: BatchConstants):
+    """:func:`knee_acceleration_sc` with 2F̄S given (shared by the step's two stages)."""
+    num = k.B * s
+    num -= k.cg * c
+    num -= two_f_s
+    num -= k.mu4 * (s * c) * (w * w)
+    den = k.mu4 * (s * s)
+    den += 1.0
+    num /= den
+    return num
 
-    With d = (a₁₁ − a₂₂)/2 and q = d² − (1/τ̄₁)(ṽ/τ̄₂) (so that δ² = q), the
-    Cayley-Hamilton coefficients C = cosh(h√q), S = sinh(h√q)/√q are entire
-    functions of u = h²q, C = Σ uʲ/(2j)!, S = h Σ uʲ/(2j+1)!, valid for either
-    sign of q (real or complex eigenvalues); the sums are truncated below
-    1e-16 (closed form for |u| > 16).
+
+def kinetics_step_batch(n, m, vt, k: BatchConstants):
+    """:func:`kinetics_step` over each lift's step ``k.h`` at frozen ṽ, on prepared constants.
+
+    With d = (a₁₁ − a₂₂)/2 = ½(1/τ̄₂ − 1/τ̄₁ − ṽ/τ̄₂) and q = d² − ṽ/(τ̄₁τ̄₂) (the
+    discriminant δ² of :func:`kinetics_step`), exp(hA) = e^{hs}[C I + S (A − s I)] with
+    C = cosh(h√q), S = sinh(h√q)/√q, or cos(h√−q), sin(h√−q)/√−q when q < 0
+    (complex eigenvalues); the hyperbolic and the circular forms are evaluated only
+    where some lift needs them.
     """
-    a, b = k.a, k.b
-    cc = vt * b
-    d = 0.5 * (b - a - cc)
-    s = -0.5 * (a + b + cc)
-    u = (h * h) * (d * d - a * cc)
-    umax = float(np.max(np.abs(u), initial=0.0))
-    if umax > 16.0:
-        return kinetics_step(n, m, vt, 1.0 / a, 1.0 / b, h)
-    levels, term, j = 0, 1.0, 0
-    while True:
-        term *= umax / ((2 * j + 1) * (2 * j + 2))
-        j += 1
-        if term < 1e-16 or j >= 3 * _SERIES_TERMS:
-            break
-        levels += 1
-    C = 1.0
-    S = 1.0
-    for i in range(levels, 0, -1):
-        C = 1.0 + u * (C / ((2 * i - 1) * (2 * i)))
-        S = 1.0 + u * (S / ((2 * i) * (2 * i + 1)))
-    e = np.exp(h * s)
-    eC = e * C
-    eS = (e * h) * S
+    a, h = k.a, k.h
+    cc = vt * k.b
+    half_cc = 0.5 * cc
+    d = k.half_b_minus_a - half_cc
+    q = d * d
+    q -= a * cc
+    r = np.sqrt(np.abs(q))
+    hr = h * r
+    real = q >= 0.0
+    if real.all():
+        C, X = np.cosh(hr), np.sinh(hr)
+    elif not real.any():
+        C, X = np.cos(hr), np.sin(hr)
+    else:
+        C = np.where(real, np.cosh(hr), np.cos(hr))
+        X = np.where(real, np.sinh(hr), np.sin(hr))
+    S = np.divide(X, r, out=h.copy(), where=r != 0.0)  # sinh(hr)/r → h as r → 0
+    e = np.exp(h * (k.neg_half_a_plus_b - half_cc))
+    C *= e
+    S *= e
     n_star = 1.0 / (1.0 + k.rho1 * vt)
+    m_star = vt * n_star
     dn = n - n_star
-    dm = m - vt * n_star
-    return (
-        n_star + eC * dn + eS * (d * dn - a * dm),
-        vt * n_star + eC * dm + eS * (cc * dn - d * dm),
-    )
+    dm = m - m_star
+    n_new = n_star + C * dn + S * (d * dn - a * dm)
+    m_new = m_star + C * dm + S * (cc * dn - d * dm)
+    return n_new, m_new
 
 
 def split_step(phi, s, c, w, n, m, k: BatchConstants):
@@ -428,18 +416,16 @@ def split_step(phi, s, c, w, n, m, k: BatchConstants):
     rule's error partly cancels the splitting error (frozen F̄ over the step):
     at dt = 2 ms the peak-velocity error is 3x and the end-time error 10x
     smaller than with RK4, at half the cost (``benchmarks/simulate_speed.py``).
-
-    sin φ and cos φ are carried and rotated by the stage increments.
     """
     h = k.h
-    half = 0.5 * h
-    F = n - m
-    a1 = knee_acceleration_sc(s, c, w, F, k)
-    w2 = w + half * a1
-    s2, c2 = rotate(s, c, half * w)  # φ + h/2 φ̇
-    a2 = knee_acceleration_sc(s2, c2, w2, F, k)
-    dphi = h * w2
+    two_f_s = k.S2 * (n - m)
+    a1 = _knee_acceleration_2f(s, c, w, two_f_s, k)
+    w2 = k.half_h * a1
+    w2 += w
+    phi_mid = k.half_h * w
+    phi_mid += phi  # φ + h/2 φ̇
+    a2 = _knee_acceleration_2f(np.sin(phi_mid), np.cos(phi_mid), w2, two_f_s, k)
+    phi = phi + h * w2
     w = w + h * a2
-    s, c = rotate(s, c, dphi)  # φ + Δφ
-    n, m = kinetics_step_series(n, m, -k.k_g * w, k, h)
-    return phi + dphi, s, c, w, n, m
+    n, m = kinetics_step_batch(n, m, k.neg_k_g * w, k)
+    return phi, np.sin(phi), np.cos(phi), w, n, m

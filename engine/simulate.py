@@ -714,7 +714,11 @@ def _integrate_batch(
     dt_s: float,
     max_duration_s: float,
 ) -> BatchTrajectory:
-    """Fixed-step integration of the non-failed lifts; ended lifts are frozen, then dropped."""
+    """Fixed-step integration of the non-failed lifts; ended lifts are frozen, then dropped.
+
+    A frozen lift (step 0) is parked at φ = 1, φ̇ = −1, where no end condition holds, so
+    that the step's end test needs no mask; its samples are NaN until it is dropped.
+    """
     N = failed.size
     n_max = math.ceil(max_duration_s / dt_s) + 1
     duration, phi_end = np.full(N, np.nan), np.full(N, np.nan)
@@ -728,9 +732,9 @@ def _integrate_batch(
     n = np.ones(idx.size)
     m = np.zeros(idx.size)
     cos_phi0 = c.copy()
-    V, L = scale_v[idx], scale_l[idx]
-    alive = np.ones(idx.size, dtype=bool)
-    frozen = 0
+    v_scale, z_scale = -2.0 * scale_v[idx], 2.0 * scale_l[idx]  # v = −2 sinφ φ̇ V, z = 2(c − c₀)L
+    frozen: list[NDArray[np.intp]] = []  # global indices of frozen, not yet dropped lifts
+    n_frozen = 0
 
     capacity = min(n_max, 256)
     v_buf = np.full((capacity, N), np.nan)
@@ -742,17 +746,13 @@ def _integrate_batch(
         step += 1
         phi_old, w_old = phi, w
         phi, s, c, w, n, m = split_step(phi, s, c, w, n, m, k)
-        if step % _RESYNC_STEPS == 0:  # rounding drift of the carried sin/cos
-            s, c = np.sin(phi), np.cos(phi)
-        locked = phi <= 0.0
-        ended = (locked | (w >= 0.0)) & alive
         if step >= capacity:
             v_buf, z_buf = _grow(v_buf), _grow(z_buf)
             capacity = v_buf.shape[0]
-        live = alive & ~ended
-        v_buf[step, idx] = np.where(live, (-2.0 * s * w) * V, np.nan)
-        z_buf[step, idx] = np.where(live, (2.0 * (c - cos_phi0)) * L, np.nan)
-
+        locked = phi <= 0.0
+        ended = locked | (w >= 0.0)
+        v_buf[step, idx] = s * w * v_scale
+        z_buf[step, idx] = (c - cos_phi0) * z_scale
         if ended.any():
             e = np.flatnonzero(ended)
             # fraction of the step at which φ = 0 (lock-out) or φ̇ = 0 (stall)
@@ -767,17 +767,20 @@ def _integrate_batch(
             duration[gi] = (step - 1 + frac) * dt_s
             phi_end[gi] = np.where(lock, 0.0, phi_old[e] + frac * (phi[e] - phi_old[e]))
             finished[gi] = True
-            alive[e] = False
-            k.h[e] = 0.0  # frozen until the next compaction
-            frozen += e.size
-        if frozen > max(64, idx.size // 8):
-            keep = np.flatnonzero(alive)
+            k.freeze(e)  # parked until the next compaction
+            phi[e], s[e], c[e], w[e] = 1.0, math.sin(1.0), math.cos(1.0), -1.0
+            frozen.append(gi)
+            n_frozen += e.size
+        if frozen:
+            dead = np.concatenate(frozen) if len(frozen) > 1 else frozen[0]
+            v_buf[step, dead] = np.nan
+            z_buf[step, dead] = np.nan
+        if n_frozen > max(64, idx.size // 8) or n_frozen == idx.size:
+            keep = np.flatnonzero(k.h != 0.0)
             idx, k = idx[keep], k.take(keep)
             phi, s, c, w, n, m = phi[keep], s[keep], c[keep], w[keep], n[keep], m[keep]
-            cos_phi0, V, L, alive = cos_phi0[keep], V[keep], L[keep], alive[keep]
-            frozen = 0
-        if not alive.any():
-            break
+            cos_phi0, v_scale, z_scale = cos_phi0[keep], v_scale[keep], z_scale[keep]
+            frozen, n_frozen = [], 0
 
     n_t = step + 1
     t_s = np.arange(n_t) * dt_s
@@ -801,10 +804,6 @@ def _integrate_batch(
         one_rm_at_start_kg=one_rm_start,
         dt_s=dt_s,
     )
-
-
-#: Steps between exact re-evaluations of the carried sin φ, cos φ.
-_RESYNC_STEPS = 32
 
 
 def _grow(buf: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -14,12 +14,11 @@ from engine.dynamics import (
     jacobian,
     kinetics_rates,
     kinetics_step,
-    kinetics_step_series,
+    kinetics_step_batch,
     mechanical_energy,
     muscle_power,
     relative_shortening_velocity,
     rhs,
-    rotate,
     steady_force,
     steady_state,
 )
@@ -151,21 +150,28 @@ def test_initial_acceleration_vanishes_at_the_start_angle_one_rm() -> None:
         assert initial_acceleration(dataclasses.replace(p, mu_load=1.001 * limit)) > 0
 
 
-def test_series_kernels_of_the_batched_step_match_their_closed_forms() -> None:
+def test_batched_kinetic_step_is_the_matrix_exponential() -> None:
+    """The batched step's closed form (real and complex eigenvalues, and lifts frozen at
+    h = 0) against scipy's expm of the kinetic matrix, lift by lift."""
+    from scipy.linalg import expm
+
     rng = np.random.default_rng(1)
-    n, m = rng.uniform(0.3, 1.0, 500), rng.uniform(0.0, 0.3, 500)
-    vt = rng.uniform(-0.1, 3.0, 500)  # both real and complex eigenvalues
-    tau2 = rng.uniform(0.005, 0.013, 500)
-    k = BatchConstants(
-        B=n, cg=n, S2=n, mu4=n, k_g=n, a=1 / (4 * tau2), b=1 / tau2, rho1=np.full(500, 5.0), h=n
-    )
-    for h in (1e-4, 5e-3, 0.02):
-        got = kinetics_step_series(n, m, vt, k, h)
-        want = kinetics_step(n, m, vt, 4 * tau2, tau2, h)
-        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)
-    phi = rng.uniform(0, np.pi / 2, 500)
-    for scale in (1e-3, 0.1, 0.5, 2.0):
-        delta = rng.uniform(-scale, scale, 500)
-        s, c = rotate(np.sin(phi), np.cos(phi), delta)
-        np.testing.assert_allclose(s, np.sin(phi + delta), atol=1e-15)
-        np.testing.assert_allclose(c, np.cos(phi + delta), atol=1e-15)
+    size = 400
+    n, m = rng.uniform(0.3, 1.0, size), rng.uniform(0.0, 0.3, size)
+    vt = rng.uniform(-0.1, 3.0, size)  # both real and complex eigenvalues
+    tau2 = rng.uniform(0.005, 0.013, size)
+    tau1 = 4 * tau2
+    for h_value in (1e-4, 5e-3, 0.02):
+        h = np.full(size, h_value)
+        h[:7] = 0.0
+        k = BatchConstants(
+            B=n, cg=n, S2=n, mu4=n, k_g=n, a=1 / tau1, b=1 / tau2, rho1=1 + tau1 / tau2, h=h
+        )
+        got = np.array(kinetics_step_batch(n, m, vt, k))
+        np.testing.assert_allclose(got, kinetics_step(n, m, vt, tau1, tau2, h), rtol=1e-12)
+        for i in range(0, size, 37):
+            a, b = 1 / tau1[i], 1 / tau2[i]
+            A = np.array([[-a - vt[i] * b, -a], [vt[i] * b, -b]])
+            star = np.linalg.solve(A, [-a, 0.0])
+            want = star + expm(h[i] * A) @ (np.array([n[i], m[i]]) - star)
+            np.testing.assert_allclose(got[:, i], want, rtol=1e-11, atol=1e-13)
