@@ -75,6 +75,8 @@ class TestDay:
     fast_fraction: Estimate | None
     one_rm_kg: Estimate | None
     e1rm_kg: float | None = None
+    #: False for a fit whose quality is not good: drawn apart, outside the trend's band.
+    good: bool = True
 
 
 @dataclass(frozen=True)
@@ -94,6 +96,8 @@ class MapPoint:
     time_to_peak_s: float
     peak_velocity_m_s: float
     fast_fraction: float | None = None
+    #: False for a latest fit whose quality is not good: an open marker, "(not a good fit)".
+    good: bool = True
 
 
 @dataclass(frozen=True)
@@ -431,10 +435,18 @@ def progress(days: Sequence[TestDay], phases: Sequence[Phase] = ()) -> Figure:
         vertical_spacing=0.08,
         subplot_titles=("fast-twitch fraction R", "strength M* [kg]"),
     )
-    r_days = [(d.date, d.fast_fraction) for d in days if d.fast_fraction is not None]
-    m_days = [(d.date, d.one_rm_kg) for d in days if d.one_rm_kg is not None]
+    good = [d for d in days if d.good]
+    r_days = [(d.date, d.fast_fraction) for d in good if d.fast_fraction is not None]
+    m_days = [(d.date, d.one_rm_kg) for d in good if d.one_rm_kg is not None]
     _band(fig, r_days, "R", PALETTE[1], row=1)
     _band(fig, m_days, "M*", PALETTE[0], row=2)
+    untrusted = [d for d in days if not d.good]
+    for row, estimates in (
+        (1, [(d.date, d.fast_fraction) for d in untrusted if d.fast_fraction is not None]),
+        (2, [(d.date, d.one_rm_kg) for d in untrusted if d.one_rm_kg is not None]),
+    ):
+        if estimates:
+            fig.add_trace(_not_good_markers(estimates, show_legend=row == 1), row=row, col=1)
     e1rm = [(d.date.isoformat(), d.e1rm_kg) for d in days if d.e1rm_kg is not None]
     if e1rm:
         fig.add_trace(
@@ -455,6 +467,20 @@ def progress(days: Sequence[TestDay], phases: Sequence[Phase] = ()) -> Figure:
     fig.update_xaxes(_axis("", type="date"), row=1, col=1)
     fig.update_xaxes(_axis("test day", type="date"), row=2, col=1)
     return _finish(fig)
+
+
+def _not_good_markers(days: Sequence[tuple[dt.date, Estimate]], show_legend: bool) -> go.Scatter:
+    """Fits that are not good: grey crosses off the trend line, named so in the legend."""
+    return go.Scatter(
+        x=[d.isoformat() for d, _ in days],
+        y=[e.value for _, e in days],
+        mode="markers",
+        marker={"symbol": "x-open", "size": 10, "color": EXCLUDED_COLOUR},
+        name="not a good fit (left out of the trend)",
+        legendgroup="not-good",
+        showlegend=show_legend,
+        hovertemplate="%{x}<br>%{y:.2f}: not a good fit<extra></extra>",
+    )
 
 
 def velocity_per_load(
@@ -522,7 +548,7 @@ def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure
             x=[p.time_to_peak_s for p in points],
             y=[p.peak_velocity_m_s for p in points],
             mode="markers+text",
-            text=[p.name for p in points],
+            text=[p.name if p.good else f"{p.name} (not a good fit)" for p in points],
             textposition=positions,
             textfont={"size": 11},
             marker={
@@ -532,6 +558,7 @@ def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure
                 "cmin": 0,
                 "cmax": 1,
                 "line": {"width": 1, "color": "#1a1a1a"},
+                "symbol": ["circle" if p.good else "circle-open" for p in points],
                 "colorbar": {"title": {"text": "R"}, "thickness": 12},
             },
             name="athletes (latest test)",

@@ -12,6 +12,7 @@ from app import queries
 
 REP_COLUMNS = (
     "athlete",
+    "athlete_id",
     "test_date",
     "session_id",
     "recording_id",
@@ -31,8 +32,12 @@ REP_COLUMNS = (
 )
 FIT_COLUMNS = (
     "athlete",
+    "athlete_id",
     "test_date",
     "session_id",
+    # the fit's verdict ("good", "poor_fit", "r_undetermined", "flagged_reps"): only a good
+    # fit's R and M* are to be trusted; the sentence saying why is the last column
+    "quality",
     "body_mass_kg",
     "r",
     "r_low",
@@ -48,6 +53,7 @@ FIT_COLUMNS = (
     "e1rm_kg",
     "reps",
     "fitted_at",
+    "quality_message",
 )
 
 
@@ -73,6 +79,7 @@ def reps_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
     rows = (
         (
             name,
+            s.athlete_id,
             s.test_date.isoformat(),
             s.id,
             rec.id,
@@ -100,12 +107,16 @@ def fits_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
     if athlete_id is not None:
         queries.athlete(db, team_id, athlete_id)
     fits = list(queries.export_fits(db, team_id, athlete_id))
-    bands = queries.latest_sensitivity(db, [s.id for _name, s in fits])
+    ids = [s.id for _name, s in fits]
+    bands = queries.latest_sensitivity(db, ids)
+    verdicts = queries.latest_verdicts(db, ids)
     rows = (
         (
             name,
+            s.athlete_id,
             s.test_date.isoformat(),
             s.id,
+            verdicts.get(s.id, (None, None))[0],
             s.body_mass_kg,
             s.fit_r,
             s.fit_r_low,
@@ -117,6 +128,7 @@ def fits_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
             s.e1rm_kg,
             s.rep_count,
             s.fitted_at.isoformat() if s.fitted_at else None,
+            verdicts.get(s.id, (None, None))[1],
         )
         for name, s in fits
     )

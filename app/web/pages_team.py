@@ -1,15 +1,17 @@
-"""Team home, athlete progress, printable report and the team map with leaderboards."""
+"""Team home, athlete progress, printable report and the team map with leaderboards.
+
+Each renders the team's read model (:mod:`app.team.read_model`), the one the API answers.
+"""
 
 from __future__ import annotations
-
-import itertools
 
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse
 
 from app import charts
 from app.auth import DbSession
-from app.web import model_curves, queries, views
+from app.team import read_model
+from app.web import model_curves, queries, team_views
 from app.web.deps import PageCoach, page
 from app.web.errors import PageRoute
 
@@ -18,41 +20,23 @@ router = APIRouter(route_class=PageRoute)
 
 @router.get("/", response_class=HTMLResponse)
 def team_home(request: Request, db: DbSession, coach: PageCoach) -> HTMLResponse:
-    summaries = queries.team_summaries(db, coach.team_id)
-    thresholds = views.team_thresholds(summaries)
-    rows = [
-        {
-            "s": s,
-            "r": views.r_estimate(s.latest) if s.latest else None,
-            "m": views.m_star_estimate(s.latest) if s.latest else None,
-            "changes": views.session_changes(s.previous, s.latest, thresholds),
-        }
-        for s in summaries
-    ]
-    context = {"rows": rows, "thresholds": thresholds}
-    return page(request, coach, "home.html", context, active="home")
+    overview = read_model.team_overview(db, coach.team_id)
+    return page(request, coach, "home.html", {"overview": overview}, active="home")
 
 
 def _progress_context(db, coach, athlete_id: int) -> dict:
+    progress = read_model.athlete_progress(db, coach.team_id, athlete_id)
     athlete = queries.athlete(db, coach.team_id, athlete_id)
-    sessions = queries.sessions_of_athlete(db, coach.team_id, athlete_id)
-    plan = queries.plan(db, coach.team_id, athlete.plan_id) if athlete.plan_id else None
-    thresholds = views.team_thresholds(queries.team_summaries(db, coach.team_id))
-    fitted = [s for s in sessions if s.fit_r is not None]
-    days = views.load_days(sessions)
-    changes = []
-    for before, after in itertools.pairwise(fitted):
-        changes.append((after, views.session_changes(before, after, thresholds)))
+    # The machine and rep count of each day's row; every number comes from the read model.
+    sessions = {s.id: s for s in queries.sessions_of_athlete(db, coach.team_id, athlete_id)}
     return {
         "athlete": athlete,
+        "progress": progress,
         "sessions": sessions,
-        "plan": plan,
+        "plan": progress.plan,
         "measures": list(reversed(athlete.anthropometrics)),
-        "changes": changes,
-        "velocity_changes": views.velocity_changes(days, thresholds.velocity_m_s),
-        "thresholds": thresholds,
-        "progress_figure": views.progress_figure(sessions, plan) if fitted else None,
-        "velocity_figure": views.velocity_per_load_figure(days, plan) if days else None,
+        "progress_figure": team_views.progress_figure(progress),
+        "velocity_figure": team_views.velocity_per_load_figure(progress),
     }
 
 
@@ -74,21 +58,28 @@ def athlete_report(
 
 @router.get("/team/map", response_class=HTMLResponse)
 def team_map(request: Request, db: DbSession, coach: PageCoach) -> HTMLResponse:
-    summaries = queries.team_summaries(db, coach.team_id)
-    latest = [s for s in summaries if s.latest is not None]
+    overview = read_model.team_overview(db, coach.team_id)
+    boards = read_model.leaderboards(overview)
+    good = [a for a in overview.athletes if a.good]
     bm, m_star = model_curves.reference(
-        [s.body_mass_kg for s in latest if s.body_mass_kg],
-        [s.latest.fit_m_star_kg for s in latest if s.latest.fit_m_star_kg],
+        [a.body_mass_kg for a in good if a.body_mass_kg],
+        [a.m_star_kg.value for a in good if a.m_star_kg.value],
     )
-    machine, knee = views.typical_setup(summaries)
-    boards = views.leaderboards(summaries)
+    machine_id, knee = team_views.typical_setup(overview)
+    machine = queries.machine(db, coach.team_id, machine_id) if machine_id else None
+    rows = {
+        "m_star": team_views.board_rows(boards.m_star),
+        "m_star_per_kg": team_views.board_rows(boards.m_star_per_kg),
+        "r": team_views.board_rows(boards.r),
+    }
     context = {
         "reference": (bm, m_star),
         "machine": machine,
         "knee_angle_deg": knee,
-        "boards": boards,
+        "boards": rows,
+        "left_out": boards.left_out,
         "map_figure": charts.team_map(
-            views.team_map_points(summaries),
+            team_views.team_map_points(overview),
             model_curves.curves(
                 bm,
                 m_star,
@@ -98,9 +89,9 @@ def team_map(request: Request, db: DbSession, coach: PageCoach) -> HTMLResponse:
             ),
         ),
         "board_figures": {
-            "m_star": charts.leaderboard(boards.m_star, "M*", "kg"),
-            "m_star_per_kg": charts.leaderboard(boards.m_star_per_kg, "M* per kg body mass"),
-            "r": charts.leaderboard(boards.r, "R"),
+            "m_star": charts.leaderboard(rows["m_star"], "M*", "kg"),
+            "m_star_per_kg": charts.leaderboard(rows["m_star_per_kg"], "M* per kg body mass"),
+            "r": charts.leaderboard(rows["r"], "R"),
         },
     }
     return page(request, coach, "team_map.html", context, active="map")

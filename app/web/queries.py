@@ -43,10 +43,10 @@ def plans(db: Session, team_id: int) -> list[TrainingPlan]:
     return list(db.scalars(service_queries.plans(team_id)))
 
 
-def latest_anthropometrics(a: Athlete, on: dt.date | None = None) -> Anthropometrics | None:
-    """The athlete's measures valid on ``on`` (latest on or before it), or the latest of all."""
-    rows = [m for m in a.anthropometrics if on is None or m.measured_on <= on]
-    return rows[-1] if rows else None
+def latest_anthropometrics(a: Athlete) -> Anthropometrics | None:
+    """The athlete's latest measures (those valid on a date: :func:`app.queries.anthropometrics_on`,
+    the one rule the fit and the read model use)."""
+    return a.anthropometrics[-1] if a.anthropometrics else None
 
 
 # --- test sessions ------------------------------------------------------------
@@ -65,7 +65,8 @@ session = service_queries.session_with_reps
 
 @dataclass(frozen=True)
 class AthleteSummary:
-    """An athlete with their latest fitted test day and the one before it."""
+    """An athlete with their latest fitted test day and the one before it (app.web.views' team
+    helpers; the team pages render :mod:`app.team.read_model`)."""
 
     athlete: Athlete
     latest: TestSession | None
