@@ -13,6 +13,8 @@ from typing import Annotated, Any, Generic, Literal, TypeVar
 from fastapi import Path, Query
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
+from app.day_result_schema import DayResultOut
+
 Sex = Literal["female", "male", "other"]
 JobStatus = Literal["queued", "running", "done", "failed"]
 #: Acceleration units a coach may state for a file (app.models.ACCELERATION_UNITS).
@@ -443,28 +445,6 @@ class SensitivityOut(BaseModel):
     m_star_kg: list[float] = Field(description="M*'s band [kg]")
     constants: list[SensitivityConstantOut]
 
-    @classmethod
-    def from_result(cls, result: dict[str, Any] | None) -> SensitivityOut | None:
-        """From the engine's ``FitResult.to_dict()`` (None for fits stored without it)."""
-        band = (result or {}).get("sensitivity")
-        if not band:
-            return None
-        return cls(
-            r=band["fast_fraction"],
-            m_star_kg=band["one_rm_kg"],
-            constants=[
-                SensitivityConstantOut(
-                    name=c["name"],
-                    label=c["label"],
-                    unit=c["unit"],
-                    values=c["values"],
-                    r=c["fast_fraction"],
-                    m_star_kg=c["one_rm_kg"],
-                )
-                for c in band["constants"]
-            ],
-        )
-
 
 class FitResultOut(BaseModel):
     job_id: int
@@ -486,7 +466,10 @@ class FitResultOut(BaseModel):
     )
     message: str | None = Field(default=None, description="the verdict in words, for the coach")
     inputs: dict[str, Any]
-    result: dict[str, Any] = Field(description="everything the engine's fit returned")
+    result: DayResultOut | None = Field(
+        description="the test day's result (engine.day.DayResult, versioned by its "
+        "schema_version); null when the stored result holds none"
+    )
 
 
 class FitOut(BaseModel):

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 from fastapi import APIRouter, Query
 
 from app import queries
 from app.auth import CurrentActor, DbSession, OwnerActor
+from app.day_result_schema import DayResultOut
 from app.schemas import (
     FitJobOut,
     FitOut,
@@ -15,12 +18,14 @@ from app.schemas import (
     Page,
     PathId,
     QueryId,
+    SensitivityConstantOut,
     SensitivityOut,
     SessionCreate,
     SessionOut,
     SessionUpdate,
 )
 from app.services import fitting, sessions
+from engine.day import SystematicBand
 
 router = APIRouter(prefix="/sessions", tags=["sessions"])
 
@@ -66,7 +71,7 @@ def delete_session(session_id: PathId, actor: OwnerActor, db: DbSession) -> None
 
 
 def fit_out(state: fitting.FitState) -> FitOut:
-    result = state.result
+    result, day = state.result, state.day
     return FitOut(
         session_id=state.session.id,
         status=state.job.status if state.job else None,  # type: ignore[arg-type]
@@ -79,18 +84,40 @@ def fit_out(state: fitting.FitState) -> FitOut:
                 m_star_kg=Interval(
                     value=result.m_star_kg, low=result.m_star_low_kg, high=result.m_star_high_kg
                 ),
-                sensitivity=SensitivityOut.from_result(result.result),
+                sensitivity=_sensitivity(day.sensitivity) if day and day.sensitivity else None,
                 e1rm_kg=result.e1rm_kg,
                 created_at=result.created_at,
-                quality=(result.result or {}).get("quality"),
-                message=(result.result or {}).get("message"),
+                quality=day.quality if day else None,
+                message=day.message if day else None,
                 inputs=result.inputs,
-                result=result.result,
+                result=DayResultOut.from_day(day) if day else None,
             )
             if result
             else None
         ),
     )
+
+
+def _sensitivity(band: SystematicBand) -> SensitivityOut:
+    return SensitivityOut(
+        r=list(band.fast_fraction),
+        m_star_kg=list(band.one_rm_kg),
+        constants=[
+            SensitivityConstantOut(
+                name=c.name,
+                label=c.label,
+                unit=c.unit,
+                values=list(c.values),
+                r=[_finite(x) for x in c.fast_fraction],
+                m_star_kg=[_finite(x) for x in c.one_rm_kg],
+            )
+            for c in band.constants
+        ],
+    )
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
 
 
 @router.get("/{session_id}/fit", response_model=FitOut)

@@ -6,9 +6,12 @@ import json
 import math
 import pathlib
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
+
+if TYPE_CHECKING:
+    from engine.day import DayResult
 
 
 @dataclass(frozen=True)
@@ -102,15 +105,16 @@ def fit(
     touch-and-go and partial reps never are (the model starts from rest), and reps flagged
     for their quality only with --include-flagged.
     """
-    from app.services.verdict import judge
+    from engine.day import Body, DayLift, assess
     from engine.errors import RecordingError
-    from engine.fit import MeasuredLift, fit_lifts
+    from engine.fit import MeasuredLift
     from engine.params import Machine
     from engine.signal import analyze_bytes
 
     set_files = [parse_set(text) for text in sets]
     machine = Machine(ramp_angle_rad=math.radians(ramp_deg), chair_mass_kg=chair_mass_kg)
-    lifts, mean_velocities, per_file, lift_flags = [], [], [], []
+    lifts: list[DayLift] = []
+    per_file = []
     for set_file in set_files:
         try:
             data = set_file.path.read_bytes()
@@ -124,17 +128,22 @@ def fit(
         fitted = [
             rep.fitted_by_default or (include_flagged and rep.fittable) for rep in analysis.reps
         ]
-        used = [rep for rep, keep in zip(analysis.reps, fitted, strict=True) if keep]
-        lifts += [MeasuredLift.from_rep(rep, set_file.load_kg, knee_deg) for rep in used]
-        mean_velocities += [rep.mean_velocity_m_s for rep in used]
-        lift_flags += [rep.flags for rep in used]
+        lifts += [
+            DayLift(
+                MeasuredLift.from_rep(rep, set_file.load_kg, knee_deg),
+                rep.mean_velocity_m_s,
+                tuple(rep.flags),
+            )
+            for rep, keep in zip(analysis.reps, fitted, strict=True)
+            if keep
+        ]
         per_file.append(
             {
                 "file": str(set_file.path),
                 "load_kg": set_file.load_kg,
                 "format": analysis.format,
                 "reps": len(analysis.reps),
-                "reps_fitted": len(used),
+                "reps_fitted": sum(fitted),
                 "reps_not_fitted": [
                     {"rep": i + 1, "start_kind": rep.start_kind, "flags": list(rep.flags)}
                     for i, (rep, keep) in enumerate(zip(analysis.reps, fitted, strict=True))
@@ -149,42 +158,16 @@ def fit(
             "no rep to fit: every rep found is touch-and-go or partial (never fitted: the model "
             "starts from rest) or flagged (add --include-flagged to fit those you trust)"
         )
-    result = fit_lifts(
-        lifts,
-        body_mass_kg=body_mass_kg,
-        limb_length_m=limb_length_m,
-        moment_arm_ratio=moment_arm_ratio,
-        machine=machine,
-    )
-    profile = _load_velocity(lifts, mean_velocities, result)
-    quality, message = judge(result, lift_flags)
+    day = assess(lifts, Body(body_mass_kg, limb_length_m, moment_arm_ratio), machine)
     if as_json:
-        payload: dict[str, Any] = result.to_dict(curves=curves)
-        payload["quality"], payload["message"] = quality, message
+        payload: dict[str, Any] = day.to_json(curves=curves)
         payload["files"] = per_file
-        payload["load_velocity_profile"] = profile
         click.echo(json.dumps(payload))
         return
-    _print_summary(result, per_file, profile, quality, message)
+    _print_summary(day, per_file)
 
 
-def _load_velocity(lifts, mean_velocities, result) -> dict[str, Any] | None:
-    """The coaches' load-velocity 1RM on the reps the fit used (None with one load)."""
-    from engine.errors import FitError
-    from engine.profile import load_velocity_profile
-
-    excluded = {e.index for e in result.excluded}
-    used = [i for i in range(len(lifts)) if i not in excluded]
-    try:
-        return load_velocity_profile(
-            [lifts[i].load_kg for i in used], [mean_velocities[i] for i in used]
-        ).to_dict()
-    except FitError:
-        return None
-
-
-def _print_summary(result, per_file, profile, quality: str, message: str) -> None:
-    r, m, s = result.fast_fraction, result.one_rm_kg, result.one_rm_at_start_angle_kg
+def _print_summary(day: DayResult, per_file: list[dict[str, Any]]) -> None:
     for f in per_file:
         left_out = "".join(
             f"; rep {x['rep']} not fitted ({', '.join(_why_not(x))})" for x in f["reps_not_fitted"]
@@ -192,26 +175,24 @@ def _print_summary(result, per_file, profile, quality: str, message: str) -> Non
         click.echo(
             f"{f['file']}: {f['reps']} rep(s) at {f['load_kg']:g} kg ({f['format']}){left_out}"
         )
+    r, m, s = day.fast_fraction, day.one_rm_kg, day.one_rm_at_start_angle_kg
+    click.echo(f"fast-twitch fraction R  {r.estimate:.2f}  (95 % {r.ci95[0]:.2f}-{r.ci95[1]:.2f})")
     click.echo(
-        f"fast-twitch fraction R  {r.estimate:.2f}  (95 % {r.ci95_low:.2f}-{r.ci95_high:.2f})"
+        f"model 1RM M*            {m.estimate:.1f} kg  (95 % {m.ci95[0]:.1f}-{m.ci95[1]:.1f})"
     )
     click.echo(
-        f"model 1RM M*            {m.estimate:.1f} kg  (95 % {m.ci95_low:.1f}-{m.ci95_high:.1f})"
+        f"1RM from {day.start_knee_angle_deg:g} deg        {s.estimate:.1f} kg  "
+        f"(95 % {s.ci95[0]:.1f}-{s.ci95[1]:.1f})"
     )
-    click.echo(
-        f"1RM from {result.start_knee_angle_deg:g} deg        {s.estimate:.1f} kg  "
-        f"(95 % {s.ci95_low:.1f}-{s.ci95_high:.1f})"
-    )
+    profile = day.load_velocity_profile
     if profile is not None:
         click.echo(
-            f"load-velocity 1RM       {profile['one_rm_kg']:.1f} kg  (at "
-            f"{profile['minimal_velocity_threshold_m_s']:.2f} m/s)"
+            f"load-velocity 1RM       {profile.one_rm_kg:.1f} kg  (at "
+            f"{profile.minimal_velocity_threshold_m_s:.2f} m/s)"
         )
-    click.echo(
-        f"residual RMS            {result.rms_residual_m_s:.3f} m/s over {result.reps_used} reps"
-    )
-    click.echo(f"quality                 {quality}")
-    click.echo(message)
+    click.echo(f"residual RMS            {day.rms_residual_m_s:.3f} m/s over {day.reps_used} reps")
+    click.echo(f"quality                 {day.quality}")
+    click.echo(day.message)
 
 
 def _why_not(rep: dict[str, Any]) -> list[str]:

@@ -28,8 +28,10 @@ from app import queries
 from app.config import Settings
 from app.db import PENDING_FIT_JOBS, Database
 from app.models import FitJob, FitResult, Recording, Rep, TestSession, utcnow
-from app.services import summaries, verdict
+from app.services import summaries
+from engine.day import Body, DayLift, DayResult, assess
 from engine.errors import LegpressError
+from engine.params import Machine as EngineMachine
 
 log = logging.getLogger(__name__)
 
@@ -100,6 +102,8 @@ class FitState:
     session: TestSession
     job: FitJob | None
     result: FitResult | None
+    #: The result's typed day (engine.day.DayResult); None without a readable result.
+    day: DayResult | None = None
 
 
 def fit_state(db: Session, team_id: int, session_id: int) -> FitState:
@@ -109,7 +113,18 @@ def fit_state(db: Session, team_id: int, session_id: int) -> FitState:
         return FitState(session=row, job=None, result=None)
     job = queries.latest_job(db, row.id)
     result = queries.latest_result(db, row.id)
-    return FitState(session=row, job=job, result=result)
+    return FitState(session=row, job=job, result=result, day=day_of(result))
+
+
+def day_of(result: FitResult | None) -> DayResult | None:
+    """The stored result as a typed day (older versions upgraded; None if it holds none)."""
+    if result is None:
+        return None
+    try:
+        return DayResult.from_json(result.result or {})
+    except ValueError:
+        log.warning("fit result of job %s holds no day result", result.job_id, exc_info=True)
+        return None
 
 
 # --- running (in the worker) -----------------------------------------------------------------
@@ -117,16 +132,10 @@ def fit_state(db: Session, team_id: int, session_id: int) -> FitState:
 
 @dataclass(frozen=True)
 class FitInputs:
-    lifts: list[Any]
-    body_mass_kg: float
-    limb_length_m: float
-    moment_arm_ratio: float
-    machine: Any
+    lifts: list[DayLift]
+    body: Body
+    machine: EngineMachine
     record: dict[str, Any]
-    loads_kg: list[float]
-    mean_velocities_m_s: list[float]
-    #: Each lift's quality flags (a coach may include a flagged rep).
-    flags: list[list[str]]
 
 
 def run_fit_job(database: Database, settings: Settings, job_id: int) -> str:
@@ -231,7 +240,6 @@ def _heartbeat(database: Database, settings: Settings, job_id: int, token: str) 
 
 def _gather_inputs(db: Session, job_id: int) -> FitInputs:
     from engine.fit import MeasuredLift
-    from engine.params import Machine as EngineMachine
 
     job = db.get(FitJob, job_id)
     assert job is not None
@@ -246,11 +254,16 @@ def _gather_inputs(db: Session, job_id: int) -> FitInputs:
     if not reps:
         raise _fit_error("no reps to fit: upload a recording, or include an excluded rep")
     lifts = [
-        MeasuredLift(
-            load_kg=rec.load_kg,
-            knee_angle_deg=session_row.start_knee_angle_deg,
-            t_s=np.asarray(rep.t_s),
-            v_m_s=np.asarray(rep.v_m_s),
+        DayLift(
+            MeasuredLift(
+                load_kg=rec.load_kg,
+                knee_angle_deg=session_row.start_knee_angle_deg,
+                t_s=np.asarray(rep.t_s),
+                v_m_s=np.asarray(rep.v_m_s),
+            ),
+            mean_velocity_m_s=rep.mean_velocity_m_s,
+            flags=tuple(rep.flags or ()),
+            rep_id=rep.id,
         )
         for rep, rec in reps
     ]
@@ -284,18 +297,13 @@ def _gather_inputs(db: Session, job_id: int) -> FitInputs:
     }
     return FitInputs(
         lifts=lifts,
-        body_mass_kg=measures.body_mass_kg,
-        limb_length_m=measures.limb_length_m,
-        moment_arm_ratio=measures.moment_arm_ratio,
+        body=Body(measures.body_mass_kg, measures.limb_length_m, measures.moment_arm_ratio),
         machine=EngineMachine(
             ramp_angle_rad=math.radians(machine.ramp_angle_deg),
             chair_mass_kg=machine.chair_mass_kg,
             friction_n=machine.friction_n,
         ),
         record=record,
-        loads_kg=[rec.load_kg for _rep, rec in reps],
-        mean_velocities_m_s=[rep.mean_velocity_m_s for rep, _rec in reps],
-        flags=[list(rep.flags or ()) for rep, _rec in reps],
     )
 
 
@@ -307,51 +315,15 @@ def _fit_error(message: str) -> LegpressError:
 
 @dataclass(frozen=True)
 class FitOutcome:
-    result: dict[str, Any]
-    model_version: str
-    summary: dict[str, float | None]
-    e1rm_kg: float | None
-    profile: dict[str, Any] | None
+    day: DayResult
 
 
 def _compute(inputs: FitInputs) -> FitOutcome:
-    from engine.fit import fit_lifts
-
-    result = fit_lifts(
-        inputs.lifts,
-        body_mass_kg=inputs.body_mass_kg,
-        limb_length_m=inputs.limb_length_m,
-        moment_arm_ratio=inputs.moment_arm_ratio,
-        machine=inputs.machine,
-    )
-    profile = _profile(inputs)
-    as_dict = _jsonable(result.to_dict())
-    # The verdict every reader shows (never "good" with a flagged rep); the engine's is kept.
-    as_dict["engine_verdict"] = {"quality": as_dict["quality"], "message": as_dict["message"]}
-    as_dict["quality"], as_dict["message"] = verdict.judge(result, inputs.flags)
-    _name_reps_of_angles(as_dict, result, inputs.record)
-    return FitOutcome(
-        result=as_dict,
-        model_version=result.model_version,
-        summary=summarize_result(result),
-        e1rm_kg=profile["one_rm_kg"] if profile else None,
-        profile=profile,
-    )
+    # engine.day.assess, as `legpress fit` and the demo (through this worker) call it
+    return FitOutcome(day=assess(inputs.lifts, inputs.body, inputs.machine))
 
 
-def _name_reps_of_angles(as_dict: dict[str, Any], result: Any, record: dict[str, Any]) -> None:
-    """Give each start-angle estimate its rep's id: the engine lists them in the order of the
-    lifts it used, the lifts given less the reps it left out."""
-    angles = as_dict.get("start_angles")
-    if not angles:
-        return
-    left_out = {e.index for e in result.excluded}
-    used = [lift for i, lift in enumerate(record["lifts"]) if i not in left_out]
-    for lift, angle in zip(used, angles["reps"], strict=True):
-        angle["rep_id"] = lift["rep_id"]
-
-
-def _store_rep_angles(db: Session, session_id: int, result: dict[str, Any]) -> None:
+def _store_rep_angles(db: Session, session_id: int, day: DayResult) -> None:
     """Each rep's start angle as this fit estimated it; none for the reps it did not use."""
     recordings = select(Recording.id).where(Recording.session_id == session_id)
     db.execute(
@@ -360,64 +332,34 @@ def _store_rep_angles(db: Session, session_id: int, result: dict[str, Any]) -> N
         .values(start_knee_angle_deg=None, start_knee_angle_sd_deg=None)
         .execution_options(synchronize_session=False)
     )
-    for angle in (result.get("start_angles") or {}).get("reps", []):
+    for angle in day.start_angles.reps if day.start_angles else ():
         db.execute(
             update(Rep)
-            .where(Rep.id == angle["rep_id"])
+            .where(Rep.id == angle.rep_id)
             .values(
-                start_knee_angle_deg=angle["estimate_deg"],
-                start_knee_angle_sd_deg=angle["sd_deg"],  # None (JSON's nan) at the protocol's
+                start_knee_angle_deg=angle.estimate_deg,
+                # none at the protocol's angle (no travel read)
+                start_knee_angle_sd_deg=_finite(angle.sd_deg),
             )
             .execution_options(synchronize_session=False)
         )
 
 
-def _profile(inputs: FitInputs) -> dict[str, Any] | None:
-    """The load-velocity profile of the session's reps, when there are two loads or more."""
-    from engine.errors import FitError
-    from engine.profile import load_velocity_profile
-
-    if len(set(inputs.loads_kg)) < 2:
-        return None
-    try:
-        return load_velocity_profile(inputs.loads_kg, inputs.mean_velocities_m_s).to_dict()
-    except FitError as exc:
-        return {"one_rm_kg": None, "error": str(exc)}
-
-
-def summarize_result(result: Any) -> dict[str, float | None]:
-    """R and M* with their 95 % intervals from the engine's ``FitResult``."""
-    r, m_star = result.fast_fraction, result.one_rm_kg
+def summarize_result(day: DayResult) -> dict[str, float | None]:
+    """R and M* with their 95 % intervals, the session's summary columns."""
+    r, m_star = day.fast_fraction, day.one_rm_kg
     return {
-        "r": float(r.estimate),
-        "r_low": _finite(r.ci95_low),
-        "r_high": _finite(r.ci95_high),
-        "m_star_kg": float(m_star.estimate),
-        "m_star_low_kg": _finite(m_star.ci95_low),
-        "m_star_high_kg": _finite(m_star.ci95_high),
+        "r": r.estimate,
+        "r_low": _finite(r.ci95[0]),
+        "r_high": _finite(r.ci95[1]),
+        "m_star_kg": m_star.estimate,
+        "m_star_low_kg": _finite(m_star.ci95[0]),
+        "m_star_high_kg": _finite(m_star.ci95[1]),
     }
 
 
-def _finite(value: Any) -> float | None:
-    if value is None:
-        return None
-    value = float(value)
+def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
-
-
-def _jsonable(value: Any) -> Any:
-    """Plain JSON types (numpy arrays and scalars, nan → None)."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _store(
@@ -430,15 +372,16 @@ def _store(
             return False
         if queries.result_of_job(db, job_id) is not None:
             return False
-        summary = outcome.summary
+        day = outcome.day
+        summary = summarize_result(day)
         db.add(
             FitResult(
                 job_id=job_id,
                 session_id=job.session_id,
-                model_version=outcome.model_version,
-                result=outcome.result | {"load_velocity_profile": outcome.profile},
+                model_version=day.model_version,
+                result=day.to_json(),
                 inputs=inputs.record,
-                e1rm_kg=outcome.e1rm_kg,
+                e1rm_kg=day.e1rm_kg,
                 **summary,
             )
         )
@@ -457,10 +400,10 @@ def _store(
         session_row.fit_m_star_kg = summary["m_star_kg"]
         session_row.fit_m_star_low_kg = summary["m_star_low_kg"]
         session_row.fit_m_star_high_kg = summary["m_star_high_kg"]
-        session_row.e1rm_kg = outcome.e1rm_kg
-        session_row.body_mass_kg = inputs.body_mass_kg
+        session_row.e1rm_kg = day.e1rm_kg
+        session_row.body_mass_kg = inputs.body.body_mass_kg
         session_row.fitted_at = now
-        _store_rep_angles(db, session_row.id, outcome.result)
+        _store_rep_angles(db, session_row.id, day)
         summaries.refresh_athlete(db, session_row.athlete_id)
         return True
 

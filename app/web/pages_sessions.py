@@ -186,14 +186,14 @@ def session_page(
 ) -> HTMLResponse:
     session = queries.session(db, coach.team_id, session_id, with_series=True)
     state = ingest.fit_state(db, coach.team_id, session_id)
-    job, result = state.job, state.result
-    quality, quality_sentence = views.quality_of(result)
-    fitted = session.fit_r is not None and result is not None
+    job, day = state.job, state.day
+    quality, quality_sentence = views.quality_of(day)
+    fitted = session.fit_r is not None and day is not None
     context = {
         "s": session,
         "job": job,
         "status": ingest.fit_status(state),
-        "result": result,
+        "day": day,
         "quality": quality,
         "quality_sentence": quality_sentence,
         "r": views.r_estimate(session),
@@ -203,8 +203,8 @@ def session_page(
         "rep_state": views.rep_state,
         "rep_flags": REP_FLAGS,
         "start_kinds": START_KINDS,
-        "fit_figure": views.fit_overlay_figure(session, result) if fitted else None,
-        "profile_figure": views.load_velocity_figure(session, result) if fitted else None,
+        "fit_figure": views.fit_overlay_figure(session, day) if fitted else None,
+        "profile_figure": views.load_velocity_figure(session, day) if fitted else None,
     }
     return page(request, coach, "session.html", context, active="upload")
 

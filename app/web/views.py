@@ -15,9 +15,11 @@ from typing import Any
 
 from app import charts
 from app.charts import Estimate
-from app.models import FitResult, TestSession, TrainingPlan
+from app.models import TestSession, TrainingPlan
 from app.web import trends
 from app.web.queries import AthleteSummary
+from engine.day import DayResult
+from engine.profile import LEG_PRESS_MVT_M_S
 
 # Floors of the smallest worthwhile change when the team is too small to estimate it.
 SWC_FLOOR_R = 0.05
@@ -223,28 +225,26 @@ def _series(value: Any, digits: int | None = None) -> list[float]:
     )
 
 
-def fit_curves(session: TestSession, result: FitResult | None) -> list[charts.Curve]:
+def fit_curves(session: TestSession, day: DayResult | None) -> list[charts.Curve]:
     """Each fitted rep's measured velocity and the model's curve for it, from the stored fit.
 
-    The engine's result holds, per rep used, the measured series (time from the
-    rep's start) and the model's curve at the estimate with that rep's start
-    angle and time offset; without them the kept reps are drawn alone.
+    The day result holds, per rep used, the measured series (time from the rep's start)
+    and the model's curve at the estimate with that rep's start angle and time offset;
+    a result stored without them (``legpress fit`` without curves) draws the kept reps alone.
     """
-    reps = (result.result or {}).get("reps") if result is not None else None
-    if reps:
+    if day is not None and day.reps:
         counts: dict[float, int] = defaultdict(int)
         curves = []
-        for rep in reps:
-            load = float(rep.get("load_kg") or 0.0)
-            counts[load] += 1
+        for rep in day.reps:
+            counts[rep.load_kg] += 1
             curves.append(
                 charts.Curve(
-                    label=f"{load:g} kg rep {counts[load]}",
-                    load_kg=load,
-                    t_s=_series(rep.get("t_s")),
-                    v_m_s=_series(rep.get("v_m_s")),
-                    model_t_s=_series(rep.get("model_t_s")),
-                    model_v_m_s=_series(rep.get("model_curve_v_m_s") or rep.get("model_v_m_s")),
+                    label=f"{rep.load_kg:g} kg rep {counts[rep.load_kg]}",
+                    load_kg=rep.load_kg,
+                    t_s=list(rep.t_s),
+                    v_m_s=list(rep.v_m_s),
+                    model_t_s=list(rep.model_t_s),
+                    model_v_m_s=list(rep.model_curve_v_m_s),
                 )
             )
         return curves
@@ -322,41 +322,26 @@ def rep_state(rep: Any) -> str:
     return "left out" if rep.flags and not rep.coach_decided else "excluded"
 
 
-def quality_of(result: FitResult | None) -> tuple[str, str]:
-    """(quality flag, sentence) of the fit, from the stored engine result."""
-    if result is None:
-        return "", ""
-    data = result.result or {}
-    quality = data.get("quality") or ""
-    if isinstance(quality, dict):
-        return str(quality.get("flag", "")), str(quality.get("message", ""))
-    return str(quality), str(data.get("message", ""))
+def quality_of(day: DayResult | None) -> tuple[str, str]:
+    """(quality flag, sentence) of the fit, from the stored day result."""
+    return (day.quality, day.message) if day is not None else ("", "")
 
 
-def profile_of(result: FitResult | None) -> dict | None:
-    """The load-velocity profile the fit stored (slope, intercept, threshold, e1RM), if any."""
-    if result is None:
-        return None
-    data = result.result or {}
-    profile = data.get("load_velocity_profile") or data.get("profile")
-    return profile if isinstance(profile, dict) else None
-
-
-def load_velocity_figure(session: TestSession, result: FitResult | None) -> dict:
+def load_velocity_figure(session: TestSession, day: DayResult | None) -> dict:
     loads, velocities = [], []
     for rec in session.recordings:
         for rep in rec.reps:
             if not rep.excluded:
                 loads.append(rec.load_kg)
                 velocities.append(rep.mean_velocity_m_s)
-    profile = profile_of(result) or {}
+    profile = day.load_velocity_profile if day is not None else None
     return charts.load_velocity_profile(
         loads,
         velocities,
-        slope=profile.get("slope_m_s_per_kg"),
-        intercept=profile.get("intercept_m_s"),
-        min_velocity_m_s=float(profile.get("minimal_velocity_threshold_m_s") or 0.21),
-        e1rm_kg=profile.get("one_rm_kg", session.e1rm_kg),
+        slope=profile.slope_m_s_per_kg if profile else None,
+        intercept=profile.intercept_m_s if profile else None,
+        min_velocity_m_s=profile.minimal_velocity_threshold_m_s if profile else LEG_PRESS_MVT_M_S,
+        e1rm_kg=profile.one_rm_kg if profile else None,
         model_one_rm=m_star_estimate(session),
     )
 
@@ -419,5 +404,5 @@ def leaderboards(summaries: Sequence[AthleteSummary]) -> Leaderboards:
     return Leaderboards(order(m), order(mk), order(r))
 
 
-def fit_overlay_figure(session: TestSession, result: FitResult | None) -> dict:
-    return charts.fit_overlay(fit_curves(session, result))
+def fit_overlay_figure(session: TestSession, day: DayResult | None) -> dict:
+    return charts.fit_overlay(fit_curves(session, day))

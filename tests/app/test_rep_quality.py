@@ -12,14 +12,13 @@ import html
 import io
 import re
 from dataclasses import replace
-from types import SimpleNamespace
 
 import pytest
 
 import engine.signal
 from app.models import Rep, TestSession
-from app.services import verdict
 from app.services.fitting import run_fit_job
+from engine.day import FLAGGED_QUALITY, flagged_verdict
 from tests.app.conftest import seed_session, upload
 from tests.app.web_fixtures import signed_in
 
@@ -169,20 +168,18 @@ def test_a_fit_that_used_a_flagged_rep_is_not_called_good(app, team_a, recording
     assert result["result"]["engine_verdict"]["quality"] in ("good", "poor_fit", "r_undetermined")
 
 
-def test_the_verdict_names_the_flagged_reps_and_ignores_those_the_engine_left_out() -> None:
+def test_the_verdict_names_the_flagged_reps() -> None:
+    """(That the reps the engine left out do not count: tests/engine/test_day.py.)"""
     message = "Good fit: fast-twitch fraction 0.50 (95 % interval 0.40–0.60), from 3 reps."
-    quality, text = verdict.verdict("good", message, [(), ("drift",), ()])
-    assert quality == verdict.FLAGGED_QUALITY
+    quality, text = flagged_verdict("good", message, [(), ("drift",), ()])
+    assert quality == FLAGGED_QUALITY
     assert text.startswith("Not called a good fit: it used 1 flagged rep (drift).")
     assert "(drift). Fast-twitch fraction 0.50" in text and "Good fit" not in text
-    quality, text = verdict.verdict("good", message, [("clipped",), ("drift", "clipped")])
+    quality, text = flagged_verdict("good", message, [("clipped",), ("drift", "clipped")])
     assert "used 2 flagged reps (clipped, drift)" in text
-    assert verdict.verdict("good", message, [(), ()]) == ("good", message)
-    poor = verdict.verdict("poor_fit", "Poor fit: check the load.", [("drift",)])
+    assert flagged_verdict("good", message, [(), ()]) == ("good", message)
+    poor = flagged_verdict("poor_fit", "Poor fit: check the load.", [("drift",)])
     assert poor == ("poor_fit", "Poor fit: check the load. The fit used 1 flagged rep (drift).")
-    # The engine set the flagged rep aside itself: the fit did not use it.
-    result = SimpleNamespace(quality="good", message=message, excluded=(SimpleNamespace(index=1),))
-    assert verdict.judge(result, [(), ("drift",), ()]) == ("good", message)
 
 
 # --- the test day page ------------------------------------------------------------------
@@ -263,7 +260,7 @@ def test_the_page_calls_a_fit_with_a_flagged_rep_not_good(world):
 
     with application.state.db.write() as db:
         result = db.query(FitResult).filter_by(session_id=session_id).one()
-        quality, message = verdict.verdict("good", "Good fit: R 0.45.", [("drift",)])
+        quality, message = flagged_verdict("good", "Good fit: R 0.45.", [("drift",)])
         result.result = result.result | {"quality": quality, "message": message}
     page = client.get(f"/sessions/{session_id}").text
     shown = re.search(r'<p class="quality (\w+)" id="quality">([^<]+)<', page)

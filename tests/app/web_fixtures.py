@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
+import math
 import re
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -25,6 +26,15 @@ from app.models import (
     TrainingPlan,
 )
 from app.services.summaries import refresh_athletes
+from engine.day import (
+    SCHEMA_VERSION,
+    DayInputs,
+    DayResult,
+    IntervalEstimate,
+    LoadVelocity,
+    RepCurve,
+    Verdict,
+)
 
 PASSWORD = "correct horse battery"
 
@@ -128,26 +138,7 @@ def seed(db, name: str, email: str, *, r_values=(0.45, 0.55)) -> dict:
                 job_id=job.id,
                 session_id=s.id,
                 model_version="test",
-                result={
-                    "quality": "good_fit",
-                    "message": "Good fit: the model follows every rep.",
-                    "reps": [
-                        {
-                            "load_kg": load,
-                            "t_s": model_t,
-                            "v_m_s": [v] * 21,
-                            "model_t_s": model_t,
-                            "model_curve_v_m_s": [v + 0.01] * 21,
-                        }
-                        for load, v in ((60.0, 0.9), (60.0, 0.92), (100.0, 0.7))
-                    ],
-                    "load_velocity_profile": {
-                        "slope_m_s_per_kg": -0.005,
-                        "intercept_m_s": 1.1,
-                        "minimal_velocity_threshold_m_s": 0.21,
-                        "one_rm_kg": 178.0,
-                    },
-                },
+                result=_day_result(r, s.fit_m_star_kg, model_t).to_json(),
                 inputs={},
                 r=r,
                 m_star_kg=s.fit_m_star_kg,
@@ -167,6 +158,40 @@ def seed(db, name: str, email: str, *, r_values=(0.45, 0.55)) -> dict:
         "sessions": [s.id for s in sessions],
         "rep": sessions[0].recordings[0].reps[0].id,
     }
+
+
+def _day_result(r: float, m_star_kg: float, model_t: list[float]) -> DayResult:
+    """A stored day result as the worker writes it, with three curves and a profile."""
+    reps = tuple(
+        RepCurve(
+            None, load, 70.0, 0.01, (*model_t,), (v,) * 21, (v,) * 21, (*model_t,), (v + 0.01,) * 21
+        )
+        for load, v in ((60.0, 0.9), (60.0, 0.92), (100.0, 0.7))
+    )
+    loads = tuple(rep.load_kg for rep in reps)
+    return DayResult(
+        schema_version=SCHEMA_VERSION,
+        model_version="test",
+        fast_fraction=IntervalEstimate(r, (r - 0.05, r + 0.05)),
+        one_rm_kg=IntervalEstimate(m_star_kg, (m_star_kg - 10, m_star_kg + 10)),
+        one_rm_at_start_angle_kg=IntervalEstimate(1.3 * m_star_kg, (math.nan, math.nan)),
+        start_knee_angle_deg=70.0,
+        rms_residual_m_s=0.01,
+        reps_used=len(reps),
+        reps_excluded=(),
+        quality="good",
+        message="Good fit: the model follows every rep.",
+        engine_verdict=Verdict("good", "Good fit: the model follows every rep."),
+        inputs=DayInputs(
+            70.0, 0.48, 0.075, math.radians(30), 0.0, 0.0, loads, (70.0,) * 3, (21,) * 3
+        ),
+        load_velocity_profile=LoadVelocity(-0.005, 1.1, math.nan, 3, 2, 0.21, 178.0, 220.0),
+        load_velocity_error=None,
+        start_angles=None,
+        sensitivity=None,
+        goodness_of_fit=None,
+        reps=reps,
+    )
 
 
 def login_form_token(client) -> str:
