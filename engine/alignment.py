@@ -208,19 +208,34 @@ def predict(
     v, dv_dt : ndarray, shape (N, n_reps, n_max)
         Velocity [m/s] and slope [m/s²] of the piecewise-linear model curve.
     """
-    n_nodes = u_rep.shape[-1]
-    x = (t_s[None, :, :] - offsets_s[:, :, None]) / dt_s
+    N, n_reps, n_nodes = u_rep.shape
+    rows = np.arange(N * n_reps).reshape(N, n_reps)
+    return _interpolate(np.ascontiguousarray(u_rep).ravel(), rows, n_nodes, t_s, offsets_s, dt_s)
+
+
+def _interpolate(flat, rows, n_nodes: int, t_s, offsets_s, dt_s: float):
+    """:func:`predict` on curves stored flat, rep j of candidate n in row ``rows[n, j]`` of
+    ``n_nodes`` nodes (one gather per end of the segment; no copy of the curves per rep)."""
+    x = t_s[None, :, :] - offsets_s[:, :, None]
+    x /= dt_s
     before = x < 0.0
-    x = np.clip(x, 0.0, n_nodes - 1.000001)
+    np.clip(x, 0.0, n_nodes - 1.000001, out=x)
     k = x.astype(np.intp)
-    frac = x - k
-    u0 = np.take_along_axis(u_rep, k, axis=-1)
-    u1 = np.take_along_axis(u_rep, k + 1, axis=-1)
-    slope = (u1 - u0) / dt_s
-    v = u0 + frac * (u1 - u0)
-    dead = before | (v <= 0.0)
-    v = np.where(dead, 0.0, v)
-    slope = np.where(dead, 0.0, slope)
+    x -= k  # the fraction of the segment
+    k += (rows * n_nodes)[:, :, None]
+    u0 = flat.take(k)
+    k += 1
+    du = flat.take(k)
+    du -= u0
+    v = x
+    v *= du
+    v += u0
+    slope = du
+    slope /= dt_s
+    dead = before
+    dead |= v <= 0.0
+    v[dead] = 0.0
+    slope[dead] = 0.0
     return v, slope
 
 
@@ -244,13 +259,15 @@ def profile_offsets(
     iterations : int
         Gauss–Newton steps on the offsets.
     """
-    u_rep = u[:, reps.condition, :]
+    N, C, n_nodes = u.shape
+    flat = np.ascontiguousarray(u).ravel()
+    rows = np.arange(N)[:, None] * C + reps.condition[None, :]  # candidate n, rep j → curve
     low = -OFFSET_MARGIN_S
     high = reps.peak_time_s[None, :]
     w = reps.mask[None, :, :]
 
     def evaluate(trial):
-        v, slope = predict(u_rep, reps.t_s, trial, dt_s)
+        v, slope = _interpolate(flat, rows, n_nodes, reps.t_s, trial, dt_s)
         r = np.where(w, reps.v_m_s[None] - v, 0.0)
         s = np.where(w, slope, 0.0)
         return np.einsum("nrj,nrj->nr", r, r), r, s
@@ -265,8 +282,8 @@ def profile_offsets(
     # Start from the best of three alignments: half-peak crossings of the rise, peaks,
     # and halfway between. The misfit jumps where the model's lock-out (≈ 20 ms after
     # its peak) enters the fitted window, so no single start suits every candidate.
-    half = reps.half_rise_s[None, :] - half_rise_times(u_rep, dt_s)
-    peak = reps.peak_time_s[None, :] - np.argmax(u_rep, axis=-1) * dt_s
+    half = reps.half_rise_s[None, :] - half_rise_times(u, dt_s)[:, reps.condition]
+    peak = reps.peak_time_s[None, :] - np.argmax(u, axis=-1)[:, reps.condition] * dt_s
     offsets, best_sse, r, s = None, None, None, None
     for start in (half, peak, 0.5 * (half + peak)):
         trial = np.clip(start, low, high)

@@ -75,7 +75,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -131,6 +131,7 @@ from engine.fit_search import (
     _one_rm_profile,
     _profile_rows,
     _ridge_rows,
+    _Surface,
 )
 from engine.fit_verdict import (
     POOR_FIT_MIN_RMS_M_S,
@@ -271,31 +272,42 @@ def _fit_with_angles(
     machine: Machine,
     excluded: list[ExcludedRep],
 ) -> FitResult:
-    """Stages 1-5 at the protocol's angles, then stage 6: each rep at the angle its travel
-    gives at the current estimate, refitted :data:`~engine.fit_angles.ANGLE_PASSES` times."""
+    """Stages 1-4 at the protocol's angles, then stage 6: each rep at the angle its travel
+    gives at the current estimate, searched again :data:`~engine.fit_angles.ANGLE_PASSES`
+    times; stage 5 (intervals, curves, verdict) once, for the last search only."""
     args = (body_mass_kg, limb_length_m, moment_arm_ratio, machine)
-    result = _fit(lifts, *args, excluded)
+    setup = _setup(lifts, *args)
+    search = _search(setup)
     angles: tuple = ()
     used = [lift.knee_angle_deg for lift in lifts]
+    own: list[MeasuredLift] | None = None
+    shared = False
     for _ in range(ANGLE_PASSES):
-        angles = estimate_start_angles(
+        estimates = estimate_start_angles(
             lifts,
-            fast_fraction=result.fast_fraction.estimate,
-            one_rm_kg=result.one_rm_kg.estimate,
+            fast_fraction=search.r_hat,
+            one_rm_kg=math.exp(search.x_hat),
             body_mass_kg=body_mass_kg,
             limb_length_m=limb_length_m,
             moment_arm_ratio=moment_arm_ratio,
             machine=machine,
         )
-        angles, shared = share_if_consistent(angles)
-        if np.allclose([a.estimate_deg for a in angles], used, rtol=0.0, atol=ANGLE_TOLERANCE_DEG):
-            break  # the fit already used these angles
+        estimates, shares = share_if_consistent(estimates)
+        if own is None:  # the angles the protocol's search would report
+            angles = estimates
+        if np.allclose(
+            [a.estimate_deg for a in estimates], used, rtol=0.0, atol=ANGLE_TOLERANCE_DEG
+        ):
+            break  # the last search already used these angles
+        angles, shared = estimates, shares
         used = [a.estimate_deg for a in angles]
         own = [replace(lift, knee_angle_deg=u) for lift, u in zip(lifts, used, strict=True)]
-        result = _fit(own, *args, excluded, protocol=lifts, angles=angles, shared=shared)
-    if result.start_angles is None:  # no rep's travel moved its angle: the first fit stands
-        result = replace(result, start_angles=StartAngles(angles, angle_scatter_deg(angles)))
-    return result
+        setup = _setup(own, *args)
+        search = _search(setup)
+    if own is None:  # no rep's travel moved its angle: the protocol's fit stands
+        result = _finish(lifts, setup, search, machine, excluded)
+        return replace(result, start_angles=StartAngles(angles, angle_scatter_deg(angles)))
+    return _finish(own, setup, search, machine, excluded, lifts, angles, shared)
 
 
 def _fit(
@@ -305,21 +317,23 @@ def _fit(
     moment_arm_ratio: float,
     machine: Machine,
     excluded: list[ExcludedRep],
-    protocol: list[MeasuredLift] | None = None,
-    angles: tuple[StartAngle, ...] | None = None,
-    shared: bool = False,
 ) -> FitResult:
-    """One fit of all the given lifts at their angles (see :func:`fit_lifts`).
-
-    When the angles fitted are each rep's own estimate, ``protocol`` holds the same lifts
-    at the protocol's angle (reported as the day's start angle and inputs) and ``angles``
-    the estimates: their uncertainty widens the intervals
-    (:func:`engine.fit_angles.widen_for_angles`) and the result carries them.
-    """
-    protocol = protocol or lifts
+    """One fit of all the given lifts at their angles (see :func:`fit_lifts`)."""
     setup = _setup(lifts, body_mass_kg, limb_length_m, moment_arm_ratio, machine)
-    n_parameters = 2 + setup.reps.n_reps
+    return _finish(lifts, setup, _search(setup), machine, excluded)
 
+
+@dataclass(frozen=True)
+class _Search:
+    """Stages 1-4 of one fit: the profile surface and the optimum (R̂, log M̂*)."""
+
+    surface: _Surface
+    r_hat: float
+    x_hat: float
+
+
+def _search(setup: _Setup) -> _Search:
+    """Stages 1-4 (module docstring) on one setup's reps at their angles."""
     # 1. global grid, 2. ridge
     R_grid, c_grid = _global_grid(setup)
     ridge = _ridge_rows(
@@ -334,7 +348,7 @@ def _fit(
     # provisional noise level from the best ridge point, for the stencil width
     provisional = noise_model(
         _residuals(setup, ridge.misfit, ridge.u, _COARSE_DT_S),
-        n_parameters,
+        2 + setup.reps.n_reps,
         bandwidth_fraction=_STENCIL_BANDWIDTH_FRACTION,
     )
 
@@ -353,26 +367,53 @@ def _fit(
         _PROFILE_POINTS,
         _FINE_DT_S,
     )
-    surface = rows.surface
+    # 4. optimum
+    _, _, c_spline = rows.surface.splines()
+    return _Search(rows.surface, r_hat, float(c_spline(r_hat)))
 
-    # 4. optimum and noise
+
+def _finish(
+    lifts: list[MeasuredLift],
+    setup: _Setup,
+    search: _Search,
+    machine: Machine,
+    excluded: list[ExcludedRep],
+    protocol: list[MeasuredLift] | None = None,
+    angles: tuple[StartAngle, ...] | None = None,
+    shared: bool = False,
+) -> FitResult:
+    """Stage 5 and the result: noise, intervals, per-rep fits and verdict at the optimum.
+
+    When the angles fitted are each rep's own estimate, ``protocol`` holds the same lifts
+    at the protocol's angle (reported as the day's start angle and inputs) and ``angles``
+    the estimates: their uncertainty widens the intervals
+    (:func:`engine.fit_angles.widen_for_angles`) and the result carries them.
+    """
+    protocol = protocol or lifts
+    surface, r_hat, x_hat = search.surface, search.r_hat, search.x_hat
     a_spline, logb_spline, c_spline = surface.splines()
-    x_hat = float(c_spline(r_hat))
     step_r = _SENSITIVITY_STEP_R if r_hat + _SENSITIVITY_STEP_R <= 1.0 else -_SENSITIVITY_STEP_R
+    # the optimum, its forward differences in R and log M* and (for estimated angles) in
+    # every start angle at once: one simulation call (_angle_sensitivities)
+    R = np.array([r_hat, r_hat + step_r, r_hat, r_hat])
+    X = np.array([x_hat, x_hat, x_hat + _SENSITIVITY_STEP_X, x_hat])
+    knees = np.tile(setup.knees_deg, (4, 1))
+    knees[3] += SENSITIVITY_STEP_DEG
+    n_candidates = 4 if angles is not None else 3
     _, misfit_all, u_all = setup.sse(
-        np.array([r_hat, r_hat + step_r, r_hat]),
-        np.exp([x_hat, x_hat, x_hat + _SENSITIVITY_STEP_X]),
-        _FINE_DT_S,
+        R[:n_candidates], np.exp(X[:n_candidates]), _FINE_DT_S, knees[:n_candidates]
     )
     misfit = Misfit(misfit_all.sse[:1], misfit_all.sse_per_rep[:1], misfit_all.offsets_s[:1])
     u = u_all[:1]
     residuals = _residuals(setup, misfit, u, _FINE_DT_S)
+    n_parameters = 2 + setup.reps.n_reps
     noise = noise_model(residuals, n_parameters)
-    sensitivities = _sensitivities(setup, misfit_all, u_all, (step_r, _SENSITIVITY_STEP_X))
+    first3 = Misfit(misfit_all.sse[:3], misfit_all.sse_per_rep[:3], misfit_all.offsets_s[:3])
+    sensitivities = _sensitivities(setup, first3, u_all[:3], (step_r, _SENSITIVITY_STEP_X))
     robust = cluster_robust_thresholds(sensitivities, residuals, noise)
     day = None
     if angles is not None:  # each rep at its estimated angle: add that estimate's error
-        g = _angle_sensitivities(setup, r_hat, math.exp(x_hat), SENSITIVITY_STEP_DEG)
+        g = _angle_sensitivities(setup, misfit_all, u_all, SENSITIVITY_STEP_DEG)
         sd = [a.sd_deg for a in angles]
         robust, angle_share = widen_for_angles(robust, sensitivities, g, sd, noise, shared)
         day = start_angles_of_day(angles, angle_share, shared)

@@ -12,7 +12,7 @@ give the per-rep residuals and profiled derivatives the intervals are built from
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,16 +50,24 @@ class _Setup:
     def n_conditions(self) -> int:
         return int(self.loads_kg.size)
 
-    def simulate(self, R: NDArray[np.float64], M: NDArray[np.float64], dt_s: float):
-        """Model curves (N, C, n_t + 1) for candidates (R, M*) and which candidates fail."""
+    def simulate(
+        self,
+        R: NDArray[np.float64],
+        M: NDArray[np.float64],
+        dt_s: float,
+        knees_deg: NDArray[np.float64] | None = None,
+    ):
+        """Model curves (N, C, n_t + 1) for candidates (R, M*) and which candidates fail;
+        ``knees_deg`` (N, C), when given, replaces each candidate's start angles [deg]."""
         from engine.simulate import simulate_batch
 
         N, C = R.size, self.n_conditions
+        knees = np.tile(self.knees_deg, N) if knees_deg is None else np.ravel(knees_deg)
         batch = simulate_batch(
             fast_fraction=np.repeat(R, C),
             one_rm_kg=np.repeat(M, C),
             load_kg=np.tile(self.loads_kg, N),
-            knee_angle_deg=np.tile(self.knees_deg, N),
+            knee_angle_deg=knees,
             body_mass_kg=self.body_mass_kg,
             limb_length_m=self.limb_length_m,
             moment_arm_ratio=self.moment_arm_ratio,
@@ -74,10 +82,16 @@ class _Setup:
         failed = batch.failed.reshape(N, C).any(axis=1)
         return u, failed
 
-    def sse(self, R: NDArray[np.float64], M: NDArray[np.float64], dt_s: float):
+    def sse(
+        self,
+        R: NDArray[np.float64],
+        M: NDArray[np.float64],
+        dt_s: float,
+        knees_deg: NDArray[np.float64] | None = None,
+    ):
         """Profiled SSE of each candidate (inf where a load cannot be started)."""
         R, M = np.broadcast_arrays(np.asarray(R, float).ravel(), np.asarray(M, float).ravel())
-        u, failed = self.simulate(R, M, dt_s)
+        u, failed = self.simulate(R, M, dt_s, knees_deg)
         misfit = profile_offsets(u, dt_s, self.reps)
         return np.where(failed, np.inf, misfit.sse), misfit, u
 
@@ -162,19 +176,18 @@ def _sensitivities(setup: _Setup, misfit: Misfit, u, steps) -> list[NDArray[np.f
     return [np.stack([d_r[i], d_x[i]], axis=1)[reps.mask[i]] for i in range(reps.n_reps)]
 
 
-def _angle_sensitivities(setup: _Setup, R: float, M: float, step_deg: float):
+def _angle_sensitivities(setup: _Setup, misfit: Misfit, u, step_deg: float):
     """Per rep, the derivative of the model's velocity at its fitted samples with respect to
-    the rep's start angle [m/s per deg], offsets re-optimised (profiled), at (R, M*).
+    the rep's start angle [m/s per deg], offsets re-optimised (profiled).
 
-    Every condition's angle moves by ``step_deg`` at once: a rep's prediction depends on
-    its own condition only, so one simulation gives every rep's derivative. Take the step
-    negative (a less bent knee), so that every load stays liftable.
+    ``misfit`` and ``u`` hold the candidates of the fit's optimum: the first at the reps'
+    angles, the fourth at every condition's angle moved by ``step_deg`` at once (a rep's
+    prediction depends on its own condition only, so one simulation gives every rep's
+    derivative). Take the step negative (a less bent knee), so that every load stays
+    liftable.
     """
     reps = setup.reps
-    curves = []
-    for knees in (setup.knees_deg, setup.knees_deg + step_deg):
-        _, misfit, u = replace(setup, knees_deg=knees).sse(np.array([R]), np.array([M]), _FINE_DT_S)
-        v, _ = predict(u[:, reps.condition, :], reps.t_s, misfit.offsets_s, _FINE_DT_S)
-        curves.append(v[0])
-    d = (curves[1] - curves[0]) / step_deg
+    pick = [0, 3]
+    v, _ = predict(u[pick][:, reps.condition, :], reps.t_s, misfit.offsets_s[pick], _FINE_DT_S)
+    d = (v[1] - v[0]) / step_deg
     return [d[i][reps.mask[i]] for i in range(reps.n_reps)]
