@@ -11,9 +11,18 @@ import re
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
 from fastapi import Path, Query
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, model_validator
+from pydantic import (
+    AfterValidator,
+    AliasChoices,
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    model_validator,
+)
 
 from app.day_result_schema import DayResultOut
+from engine import domain
 
 Sex = Literal["female", "male", "other"]
 JobStatus = Literal["queued", "running", "done", "failed"]
@@ -76,7 +85,7 @@ def _in_range(value: dt.date) -> dt.date:
 def _not_ahead(value: dt.date) -> dt.date:
     # One day of slack: a coach east of the server may already be on tomorrow's date.
     today = dt.date.today()
-    if value > today + dt.timedelta(days=1):
+    if value > today + dt.timedelta(days=domain.TEST_DATE_AHEAD_DAYS):
         raise ValueError(
             f"{value.isoformat()} is in the future (today is {today.isoformat()}): "
             "give the day the test was done"
@@ -179,11 +188,19 @@ class TokenCreated(TokenOut):
 # --- athletes --------------------------------------------------------------------------------
 
 
+def _within(bound: domain.Bound, **extra: Any) -> Any:
+    """A field bounded by one of the model's domain bounds (engine.domain)."""
+    description = f"{bound.what}, {bound.describe()}"
+    return Field(ge=bound.low, le=bound.high, description=description, **extra)
+
+
 class AnthropometricsIn(BaseModel):
     measured_on: InputDate = Field(default_factory=dt.date.today)
-    body_mass_kg: float = Field(gt=20, lt=400)
-    limb_length_m: float = Field(default=0.48, gt=0.2, lt=0.8)
-    moment_arm_ratio: float = Field(default=0.075, gt=0.01, lt=0.3)
+    body_mass_kg: float = _within(domain.BODY_MASS_KG)
+    limb_length_m: float = _within(domain.LIMB_LENGTH_RANGE_M, default=domain.LIMB_LENGTH_M)
+    moment_arm_ratio: float = _within(
+        domain.MOMENT_ARM_RATIO_RANGE, default=domain.MOMENT_ARM_RATIO
+    )
 
 
 class AnthropometricsOut(Out):
@@ -227,12 +244,12 @@ class AthleteOut(Out):
 
 class MachineCreate(BaseModel):
     name: Line = Field(min_length=1, max_length=200)
-    ramp_angle_deg: float = Field(default=30.0, ge=0, le=90)
-    chair_mass_kg: float = Field(default=0.0, ge=0, le=1000)
+    ramp_angle_deg: float = _within(domain.RAMP_ANGLE_RANGE_DEG, default=domain.RAMP_ANGLE_DEG)
+    chair_mass_kg: float = _within(domain.CHAIR_MASS_KG, default=0.0)
     friction_n: float = Field(
         default=0.0,
-        ge=0,
-        le=2000,
+        ge=domain.FRICTION_N.low,
+        le=domain.FRICTION_N.high,
         description="measured friction of the sled or stack [N], a constant force against the "
         "motion (pull the unloaded stack up slowly with a spring scale: the reading above its "
         "weight); 0 when not measured",
@@ -242,9 +259,9 @@ class MachineCreate(BaseModel):
 
 class MachineUpdate(BaseModel):
     name: Line | None = Field(default=None, min_length=1, max_length=200)
-    ramp_angle_deg: float | None = Field(default=None, ge=0, le=90)
-    chair_mass_kg: float | None = Field(default=None, ge=0, le=1000)
-    friction_n: float | None = Field(default=None, ge=0, le=2000)
+    ramp_angle_deg: float | None = _within(domain.RAMP_ANGLE_RANGE_DEG, default=None)
+    chair_mass_kg: float | None = _within(domain.CHAIR_MASS_KG, default=None)
+    friction_n: float | None = _within(domain.FRICTION_N, default=None)
     notes: Text | None = Field(default=None, max_length=10_000)
 
 
@@ -319,14 +336,16 @@ class SessionCreate(BaseModel):
     athlete_id: DbId
     machine_id: DbId
     test_date: TestDate = Field(default_factory=dt.date.today)
-    start_knee_angle_deg: float = Field(default=70.0, ge=20, le=180)
+    start_knee_angle_deg: float = _within(
+        domain.KNEE_ANGLE_RANGE_DEG, default=domain.KNEE_ANGLE_DEG
+    )
     notes: Text = Field(default="", max_length=10_000)
 
 
 class SessionUpdate(BaseModel):
     machine_id: DbId | None = None
     test_date: TestDate | None = None
-    start_knee_angle_deg: float | None = Field(default=None, ge=20, le=180)
+    start_knee_angle_deg: float | None = _within(domain.KNEE_ANGLE_RANGE_DEG, default=None)
     notes: Text | None = Field(default=None, max_length=10_000)
 
 
@@ -339,6 +358,12 @@ class SessionOut(Out):
     notes: str
     rep_count: int
     fit_status: JobStatus | None
+    stale: bool = Field(
+        validation_alias=AliasChoices("stale", "fit_stale"),
+        description="the estimate shown is of inputs changed since (reps, recordings, body "
+        "measures of the date, machine, knee angle, date): a re-fit is queued, running or "
+        "failed; read fit_r and fit_m_star_kg as the old ones until it is false",
+    )
     fit_r: float | None
     fit_m_star_kg: float | None
     e1rm_kg: float | None
@@ -569,10 +594,12 @@ class OverviewAthlete(BaseModel):
     e1rm_kg: float | None
     previous_test_date: dt.date | None
     previous_quality: str | None
-    r_change: float | None = Field(description="null unless both fits are good")
-    m_star_change_kg: float | None = Field(description="null unless both fits are good")
-    r_verdict: ChangeOut | None
-    m_star_verdict: ChangeOut | None
+    r_change: float | None = Field(
+        description="the latest good fit against the previous good one; null unless both exist"
+    )
+    m_star_change_kg: float | None = Field(description="as r_change")
+    r_verdict: ChangeOut | None = Field(description="the verdict on r_change")
+    m_star_verdict: ChangeOut | None = Field(description="the verdict on m_star_change_kg")
     trend_note: str | None = Field(description="why no verdict is given, when none is")
     mean_peak_velocity_m_s: float | None
     mean_time_to_peak_s: float | None
@@ -592,8 +619,10 @@ def load_in_kg(load_kg: float | None, load_lb: float | None) -> float:
     if (load_kg is None) == (load_lb is None):
         raise InvalidError("give the load as exactly one of load_kg or load_lb", field="load_kg")
     value = load_kg if load_kg is not None else load_lb * LB_TO_KG  # type: ignore[operator]
-    if not 0 < value < 2000:
+    bound = domain.LOAD_KG
+    if not bound.low < value < bound.high:
         raise InvalidError(
-            f"the load must lie between 0 and 2000 kg, got {value:g} kg", field="load_kg"
+            f"the load must lie between {bound.low:g} and {bound.high:g} kg, got {value:g} kg",
+            field="load_kg",
         )
     return value

@@ -21,7 +21,8 @@ leaderboards, :func:`leaderboards`), each of which says how many fits it left ou
 
 - a day's change is judged against the previous day with a good fit, and only when its own
   fit is good;
-- the overview judges the latest fit against the previous one when both are good;
+- the overview judges the latest fit, when good, against the athlete's previous good fit
+  (the same pair as the progress's last change);
 - velocity per load is judged over the days with a good fit only (a recording that fits
   poorly, hand gestures say, has no real reps to compare).
 """
@@ -121,7 +122,7 @@ class Day:
     e1rm_kg: float | None
     body_mass_kg: float | None
     mean_velocity_by_load: tuple[LoadVelocity, ...]
-    #: Since the previous day with a good fit; None when this fit or no earlier one is good.
+    #: Since the previous day with a good fit; None unless this fit and an earlier one are good.
     r_change: Change | None = None
     m_star_change: Change | None = None
 
@@ -396,22 +397,46 @@ def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
 # --- the team -------------------------------------------------------------------------------
 
 
-def _trend(row: Any, quality: Any, previous_quality: Any, t: Thresholds) -> tuple[Any, Any, Any]:
-    """(R verdict, M* verdict, why none) of the latest fit against the previous one."""
+def _earlier_good_fit(db: Session, row: Any) -> tuple[Interval, Interval] | None:
+    """(R, M*) of the athlete's latest good fit before their latest one, when the previous fit
+    is not good (rare: the athlete's other days are read only then)."""
+    days = queries.progress_rows(db, row.athlete_id)
+    before = [d for d in days if (d.test_date, d.id) < (row.last_test_date, row.session_id)]
+    fitted = [d for d in before if d.fit_r is not None and d.fit_m_star_kg is not None]
+    verdicts = queries.latest_verdicts(db, [d.id for d in fitted])
+    for d in reversed(fitted):
+        if verdicts.get(d.id, (None, None))[0] == GOOD:
+            return (
+                Interval(d.fit_r, d.fit_r_low, d.fit_r_high),
+                Interval(d.fit_m_star_kg, d.fit_m_star_low_kg, d.fit_m_star_high_kg),
+            )
+    return None
+
+
+def _trend(
+    db: Session, row: Any, quality: Any, previous_quality: Any, t: Thresholds
+) -> tuple[Change | None, Change | None, str | None]:
+    """(R verdict, M* verdict, why none) of the latest fit against the previous good one."""
     if row.r is None or row.m_star_kg is None or row.previous_r is None:
         return None, None, "needs two fitted tests"
     if quality != GOOD:
         return None, None, f"not judged: the latest fit is not good ({quality_label(quality)})"
-    if previous_quality != GOOD:
-        label = quality_label(previous_quality)
-        return None, None, f"not judged: the previous fit is not good ({label})"
-    before_r = Interval(row.previous_r, row.previous_r_low, row.previous_r_high)
-    before_m = Interval(
-        row.previous_m_star_kg, row.previous_m_star_low_kg, row.previous_m_star_high_kg
-    )
+    if previous_quality == GOOD:
+        before = (
+            Interval(row.previous_r, row.previous_r_low, row.previous_r_high),
+            Interval(
+                row.previous_m_star_kg, row.previous_m_star_low_kg, row.previous_m_star_high_kg
+            ),
+        )
+    elif (earlier := _earlier_good_fit(db, row)) is not None:
+        before = earlier
+    else:
+        return None, None, "not judged: no earlier fit is good"
     return (
-        _r_change(before_r, Interval(row.r, row.r_low, row.r_high), t),
-        _m_star_change(before_m, Interval(row.m_star_kg, row.m_star_low_kg, row.m_star_high_kg), t),
+        _r_change(before[0], Interval(row.r, row.r_low, row.r_high), t),
+        _m_star_change(
+            before[1], Interval(row.m_star_kg, row.m_star_low_kg, row.m_star_high_kg), t
+        ),
         None,
     )
 
@@ -427,7 +452,7 @@ def team_overview(db: Session, team_id: int) -> Overview:
     for row in rows:
         quality, message = verdicts.get(row.session_id, (None, None))
         previous_quality = verdicts.get(row.previous_session_id, (None, None))[0]
-        r_verdict, m_verdict, note = _trend(row, quality, previous_quality, thresholds)
+        r_verdict, m_verdict, note = _trend(db, row, quality, previous_quality, thresholds)
         measured = masses.get(row.athlete_id, [])
         if row.last_test_date is not None:
             body_mass = row.body_mass_kg or measures_on(measured, row.last_test_date)
