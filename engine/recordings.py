@@ -169,7 +169,7 @@ def _read_table(
     units: str | None,
 ) -> tuple[str, readers.RawSeries]:
     """The format's name and the series as found in the file."""
-    if table.n_rows == 0:
+    if not table.has_rows:
         raise RecordingError("the file has a header but no data rows: record again")
     if "gyroscope" in (filename or "").lower() and readers.is_sensorlogger(table):
         raise RecordingError(
@@ -339,12 +339,17 @@ def _phyphox_meta(archive: zipfile.ZipFile, names: list[str]) -> dict[str, str]:
 def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> Recording:
     """Check and clean ``raw``: structure, then time, then units (each names its fault)."""
     _check_structure(raw)
-    t = np.asarray(raw.t, dtype=np.float64) * units.time_factor(raw.time_unit)
+    # raw is this reader's own and dropped afterwards: its times are scaled (where they are
+    # not in seconds) and shifted in place, no 14 MB copy an hour at 500 Hz
+    t = np.asarray(raw.t, dtype=np.float64)
+    factor = units.time_factor(raw.time_unit)
+    if factor != 1.0:
+        t = t * factor
     acc = np.asarray(raw.acc, dtype=np.float64)
     rows = _valid_rows(raw, t, acc)
-    t_used = _taken(t, rows)  # t is this function's own: shifted in place
+    t_used = _taken(t, rows)
     t_used -= t_used[0]
-    _check_span(t_used)
+    rate = _check_span(t_used)
     # scaled in place, without a copy where every row is used (an hour at 500 Hz is 43 MB);
     # raw is this reader's own and dropped afterwards
     acc_used = acc if rows.size == acc.shape[0] else acc[rows]
@@ -359,7 +364,7 @@ def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> R
         t_s=t_used,
         acc_m_s2=acc_used,
         includes_gravity=bool(gravity),
-        sample_rate_hz=_rate_hz(t_used),
+        sample_rate_hz=rate,
         columns=raw.columns,
         metadata=MappingProxyType({**metadata, **used}),
         gyro_rad_s=gyro,
@@ -429,8 +434,8 @@ def _check_forwards(t: np.ndarray) -> None:
         )
 
 
-def _check_span(t: np.ndarray) -> None:
-    """Duration and rate of times [s] from 0."""
+def _check_span(t: np.ndarray) -> float:
+    """Duration and rate of times [s] from 0; the rate [Hz] (:func:`_rate_hz`)."""
     if t[-1] > MAX_DURATION_S:
         raise RecordingError(
             f"the recording spans {t[-1] / 3600:.3g} h, far longer than a set: "
@@ -442,6 +447,7 @@ def _check_span(t: np.ndarray) -> None:
             f"the samples are {rate:.3g} per second, not a phone accelerometer's rate "
             f"({MIN_RATE_HZ:g}-{MAX_RATE_HZ:g} Hz): is the time column in seconds?"
         )
+    return rate
 
 
 def _rate_hz(t: np.ndarray) -> float:
@@ -449,7 +455,8 @@ def _rate_hz(t: np.ndarray) -> float:
     phone (Android's batches stamp their samples nearly alike), samples per second over the
     recording (gaps are few, and counted by engine.clock)."""
     steps = np.diff(t)
-    median = float(np.median(steps)) if steps.size else 0.0
+    # partitioned in place: the steps are this function's own (no second 14 MB an hour)
+    median = float(np.median(steps, overwrite_input=True)) if steps.size else 0.0
     if median > 0 and 1.0 / median <= MAX_RATE_HZ:
         return 1.0 / median
     return float((t.size - 1) / (t[-1] - t[0])) if t[-1] > t[0] else 0.0

@@ -113,6 +113,15 @@ def _columns(table: Table, indices: list[int]) -> np.ndarray:
     return table.numeric_columns(indices)
 
 
+def _series(
+    table: Table, time: int, axes: list[int], gyro: list[int] | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The time column, the acceleration's and the gyroscope's (where there is one), in one
+    pass over the body (:meth:`Table.numeric_groups`: no whole table beside them)."""
+    t, acc, *rate = table.numeric_groups([time], axes, *([gyro] if gyro else []))
+    return t[:, 0], acc, (rate[0] if rate else None)
+
+
 def _names(table: Table, indices: list[int]) -> tuple[str, ...]:
     header = table.header or ()
     return tuple(header[i] if i < len(header) else f"column {i + 1}" for i in indices)
@@ -144,12 +153,13 @@ def read_phyphox(table: Table) -> RawSeries:
     else:
         raise _not_this_format(table, "phyphox")
     gyro = _find_all(header, r"gyroscope {axis} \(rad/s\)")
+    t, acc, rate = _series(table, time, axes, gyro)
     return RawSeries(
-        t=table.numeric(time),
-        acc=_columns(table, axes),
+        t=t,
+        acc=acc,
         includes_gravity=gravity,
         columns=_names(table, [time, *axes, *(gyro or [])]),
-        gyro=None if gyro is None else _columns(table, gyro),
+        gyro=rate,
         metadata={"header": "quoted" if table.quoted_header else "unquoted (re-saved)"},
     )
 
@@ -235,7 +245,8 @@ def _sensorlogger_columns(
         raise _not_this_format(table, fmt)
     if table.header is None and table.n_columns < 5:
         raise RecordingError(f"the file is not a {fmt} export: it needs five columns")
-    return table.numeric(0), _columns(table, [4, 3, 2])
+    t, xyz, _ = _series(table, 0, [4, 3, 2], None)
+    return t, xyz
 
 
 def _first_finite(values: np.ndarray) -> float:
@@ -331,23 +342,24 @@ def read_sensorlog(table: Table) -> RawSeries:
         time = _find(header, r"motiontimestamp_sincereboot\(s\)")
     else:
         raise _not_this_format(table, "SensorLog")
+    gyro = _find_all(header, r"gyrorotation{axis}\(rad/s\)") or _find_all(
+        header, r"motionrotationrate{axis}\(rad/s\)"
+    )
     if time is not None:
-        t = table.numeric(time)
+        t, acc, rate = _series(table, time, axes, gyro)
     else:
         time = _find(header, r"loggingtime\(txt\)")
         if time is None:
             raise RecordingError("the SensorLog file has no timestamp column: enable it in the app")
         t = parse_datetimes(table.column_strings(time))
-    gyro = _find_all(header, r"gyrorotation{axis}\(rad/s\)") or _find_all(
-        header, r"motionrotationrate{axis}\(rad/s\)"
-    )
+        acc, rate = _columns(table, axes), None if gyro is None else _columns(table, gyro)
     return RawSeries(
         t=t,
-        acc=_columns(table, axes),
+        acc=acc,
         includes_gravity=gravity,
         columns=_names(table, [time, *axes, *(gyro or [])]),
         acc_units=("g",),
-        gyro=None if gyro is None else _columns(table, gyro),
+        gyro=rate,
     )
 
 
@@ -388,19 +400,19 @@ def read_generic(table: Table, *, units: str | None = None) -> RawSeries:
     if len(acc) not in (1, 3):
         acc = acc[:1]
     stated = tuple(names[i].unit for i in acc if names[i].unit)
-    time_values = table.numeric(time)
+    time_values, acc_values, rate = _series(table, time, acc, gyro)
     if np.isfinite(time_values).sum() < 0.5 * len(time_values):
         t, time_unit = parse_datetimes(table.column_strings(time)), "s"
     else:
         t, time_unit = time_values, names[time].unit
     return RawSeries(
         t=t,
-        acc=_columns(table, acc),
+        acc=acc_values,
         includes_gravity=None,
         columns=_names(table, [time, *acc, *(gyro or [])]),
         time_unit=time_unit,
         acc_units=(units,) if units is not None else stated,
-        gyro=None if gyro is None else _columns(table, gyro),
+        gyro=rate,
         gyro_unit=gyro_unit,
     )
 

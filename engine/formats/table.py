@@ -9,28 +9,27 @@ rule, on the first lines only, with the :mod:`csv` module splitting them.
 
 The body is then parsed in two ways:
 
-- **numbers only** (nearly every export): in chunks of :data:`CHUNK_BYTES`,
-  each checked to hold the same number of fields on every line and no empty
-  field, its separators and decimal commas translated to ``' '``/``'.'`` in C
-  (:meth:`bytes.translate`) and parsed by :func:`numpy.fromstring`. No Python
-  object per row or field; the memory is the file's bytes, one chunk and the
-  float array.
+- **numbers only** (nearly every export): in chunks of :data:`CHUNK_BYTES`, each
+  parsed by :func:`numpy.loadtxt` (its C reader, on the chunk's own text: the
+  file's separator, a decimal comma turned into a point by :meth:`bytes.translate`).
+  A chunk it does not read as ``n_fields`` numbers on every line (ragged rows,
+  empty fields, ``nan`` or ``inf`` spelled out, a separator ending every line) is
+  judged the stricter way: checked to hold the same number of fields on every line
+  and no empty field, its separators translated to spaces and parsed again, so
+  both ways give the same array or both refuse. No Python object per row or field.
 - **anything else** (quoted fields, date-time stamps, empty fields, ragged
   rows): the :mod:`csv` module, row by row, as strings.
 
-Why both numpy and pandas: ``numpy.fromstring`` is the fastest number parser
-numpy has (``loadtxt`` and ``float`` over ``bytes.split`` are slower), about
-0.2 µs a field, so an hour at 500 Hz (7-9 M fields) took 1.8-3 s of CPU.
-``pandas.read_csv`` (C tokenizer) parses the same numbers several times faster,
-to the same bits, but its import costs ~0.3 s of CPU and ~30 MB, more than a
-set of 1-2 min takes to parse with numpy (15-130 ms). So a body of
-:data:`PANDAS_BYTES` or more is parsed by pandas (imported then), a smaller one
-by numpy. pandas reads each chunk's own text (the file's separator and decimal
-mark: no translated copy, no check of the rows in numpy; an hour's generic CSV
-parses in 0.45 s of CPU instead of 1.2 s); a chunk it does not give as
-``n_fields`` numbers on every line (ragged rows, empty fields, ``nan`` or
-``inf`` spelled out, a separator ending every line) is judged the way above,
-so both ways give the same array or both refuse.
+The body is parsed when it is first asked for, not by :func:`parse_table`. A reader
+that names the columns it uses (:meth:`Table.numeric_groups`) gets them in one pass
+straight into their own arrays: the memory is the file's bytes, one chunk and the
+columns kept (an hour of phyphox at 500 Hz: 58 MB of time and acceleration, not
+72 MB of five columns and then the copies of four).
+
+Why :func:`numpy.loadtxt`: it parses an hour at 500 Hz (7-9 M fields) in 0.3-0.7 s
+of CPU, faster than ``numpy.fromstring`` on translated text (0.9 s) and than
+``pandas.read_csv`` once its import (~0.45 s of CPU and ~30 MB) is counted; its
+numbers are those of :func:`float`, to the bit.
 """
 
 from __future__ import annotations
@@ -38,7 +37,9 @@ from __future__ import annotations
 import csv
 import io
 import re
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -57,20 +58,16 @@ MAX_SAMPLES = 2_000_000
 #: Most lines of a file read: :data:`MAX_SAMPLES` rows, a header and a few lines of notes.
 MAX_LINES = MAX_SAMPLES + SNIFF_LINES
 
-#: Bytes parsed at a time by the numbers-only path (bounds the memory of a parse).
+#: Bytes parsed at a time by the numbers-only path (bounds the memory of a parse; a call
+#: of :func:`numpy.loadtxt` costs ~0.1 ms besides the parse).
 CHUNK_BYTES = 1_000_000
-
-#: Smallest body [bytes] parsed by pandas, where installed (its import then pays off).
-PANDAS_BYTES = 8_000_000
-
-#: Bytes parsed at a time by pandas (fewer calls: each costs ~2 ms besides the parse).
-PANDAS_CHUNK_BYTES = 4_000_000
 
 #: Bytes of the start of a file decoded to choose the dialect and check for binary data.
 HEAD_BYTES = 65_536
 
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+,\d+([eE][+-]?\d+)?$")
 _NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf)$", re.I)
+_NOT_BLANK = re.compile(rb"\S")
 _NEWLINE = ord("\n")
 _SPACE = ord(" ")
 #: Bytes that text holds hardly ever (ASCII control characters other than tab and line ends).
@@ -79,7 +76,7 @@ _CONTROL_BYTES = bytes(c for c in range(32) if c not in b"\t\n\r")
 
 @dataclass(frozen=True)
 class Table:
-    """A parsed delimited text file.
+    """A delimited text file: its dialect and header, and its body parsed on demand.
 
     Attributes
     ----------
@@ -94,7 +91,7 @@ class Table:
     crlf : bool
         Whether lines end with CR LF.
     values : numpy.ndarray or None, shape (n_rows, n_fields)
-        The body as float64, where every field of it is a number.
+        The body as float64, where every field of it is a number (parsed when first read).
     cells : list of list of str or None
         The body as strings (trailing empty fields removed), where it is not.
     """
@@ -104,8 +101,37 @@ class Table:
     decimal: str
     quoted_header: bool
     crlf: bool
-    values: np.ndarray | None = None
-    cells: list[list[str]] | None = None
+    #: the file's bytes (the caller's, not a copy), where its body starts, the fields of a
+    #: line and the file's line count (the most rows a parse allocates for)
+    data: bytes = field(repr=False, compare=False, default=b"")
+    body_start: int = field(repr=False, default=0)
+    n_fields: int = field(repr=False, default=0)
+    n_lines: int = field(repr=False, default=0)
+
+    @cached_property
+    def _body(self) -> tuple[np.ndarray | None, list[list[str]] | None]:
+        """(values, cells), one of them None: the whole body, parsed once."""
+        parsed = _parse_numbers(
+            self.data, self.body_start, self.separator, self.decimal, self.n_fields, self.n_lines
+        )
+        if parsed is not None:
+            return parsed[0], None
+        return None, _parse_cells(self.data, self.body_start, self.separator)
+
+    @property
+    def values(self) -> np.ndarray | None:
+        return self._body[0]
+
+    @property
+    def cells(self) -> list[list[str]] | None:
+        return self._body[1]
+
+    @property
+    def has_rows(self) -> bool:
+        """Whether the body holds a line that is not blank (without parsing it)."""
+        if "_body" in self.__dict__:
+            return self.n_rows > 0
+        return _NOT_BLANK.search(self.data, self.body_start) is not None
 
     @property
     def n_rows(self) -> int:
@@ -132,6 +158,33 @@ class Table:
         if self.values is not None:
             return [repr(float(x)) for x in self.numeric(index)]
         return [row[index] if index < len(row) else "" for row in self.cells or ()]
+
+    def numeric_groups(self, *groups: Sequence[int]) -> list[np.ndarray]:
+        """Each group of columns as an (n_rows, len(group)) float64 array [their file's
+        units], row-major, as :meth:`numeric_columns` gives it.
+
+        Where the body has not been parsed yet and every field of it is a number, the
+        groups are parsed in one pass straight into their own arrays, and the other
+        columns are never kept (no whole table in memory beside them).
+        """
+        if "_body" not in self.__dict__:
+            parsed = _parse_numbers(
+                self.data,
+                self.body_start,
+                self.separator,
+                self.decimal,
+                self.n_fields,
+                self.n_lines,
+                [list(group) for group in groups],
+            )
+            if parsed is not None:
+                return parsed
+            # not numbers only: the same check fails on the whole body, so it is not repeated
+            self.__dict__["_body"] = (
+                None,
+                _parse_cells(self.data, self.body_start, self.separator),
+            )
+        return [self.numeric_columns(list(group)) for group in groups]
 
     def numeric_columns(self, indices: list[int]) -> np.ndarray:
         """Columns as an (n_rows, len(indices)) float64 array [their file's units]."""
@@ -172,7 +225,8 @@ def check_text(data: bytes) -> None:
 
 
 def parse_table(data: bytes | str) -> Table:
-    """Split an export into header and body, choosing separator and decimal mark.
+    """Split an export into header and body, choosing separator and decimal mark (the
+    body is parsed when first read, see :class:`Table`).
 
     Parameters
     ----------
@@ -192,7 +246,7 @@ def parse_table(data: bytes | str) -> Table:
         data = data[3:]
     if b"\n" not in data and b"\r" in data:  # old Mac line ends
         data = data.replace(b"\r", b"\n")
-    n_lines = data.count(b"\n") + 1
+    n_lines = _count_lines(data)
     if n_lines > MAX_LINES:
         raise too_many_samples(f"the file has {n_lines:,} lines")
     head_lines = _first_lines(data)
@@ -217,10 +271,7 @@ def parse_table(data: bytes | str) -> Table:
         "crlf": b"\r\n" in data[:4096],
     }
     n_fields = len(sniff_rows[0]) if sniff_rows else 0
-    values = _parse_numbers(data, body_start, separator, decimal, n_fields, n_lines)
-    if values is not None:
-        return Table(**common, values=values)
-    return Table(**common, cells=_parse_cells(data, body_start, separator))
+    return Table(**common, data=data, body_start=body_start, n_fields=n_fields, n_lines=n_lines)
 
 
 def too_many_samples(what: str) -> RecordingError:
@@ -342,58 +393,81 @@ def _parse_numbers(
     decimal: str,
     n_fields: int,
     max_rows: int | None = None,
-) -> np.ndarray | None:
-    """The body as an (n_rows, n_fields) float64 array, or None where a field is not a number.
+    groups: list[list[int]] | None = None,
+) -> list[np.ndarray] | None:
+    """The body's ``groups`` of columns (default: one of all), each an (n_rows, len(group))
+    float64 array; None where a field is not a number.
 
-    Chunk by chunk (cut at line ends), so that the text copies stay small. ``max_rows``
-    bounds the rows (the file's line count, where the caller counted it: no second pass).
+    Chunk by chunk (cut at line ends), so that the text copies stay small; every field of
+    every line is checked, whichever columns are kept. ``max_rows`` bounds the rows (the
+    file's line count, where the caller counted it: no second pass).
     """
     if n_fields < 1 or start >= len(data):
         return None
+    if groups is None:
+        groups = [list(range(n_fields))]
     sep = separator.encode()
     # separators to spaces and, where the decimal mark is a comma, commas to points
     comma = decimal == ","
     to_space = bytes.maketrans(sep + b"," * comma, b" " + b"." * comma)
+    to_point = bytes.maketrans(b",", b".") if comma else None
     blanks = b" \r" if separator != " " else b"\r"
     if max_rows is None:
         max_rows = data.count(b"\n", start) + 1
-    out = np.empty((max_rows, n_fields))
-    large = len(data) - start >= PANDAS_BYTES
-    parse = _pandas_parser(separator, decimal) if large else None
-    spaced = _pandas_parser(r"\s+", ".") if large else None  # for the translated text
+    outs = [np.empty((max_rows, len(group))) for group in groups]
+    # columns past the line's fields read as NaN, as Table.numeric gives them
+    kept = [[j for j, c in enumerate(group) if c < n_fields] for group in groups]
+    for out, group in zip(outs, groups, strict=True):
+        out[:, [j for j, c in enumerate(group) if c >= n_fields]] = np.nan
+    own_text = True
     rows = 0
-    size = CHUNK_BYTES if parse is None else PANDAS_CHUNK_BYTES
-    for begin, end in _chunks(data, start, size):
+    for begin, end in _chunks(data, start):
         chunk = data[begin:end]
         if b'"' in chunk:
             return None
-        # pandas reads the file's own text; whatever it does not read as n_fields numbers on
-        # every line (ragged rows, empty fields, NaN spelled out, a trailing separator) is
-        # judged as the smaller files are, so both ways give the same array or both refuse
-        numbers = parse(chunk) if parse is not None else None
-        if numbers is None or numbers.shape[1] != n_fields or np.isnan(numbers).any():
-            parse = None  # the file is not of that kind (e.g. a separator ends every line)
-            numbers = _parse_translated(chunk, to_space, blanks, n_fields, spaced)
+        # loadtxt reads the chunk's own text; whatever it does not read as n_fields numbers
+        # on every line (ragged rows, empty fields, NaN spelled out, a trailing separator) is
+        # judged on translated text, so both ways give the same array or both refuse
+        numbers = (
+            _loadtxt(chunk.translate(to_point) if comma else chunk, separator) if own_text else None
+        )
+        if numbers is not None and (numbers.shape[1] != n_fields or np.isnan(numbers).any()):
+            numbers = None
+        if numbers is None:
+            own_text = False  # the file is not of that kind (e.g. a separator ends every line)
+            numbers = _parse_translated(chunk, to_space, blanks, n_fields)
             if numbers is None:
                 return None
-        out[rows : rows + numbers.shape[0]] = numbers
+        for out, group, columns in zip(outs, groups, kept, strict=True):
+            at = [group[j] for j in columns]
+            out[rows : rows + numbers.shape[0], columns] = numbers[:, at]
         rows += numbers.shape[0]
-    return out[:rows]
+    return [out[:rows] for out in outs]
+
+
+def _loadtxt(text: bytes, delimiter: str | None) -> np.ndarray | None:
+    """The lines of ``text`` as a 2-D float64 array by :func:`numpy.loadtxt` (None where it
+    refuses them: a field that is not a number, lines of other lengths)."""
+    try:
+        return np.loadtxt(
+            io.BytesIO(text), delimiter=delimiter, dtype=np.float64, comments=None, ndmin=2
+        )
+    except ValueError:  # UnicodeDecodeError is one
+        return None
 
 
 def _parse_translated(
-    chunk: bytes, to_space: bytes, blanks: bytes, n_fields: int, parse=None
+    chunk: bytes, to_space: bytes, blanks: bytes, n_fields: int
 ) -> np.ndarray | None:
     """A chunk's (n_rows, n_fields) numbers, or None where a line does not hold ``n_fields``
     numbers (see :func:`_rows_if_regular`): blanks out and separators to spaces, then
-    ``parse`` (pandas on whitespace, where given) or :func:`numpy.fromstring`, which judges
-    any chunk pandas refuses."""
+    :func:`numpy.loadtxt` on whitespace or, where it refuses, :func:`numpy.fromstring`."""
     # one pass: blanks out, then separators to spaces (the only spaces left)
     chunk = chunk.translate(to_space, blanks)
     n_rows = _rows_if_regular(chunk, _SPACE, n_fields)
     if n_rows is None:
         return None
-    numbers = parse(chunk) if parse is not None else None
+    numbers = _loadtxt(chunk, None) if n_rows else None
     if numbers is not None and numbers.shape == (n_rows, n_fields):
         return numbers
     try:
@@ -405,35 +479,14 @@ def _parse_translated(
     return numbers.reshape(n_rows, n_fields)
 
 
-def _pandas_parser(separator: str, decimal: str):
-    """A parser of a chunk of lines by ``pandas.read_csv`` (its C tokenizer, the file's own
-    separator and decimal mark), or None without pandas.
-
-    It returns None for a chunk it does not read (NaN or infinity spelled out, anything that
-    is not a number, a line of more fields than the first); a line of fewer fields comes back
-    padded with NaN. The caller judges either chunk the other way.
-    """
-    try:
-        import pandas as pd  # imported here: ~0.3 s, paid only by large files
-    except ImportError:
-        return None
-
-    def parse(chunk: bytes) -> np.ndarray | None:
-        try:
-            frame = pd.read_csv(
-                io.BytesIO(chunk),
-                sep=separator,
-                decimal=decimal,
-                header=None,
-                dtype=np.float64,
-                na_filter=False,
-                engine="c",
-            )
-        except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
-            return None
-        return frame.to_numpy()
-
-    return parse
+def _count_lines(data: bytes, size: int = 1 << 22) -> int:
+    """Line ends in ``data``, plus one; a chunk at a time (``bytes.count`` looks at a byte
+    at a time: 0.09 s for an hour's phyphox file, this 0.04 s)."""
+    text = np.frombuffer(data, dtype=np.uint8)
+    ends = sum(
+        int(np.count_nonzero(text[i : i + size] == _NEWLINE)) for i in range(0, text.size, size)
+    )
+    return ends + 1
 
 
 def _chunks(data: bytes, start: int, size: int = CHUNK_BYTES) -> list[tuple[int, int]]:
