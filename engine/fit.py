@@ -78,6 +78,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from engine.alignment import Misfit, predict
 from engine.errors import FitError
@@ -131,6 +132,7 @@ from engine.fit_search import (
     _one_rm_profile,
     _profile_rows,
     _ridge_rows,
+    _Rows,
     _Surface,
 )
 from engine.fit_verdict import (
@@ -272,12 +274,23 @@ def _fit_with_angles(
     machine: Machine,
     excluded: list[ExcludedRep],
 ) -> FitResult:
-    """Stages 1-4 at the protocol's angles, then stage 6: each rep at the angle its travel
+    """Stages 1-2 at the protocol's angles, then stage 6: each rep at the angle its travel
     gives at the current estimate, searched again :data:`~engine.fit_angles.ANGLE_PASSES`
-    times; stage 5 (intervals, curves, verdict) once, for the last search only."""
+    times; stage 5 (intervals, curves, verdict) once, for the last search only.
+
+    Each pass starts where the last one ended, as the angles move the SSE valley only a
+    little (a few % in M*): the first pass's ridge (stage 2) from the protocol's ridge,
+    without the global grid; the second pass's profile rows (stage 3) from the first
+    pass's, without grid and ridge. The angles are first estimated at the protocol's
+    ridge (stage 2's optimum): the travel's model depends on R and M* only weakly
+    (:mod:`engine.fit_angles`), and the second pass estimates them at the first pass's
+    optimum.
+    """
     args = (body_mass_kg, limb_length_m, moment_arm_ratio, machine)
     setup = _setup(lifts, *args)
-    search = _search(setup)
+    ridge = _ridge(setup)
+    point = (ridge.r_best, ridge.x_best)
+    search: _Search | None = None
     angles: tuple = ()
     used = [lift.knee_angle_deg for lift in lifts]
     own: list[MeasuredLift] | None = None
@@ -285,8 +298,8 @@ def _fit_with_angles(
     for _ in range(ANGLE_PASSES):
         estimates = estimate_start_angles(
             lifts,
-            fast_fraction=search.r_hat,
-            one_rm_kg=math.exp(search.x_hat),
+            fast_fraction=point[0],
+            one_rm_kg=math.exp(point[1]),
             body_mass_kg=body_mass_kg,
             limb_length_m=limb_length_m,
             moment_arm_ratio=moment_arm_ratio,
@@ -303,9 +316,14 @@ def _fit_with_angles(
         used = [a.estimate_deg for a in angles]
         own = [replace(lift, knee_angle_deg=u) for lift, u in zip(lifts, used, strict=True)]
         setup = _setup(own, *args)
-        search = _search(setup)
-    if own is None:  # no rep's travel moved its angle: the protocol's fit stands
-        result = _finish(lifts, setup, search, machine, excluded)
+        if search is None:
+            ridge = _ridge(setup, centre=ridge.rows.c)
+            search = _profile(setup, ridge)
+        else:
+            search = _profile(setup, search.ridge, start=search)
+        point = (search.r_hat, search.x_hat)
+    if own is None or search is None:  # no rep's travel moved its angle: the protocol's fit
+        result = _finish(lifts, setup, _profile(setup, ridge), machine, excluded)
         return replace(result, start_angles=StartAngles(angles, angle_scatter_deg(angles)))
     return _finish(own, setup, search, machine, excluded, lifts, angles, shared)
 
@@ -320,56 +338,80 @@ def _fit(
 ) -> FitResult:
     """One fit of all the given lifts at their angles (see :func:`fit_lifts`)."""
     setup = _setup(lifts, body_mass_kg, limb_length_m, moment_arm_ratio, machine)
-    return _finish(lifts, setup, _search(setup), machine, excluded)
+    return _finish(lifts, setup, _profile(setup, _ridge(setup)), machine, excluded)
+
+
+@dataclass(frozen=True)
+class _Ridge:
+    """Stage 2 of one fit: the ridge rows, their best R and the provisional noise threshold
+    [m²/s²] that sets stage 3's stencil widths."""
+
+    rows: _Rows
+    r_best: float
+    threshold: float
+
+    @property
+    def x_best(self) -> float:
+        """log M* [-] on the ridge at its best R."""
+        return float(self.rows.surface.splines()[2](self.r_best))
+
+    def centre_of(self, R: np.ndarray) -> np.ndarray:
+        return np.interp(R, _RIDGE_R, self.rows.c)
+
+    def step_of(self, R: np.ndarray) -> np.ndarray:
+        """Stage 3's stencil step [log M*] per R: half M*'s conditional uncertainty."""
+        half_width = np.sqrt(self.threshold / np.interp(R, _RIDGE_R, self.rows.b))
+        return np.clip(0.5 * half_width, *_PROFILE_STEP_LIMITS)
+
+
+def _ridge(setup: _Setup, centre: np.ndarray | None = None) -> _Ridge:
+    """Stages 1-2 (module docstring); given the stencils' ``centre`` [log M*] per row of
+    :data:`_RIDGE_R` (a previous ridge), stage 2 alone."""
+    if centre is None:
+        R_grid, c_grid = _global_grid(setup)
+        centre = np.interp(_RIDGE_R, R_grid, c_grid)
+    rows = _ridge_rows(setup, _RIDGE_R, centre, _RIDGE_STEP, _RIDGE_POINTS, _COARSE_DT_S)
+    # provisional noise level from the best ridge point, for the stencil width
+    provisional = noise_model(
+        _residuals(setup, rows.misfit, rows.u, _COARSE_DT_S),
+        2 + setup.reps.n_reps,
+        bandwidth_fraction=_STENCIL_BANDWIDTH_FRACTION,
+    )
+    return _Ridge(rows, _best_r(rows.surface), provisional.threshold)
 
 
 @dataclass(frozen=True)
 class _Search:
-    """Stages 1-4 of one fit: the profile surface and the optimum (R̂, log M̂*)."""
+    """Stages 1-4 of one fit: the ridge, the profile rows and the optimum (R̂, log M̂*)."""
 
-    surface: _Surface
+    ridge: _Ridge
+    rows: _Rows
     r_hat: float
     x_hat: float
 
+    @property
+    def surface(self) -> _Surface:
+        return self.rows.surface
 
-def _search(setup: _Setup) -> _Search:
-    """Stages 1-4 (module docstring) on one setup's reps at their angles."""
-    # 1. global grid, 2. ridge
-    R_grid, c_grid = _global_grid(setup)
-    ridge = _ridge_rows(
-        setup,
-        _RIDGE_R,
-        np.interp(_RIDGE_R, R_grid, c_grid),
-        _RIDGE_STEP,
-        _RIDGE_POINTS,
-        _COARSE_DT_S,
-    )
-    r_ridge = _best_r(ridge.surface)
-    # provisional noise level from the best ridge point, for the stencil width
-    provisional = noise_model(
-        _residuals(setup, ridge.misfit, ridge.u, _COARSE_DT_S),
-        2 + setup.reps.n_reps,
-        bandwidth_fraction=_STENCIL_BANDWIDTH_FRACTION,
-    )
 
-    # 3. profile rows at the fine step, each stencil as wide as M*'s conditional uncertainty
-    def step_of(R: np.ndarray) -> np.ndarray:
-        half_width = np.sqrt(provisional.threshold / np.interp(R, _RIDGE_R, ridge.b))
-        return np.clip(0.5 * half_width, *_PROFILE_STEP_LIMITS)
-
+def _profile(setup: _Setup, ridge: _Ridge, start: _Search | None = None) -> _Search:
+    """Stages 3-4 (module docstring): profile rows at the fine step around the ridge, or,
+    given the ``start`` of a previous search (reps at nearby angles), around its rows."""
+    r_centre, centre_of = ridge.r_best, ridge.centre_of
+    if start is not None:
+        r_centre, centre_of = start.r_hat, CubicSpline(start.rows.R, start.rows.c)
     rows, r_hat = _profile_rows(
         setup,
         _PROFILE_R,
-        r_ridge,
+        r_centre,
         _PROFILE_EXTRA_R,
-        lambda R: np.interp(R, _RIDGE_R, ridge.c),
-        step_of,
+        centre_of,
+        ridge.step_of,
         _PROFILE_POINTS,
         _FINE_DT_S,
     )
-    # 4. optimum
     _, _, c_spline = rows.surface.splines()
-    return _Search(rows.surface, r_hat, float(c_spline(r_hat)))
+    return _Search(ridge, rows, r_hat, float(c_spline(r_hat)))
 
 
 def _finish(

@@ -85,7 +85,7 @@ def sensitivity_band(
         A fit of :func:`engine.fit.fit_lifts`: its reps (loads, start angles, samples)
         and inputs (body mass [kg], limb length [m], r/L [-], ramp [rad], chair mass [kg]).
     machine : Machine, optional
-        The machine the fit assumed; by default the one its inputs name (without friction).
+        The machine the fit assumed; by default the one its inputs name.
     tau_ratio : float
         τ₁/τ₂ the fit assumed [-] (Wilkie's 4, MODEL.md).
     ranges : sequence of PlausibleRange
@@ -97,7 +97,7 @@ def sensitivity_band(
         Per constant the two ends and the estimates there; the combined band.
     """
     inputs = result.inputs
-    machine = machine or Machine(inputs.ramp_angle_rad, inputs.chair_mass_kg)
+    machine = machine or Machine(inputs.ramp_angle_rad, inputs.chair_mass_kg, inputs.friction_n)
     lifts = [MeasuredLift(r.load_kg, r.knee_angle_deg, r.t_s, r.v_m_s) for r in result.reps]
     setup = _setup(
         lifts, inputs.body_mass_kg, inputs.limb_length_m, inputs.moment_arm_ratio, machine
@@ -108,8 +108,7 @@ def sensitivity_band(
         for spec in ranges
         for value in spec.ends(_nominal(spec.name, setup, tau_ratio))
     ]
-    nominal = _alternative(ranges[0], 0.0, setup, tau_ratio, nominal=True)
-    target = _fitted_curves(setup, nominal, fast_fraction, one_rm_kg)
+    target = _fitted_curves(setup, result)
     start = np.array([fast_fraction, math.log(one_rm_kg)])
     theta = np.tile(start, (len(alternatives), 1))
     # an end that needs more strength to start every load starts just above that bound
@@ -224,14 +223,16 @@ def _curves(
     return u, batch.failed.reshape(N, C).any(axis=1)
 
 
-def _fitted_curves(setup: _Setup, nominal: _Alternative, R: float, M: float) -> _Setup:
+def _fitted_curves(setup: _Setup, result: FitResult) -> _Setup:
     """The setup with each rep's samples replaced by the fitted model's curve at them
-    (offsets profiled on the measured samples): the target every alternative is fitted to."""
-    u, _ = _curves(setup, [nominal], np.array([[R]]), np.array([[M]]))
+    (offsets profiled on the measured samples, :attr:`RepFit.model_v_m_s`): the target
+    every alternative is fitted to."""
     reps = setup.reps
-    misfit = profile_offsets(u, _FINE_DT_S, reps)
-    v, _ = predict(u[:, reps.condition, :], reps.t_s, misfit.offsets_s, _FINE_DT_S)
-    return replace(setup, reps=replace(reps, v_m_s=np.where(reps.mask, v[0], 0.0)))
+    v = np.zeros_like(reps.v_m_s)
+    for i, rep in enumerate(result.reps):
+        n = int(reps.mask[i].sum())
+        v[i, :n] = rep.model_v_m_s[:n]
+    return replace(setup, reps=replace(reps, v_m_s=v))
 
 
 def _gauss_newton_step(
