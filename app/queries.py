@@ -316,6 +316,7 @@ _PROGRESS_ROWS = (
         TestSession.fit_m_star_high_kg,
         TestSession.e1rm_kg,
         TestSession.body_mass_kg,
+        TestSession.fitted_at,
     )
     # By athlete only, so SQLite walks the (athlete_id, test_date) index; the caller has
     # checked the athlete is in the team (athlete_header).
@@ -357,7 +358,10 @@ def body_masses(db: Session, team_id: int) -> list[Row[Any]]:
 
 
 def latest_verdicts(db: Session, session_ids: list[int]) -> dict[int, tuple[Any, Any]]:
-    """(quality, message) of each session's latest stored fit (app.services.verdict's)."""
+    """(quality, message) of each session's latest stored fit (app.services.verdict's).
+
+    The database parses each result's whole JSON (its curves too) to read them.
+    """
     if not session_ids:
         return {}
     latest = (
@@ -383,6 +387,7 @@ def _overview_statement() -> Select[Any]:
             Athlete.name,
             Athlete.test_count,
             latest.id.label("session_id"),
+            latest.fitted_at.label("fitted_at"),
             latest.machine_id.label("machine_id"),
             latest.start_knee_angle_deg.label("start_knee_angle_deg"),
             latest.test_date.label("last_test_date"),
@@ -397,6 +402,7 @@ def _overview_statement() -> Select[Any]:
             latest.mean_peak_velocity_m_s.label("mean_peak_velocity_m_s"),
             latest.mean_time_to_peak_s.label("mean_time_to_peak_s"),
             previous.id.label("previous_session_id"),
+            previous.fitted_at.label("previous_fitted_at"),
             previous.test_date.label("previous_test_date"),
             previous.fit_r.label("previous_r"),
             previous.fit_r_low.label("previous_r_low"),

@@ -9,6 +9,7 @@ from collections.abc import Iterator
 from sqlalchemy.orm import Session
 
 from app import queries
+from app.team.read_model import fit_verdicts
 
 REP_COLUMNS = (
     "athlete",
@@ -109,7 +110,7 @@ def fits_csv(db: Session, team_id: int, athlete_id: int | None = None) -> str:
     fits = list(queries.export_fits(db, team_id, athlete_id))
     ids = [s.id for _name, s in fits]
     bands = queries.latest_sensitivity(db, ids)
-    verdicts = queries.latest_verdicts(db, ids)
+    verdicts = fit_verdicts(db, [(s.id, s.fitted_at) for _name, s in fits])
     rows = (
         (
             name,

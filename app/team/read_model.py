@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as dt
 import statistics
+import weakref
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -240,6 +241,31 @@ def _masses_by_athlete(db: Session, team_id: int) -> dict[int, list[tuple[dt.dat
     return out
 
 
+# --- each fit's stored verdict ----------------------------------------------------------
+
+#: (quality, message) of each session's latest fit, per database engine, by (session id, the
+#: time that fit landed). A fit's verdict never changes, and each new fit of a session lands at
+#: a new time, so a session's verdict is read from its stored JSON (which the database parses
+#: whole, curves and all: ~20 ms for a team's 400) once per fit and process.
+_VERDICTS: weakref.WeakKeyDictionary[Any, dict[tuple[int, Any], tuple[Any, Any]]] = (
+    weakref.WeakKeyDictionary()
+)
+_VERDICTS_KEPT = 200_000
+
+
+def fit_verdicts(db: Session, fits: Iterable[tuple[Any, Any]]) -> dict[int, tuple[Any, Any]]:
+    """(quality, message) of each (session id, fitted at)'s latest stored fit; sessions
+    without one are left out (a fit without its landing time is read every time)."""
+    keys = [(session_id, at) for session_id, at in fits if session_id is not None]
+    cache = _VERDICTS.setdefault(db.get_bind(), {})
+    missing = [key for key in keys if key not in cache]
+    read = queries.latest_verdicts(db, [session_id for session_id, _at in missing])
+    if len(cache) > _VERDICTS_KEPT:
+        cache.clear()
+    cache.update({key: read[key[0]] for key in missing if key[1] is not None and key[0] in read})
+    return read | {key[0]: cache[key] for key in keys if key in cache}
+
+
 # --- the verdicts ---------------------------------------------------------------------------
 
 
@@ -292,8 +318,9 @@ def _thresholds(rows: Iterable[Any], verdicts: dict[int, tuple[Any, Any]]) -> Th
 
 def _team_rows(db: Session, team_id: int) -> tuple[list[Any], dict[int, tuple[Any, Any]]]:
     rows = queries.overview_rows(db, team_id)
-    ids = [i for row in rows for i in (row.session_id, row.previous_session_id) if i]
-    return rows, queries.latest_verdicts(db, ids)
+    fits = [(row.session_id, row.fitted_at) for row in rows]
+    fits += [(row.previous_session_id, row.previous_fitted_at) for row in rows]
+    return rows, fit_verdicts(db, fits)
 
 
 # --- an athlete's progress ------------------------------------------------------------------
@@ -361,7 +388,7 @@ def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
     rows = queries.progress_rows(db, athlete.id)
     team, team_verdicts = _team_rows(db, team_id)
     thresholds = _thresholds(team, team_verdicts)
-    verdicts = queries.latest_verdicts(db, [row.id for row in rows])
+    verdicts = fit_verdicts(db, [(row.id, row.fitted_at) for row in rows])
     loads = _load_days(queries.included_velocities(db, athlete.id))
     masses = _masses_by_athlete(db, team_id).get(athlete.id, [])
     days = [
@@ -403,7 +430,7 @@ def _earlier_good_fit(db: Session, row: Any) -> tuple[Interval, Interval] | None
     days = queries.progress_rows(db, row.athlete_id)
     before = [d for d in days if (d.test_date, d.id) < (row.last_test_date, row.session_id)]
     fitted = [d for d in before if d.fit_r is not None and d.fit_m_star_kg is not None]
-    verdicts = queries.latest_verdicts(db, [d.id for d in fitted])
+    verdicts = fit_verdicts(db, [(d.id, d.fitted_at) for d in fitted])
     for d in reversed(fitted):
         if verdicts.get(d.id, (None, None))[0] == GOOD:
             return (

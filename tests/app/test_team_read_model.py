@@ -340,3 +340,37 @@ def test_the_csvs_carry_athlete_id_and_the_fits_their_quality(app, team_a) -> No
     assert {(r["athlete"], r["athlete_id"]) for r in reps} == {
         (name.capitalize(), str(i)) for name, i in ids.items()
     }
+
+
+def test_a_new_fit_of_a_day_brings_its_own_verdict(app, team_a) -> None:
+    """Verdicts are read once per fit (app.team.read_model.fit_verdicts): a re-fit that lands
+    replaces the one shown, however often the old one was read."""
+    ids = _seed(app, team_a.team_id)
+    for _ in range(2):
+        (cat,) = [a for a in team_a.api.get("/api/v1/team/overview").json()["athletes"]
+                  if a["athlete_id"] == ids["cat"]]  # fmt: skip
+        assert cat["quality"] == "poor_fit"
+    with app.state.db.write() as db:
+        s = db.query(TestSession).filter(TestSession.fit_m_star_kg == 292.0).one()
+        job = FitJob(session_id=s.id, status="done")
+        db.add(job)
+        db.flush()
+        db.add(
+            FitResult(
+                job_id=job.id,
+                session_id=s.id,
+                model_version="test",
+                result={"quality": "good", "message": MESSAGES["good"]},
+                inputs={},
+                r=0.58,
+                m_star_kg=150.0,
+            )
+        )
+        s.fit_r, s.fit_m_star_kg = 0.58, 150.0
+        s.fitted_at = dt.datetime(2026, 3, 2, tzinfo=dt.UTC)
+    overview = team_a.api.get("/api/v1/team/overview").json()
+    (cat,) = [a for a in overview["athletes"] if a["athlete_id"] == ids["cat"]]
+    assert cat["quality"] == "good" and cat["m_star_verdict"] is not None
+    assert overview["thresholds"]["fits_left_out"] == 0
+    assert "Cat" in _block(team_a.browser.get("/team/map").text, "section", "aria-labelledby",
+                           "board-m_star")  # fmt: skip
