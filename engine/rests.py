@@ -62,19 +62,59 @@ def quiet_mask(
     # the level's magnitude, not its direction: a phone tilted between two rests reads the
     # same |g| at both, a stack accelerating steadily does not
     magnitude = np.sqrt(magnitude_sq)
-    level = np.median(magnitude[steady])
+    ends = _end_runs(steady)
+    level = modal_level(magnitude[ends], threshold)
     if level < GRAVITY_FREE_LEVEL_M_S2 and acc.ndim == 2 and acc.shape[1] > 1:
         # gravity removed: the level is the offset alone, and a small acceleration adds to
         # it in quadrature (a steady lowering keeps its magnitude); no tilt changes an
         # offset, so the level's vector is the test
+        ends &= np.abs(magnitude - level) < threshold
         del magnitude
-        magnitude = _distance_from_level(acc, fs, smooth_hz, width, steady)
+        magnitude = _distance_from_level(acc, fs, smooth_hz, width, ends)
         level = 0.0
     return steady & (np.abs(magnitude - level) < opts.rest_level_factor * threshold)
 
 
 #: Below this magnitude [m/s²] a still phone's level is an offset, not gravity (half g).
 GRAVITY_FREE_LEVEL_M_S2 = 4.9
+
+
+#: Steady samples sampled at most this many for the modal level (an hour at 500 Hz is 1.8 M).
+MODAL_SAMPLES = 100_000
+
+
+def modal_level(values: np.ndarray, width: float) -> float:
+    """The level most of ``values`` share within ``width``: the median of the densest
+    window of that width (a half-sample-mode-like estimate at the noise's scale).
+
+    The still phone's level is one value at every rest, within the noise. Slow grinding
+    pushes at a steady 0.1-0.4 m/s² are steady for a second each and can outnumber the
+    rests, but each sits at its own, changing level: the median over every steady sample
+    is theirs (10.1 m/s² where the rests read 9.76), the densest level is the rests'.
+    """
+    step = max(1, values.size // MODAL_SAMPLES)
+    ordered = np.sort(values[::step])
+    ends = np.searchsorted(ordered, ordered + width, side="right")
+    best = int(np.argmax(ends - np.arange(ordered.size)))
+    return float(np.median(ordered[best : ends[best]]))
+
+
+#: A steady run this fraction of the longest one's length or longer is a long one.
+LONG_STEADY_FRACTION = 0.5
+
+
+def _end_runs(steady: np.ndarray) -> np.ndarray:
+    """The samples of the first and the last long steady run (at least
+    :data:`LONG_STEADY_FRACTION` of the longest one): a set begins and ends with the
+    stack still, on the pile or held at lock-out, and a phone handled before or after it
+    is steady at other levels in between its moves."""
+    runs = quiet_runs(steady, 1)
+    longest = max(b - a for a, b in runs)
+    long = [(a, b) for a, b in runs if b - a >= LONG_STEADY_FRACTION * longest]
+    ends = np.zeros_like(steady)
+    for a, b in {long[0], long[-1]}:
+        ends[a:b] = True
+    return ends
 
 
 def _distance_from_level(

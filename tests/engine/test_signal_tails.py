@@ -185,3 +185,66 @@ def test_a_phone_handled_onto_the_stack_starts_the_set_at_its_first_long_rest():
             for rep, true in zip(analysis.reps, s.reps, strict=True)
         )
     assert read >= 16  # 13 of these 24 before
+
+
+def _grinding_set(seed: int, style: str, rate_hz: float, **phone: object):
+    """Five slow reps (0.37-0.42 m/s) of the kinematic generator on a noisy phone."""
+    motion = KinematicMotion(
+        style=style,
+        n_reps=5,
+        peak_velocity_m_s=0.37 if style == "rest" else 0.42,
+        travel_m=0.5 if style == "rest" else 0.42,
+        rise_shape=1.0 if style == "rest" else 1.2,
+        top_pause_s=(0.0, 1.0) if style == "rest" else (0.0, 0.3),
+        handling=style != "rest",
+    )
+    return synthesize_kinematic_set(
+        motion,
+        KinematicPhone(sample_rate_hz=rate_hz, **phone),  # type: ignore[arg-type]
+        rng=np.random.default_rng(seed),
+    )
+
+
+def test_slow_reps_that_outlast_the_rests_leave_the_rests_level():
+    # Five grinding pushes at a near-steady 0.1-0.3 m/s² are steady for a second each and
+    # outlast the rests: the still phone's level, a median over every steady sample, was
+    # theirs (10.1 m/s² where the rests read 9.76), no rest passed and reps were missed or
+    # merged (3 of 6 of these rest-style sets and 1 of 6 touch-and-go ones counted right).
+    # The level is now the densest one of the set's first and last long steady runs.
+    rest_style = [
+        _grinding_set(
+            seed,
+            "rest",
+            100.0,
+            tilt_deg=12.7,
+            gain_error=0.021,
+            offset_m_s2=0.035,
+            noise_density_ug=895.0,
+            coloured_m_s2=0.0125,
+            coloured_tau_s=4.3,
+        )
+        for seed in range(6)
+    ]
+    touch_and_go = [
+        _grinding_set(
+            seed,
+            "touch_and_go",
+            60.0,
+            face_down=True,
+            tilt_deg=29.0,
+            tilt_drift_deg=2.6,
+            gain_error=0.027,
+            offset_m_s2=0.125,
+            noise_density_ug=577.0,
+            clip_g=2.0,
+            jitter="uniform",
+            batch=8,
+            drop_fraction=0.007,
+        )
+        for seed in range(6)
+    ]
+    exact = [
+        sum(len(analyze_bytes(write_recording(s, "generic-csv")).reps) == len(s.reps) for s in sets)
+        for sets in (rest_style, touch_and_go)
+    ]
+    assert exact[0] == 6 and exact[1] >= 4, exact
