@@ -51,8 +51,15 @@ Method (no starting guess; every stage is one large call of
    protocol's angle puts that scatter into R (issue 12: at ±4° the median R
    interval was 0.35 wide). Each rep's angle is estimated from its measured
    travel and the lock-out (:func:`engine.fit_angles.estimate_start_angles`, at
-   the current R̂, M̂*) and stages 1-5 are run again with every rep at its own
-   angle, :data:`engine.fit_angles.ANGLE_PASSES` times; reps whose travels agree
+   the current R̂, M̂*) and the search is run again with every rep at its own
+   angle, :data:`engine.fit_angles.ANGLE_PASSES` times, each pass starting where
+   the last one ended (the angles move the valley by a few % in M*): the first
+   angles at stage 2's optimum at the protocol's angles, the first pass from
+   stage 2 (its stencils centred on the protocol's ridge, no global grid), the
+   second from stage 3 (its rows centred on the first pass's); stage 5 only for
+   the result (:func:`_fit_with_angles`). Against full searches in every pass
+   this moves R̂ by at most 0.0016 and M̂* by 0.02 % on ``benchmarks/fit_speed.py``'s
+   days, at half the CPU time. Reps whose travels agree
    within their uncertainty share one angle, their weighted mean
    (:func:`engine.fit_angles.share_if_consistent`). The result carries the
    angles and their scatter (:class:`engine.fit_angles.StartAngles`), and its
@@ -143,7 +150,7 @@ from engine.fit_verdict import (
     assess,
 )
 from engine.intervals import cluster_robust_thresholds, crossing_interval, noise_model
-from engine.params import Machine, start_angle_rad
+from engine.params import Machine
 from engine.sensitivity import with_sensitivity
 
 __all__ = [
@@ -511,16 +518,14 @@ def _finish(
 
 
 def _one_rm_at_start(strength: Estimate, knee_deg: float, setup: _Setup) -> Estimate:
-    from engine.simulate import start_angle_one_rm_ratio
-
-    m_a = 0.20 * setup.body_mass_kg
-    mu_t = (0.80 * setup.body_mass_kg + setup.machine.chair_mass_kg) / m_a
-    phi0 = start_angle_rad(knee_deg)
-    values = [
-        float(start_angle_one_rm_ratio(m / m_a, mu_t, setup.machine.ramp_angle_rad, phi0) * m_a)
-        for m in (strength.estimate, strength.ci95_low, strength.ci95_high)
-    ]
-    return Estimate(*values)
+    """M* and its interval as the 1RM at the start angle [kg], on the fit's machine (its
+    friction included: :meth:`engine.params.Machine.one_rm_at_start_kg`)."""
+    values = setup.machine.one_rm_at_start_kg(
+        np.array([strength.estimate, strength.ci95_low, strength.ci95_high]),
+        knee_deg,
+        body_mass_kg=setup.body_mass_kg,
+    )
+    return Estimate(*(float(v) for v in values))
 
 
 def _rep_fits(lifts, setup: _Setup, u, misfit) -> tuple[RepFit, ...]:

@@ -200,9 +200,8 @@ def rep_travel_m(t_s: NDArray[np.float64], v_m_s: NDArray[np.float64]) -> float:
 
 def lock_out_travel_m(knee_angle_deg: NDArray[np.float64] | float, limb_length_m: float):
     """Travel [m] from the start angle θ₀ [deg] to full extension: 2L(1 − cos φ₀), φ₀ = (π − θ₀)/2
-    (MODEL.md, outputs: z̄ = 2(cos φ − cos φ₀) at φ = 0)."""
-    phi0 = (math.pi - np.radians(knee_angle_deg)) / 2.0
-    return 2.0 * limb_length_m * (1.0 - np.cos(phi0))
+    (MODEL.md, outputs: z̄ = 2(cos φ − cos φ₀) at φ = 0; :meth:`Machine.lock_out_travel_m`)."""
+    return Machine.lock_out_travel_m(knee_angle_deg, limb_length_m)
 
 
 def ballistic_apex_m(v_m_s: NDArray[np.float64], z_m: NDArray[np.float64], limit_m_s2: float):

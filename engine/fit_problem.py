@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from engine.alignment import OFFSET_MARGIN_S, Misfit, RepData, model_grid, predict, profile_offsets
 from engine.errors import FitError
 from engine.fit_results import MeasuredLift
-from engine.params import GRAVITY_M_S2, Machine, start_angle_rad
+from engine.params import LIMB_MASS_FRACTION, Machine
 
 #: The default machine (MODEL.md: ramp π/6, no chair mass).
 DEFAULT_MACHINE = Machine()
@@ -102,22 +102,14 @@ def minimum_one_rm_kg(
     *,
     body_mass_kg: float,
     machine: Machine = DEFAULT_MACHINE,
-    limb_mass_fraction: float = 0.20,
+    limb_mass_fraction: float = LIMB_MASS_FRACTION,
 ) -> NDArray[np.float64]:
-    """Smallest M* [kg] that can start ``load_kg`` from ``knee_angle_deg``.
-
-    The inverse of MODEL.md's 1RM at the start angle:
-    μ* = (μ_w + μ_f) sin φ₀ − (μ_T + ½) sin γ − (cos γ cos φ₀ − (1 + 2μ_T) sin γ sin φ₀)/2,
-    μ_f the machine's friction (:mod:`engine.dynamics`).
-    """
-    m_a = limb_mass_fraction * body_mass_kg
-    mu_t = ((1.0 - limb_mass_fraction) * body_mass_kg + machine.chair_mass_kg) / m_a
-    phi0 = start_angle_rad(0.0) - np.radians(np.asarray(knee_angle_deg, float)) / 2.0
-    sg, cg = math.sin(machine.ramp_angle_rad), math.cos(machine.ramp_angle_rad)
-    sp, cp = np.sin(phi0), np.cos(phi0)
-    mu_w = (np.asarray(load_kg, float) + machine.friction_n / GRAVITY_M_S2) / m_a  # friction: μ_f
-    mu_star = mu_w * sp - (mu_t + 0.5) * sg - 0.5 * (cg * cp - (1.0 + 2.0 * mu_t) * sg * sp)
-    return mu_star * m_a
+    """Smallest M* [kg] that can start ``load_kg`` from ``knee_angle_deg``: the inverse of
+    MODEL.md's 1RM at the start angle, friction included
+    (:meth:`engine.params.Machine.minimum_one_rm_kg`)."""
+    return machine.minimum_one_rm_kg(
+        load_kg, knee_angle_deg, body_mass_kg=body_mass_kg, limb_mass_fraction=limb_mass_fraction
+    )
 
 
 def _setup(lifts, body_mass_kg, limb_length_m, moment_arm_ratio, machine) -> _Setup:

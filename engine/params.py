@@ -20,12 +20,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
 
 from engine.errors import ModelError
 
 #: Standard gravity [m/s²] (MODEL.md).
 GRAVITY_M_S2 = 9.81
+#: Mass of both lower limbs, lumped at the knee, over body mass M_a/BM [-] (MODEL.md,
+#: "Symbols": 0.20; thesis table 1). The rest of the body, 1 − 0.20, sits at the hip.
+LIMB_MASS_FRACTION = 0.20
 
 #: Fibre arrangements understood by :func:`engine.fibres.v_max_m_s`.
 STRIATIONS = ("horizontal", "vertical", "random")
@@ -126,7 +132,7 @@ class Athlete:
     fast_fraction: float
     limb_length_m: float = 0.48
     moment_arm_ratio: float = 0.075
-    limb_mass_fraction: float = 0.20
+    limb_mass_fraction: float = LIMB_MASS_FRACTION
     striation: Striation = "horizontal"
     fibres: FibreProperties = field(default_factory=FibreProperties)
 
@@ -187,7 +193,15 @@ class Athlete:
 
 @dataclass(frozen=True)
 class Machine:
-    """The leg-press machine.
+    """The leg-press machine, and the one place its geometry is computed.
+
+    The methods are the machine's side of the model (MODEL.md): how the body's mass
+    splits between the knee and the hip (:meth:`mass_split`), the segment angle φ₀ of a
+    start knee angle (:meth:`start_angle_rad`), the knee equation's constants of a lift
+    (:meth:`knee_terms`), the 1RM at a start angle (:meth:`one_rm_at_start_kg`) and its
+    inverse (:meth:`minimum_one_rm_kg`), and the stack's travel to lock-out
+    (:meth:`lock_out_travel_m`). The simulators, the fit and the start-angle estimate
+    all use them; array arguments broadcast.
 
     Parameters
     ----------
@@ -225,6 +239,83 @@ class Machine:
             f"friction_n must be zero or positive, got {self.friction_n} N",
         )
 
+    def mass_split(
+        self, body_mass_kg: ArrayLike, limb_mass_fraction: ArrayLike = LIMB_MASS_FRACTION
+    ) -> tuple[Any, Any]:
+        """(M_a, M_T) [kg]: the limbs' mass at the knee, f_a BM, and the torso's plus the
+        chair's at the hip, (1 − f_a) BM + M_c (MODEL.md, "Symbols")."""
+        return _mass_split(body_mass_kg, self.chair_mass_kg, limb_mass_fraction)
+
+    @staticmethod
+    def start_angle_rad(knee_angle_deg: ArrayLike) -> Any:
+        """Segment angle φ₀ [rad] of an inner knee angle θ₀ [deg]: (π − θ₀)/2 (MODEL.md,
+        "Symbols"; thesis figure 4)."""
+        return start_angle_rad(knee_angle_deg)
+
+    def knee_terms(
+        self,
+        *,
+        body_mass_kg: ArrayLike,
+        load_kg: ArrayLike,
+        one_rm_kg: ArrayLike,
+        limb_mass_fraction: ArrayLike = LIMB_MASS_FRACTION,
+    ) -> KneeTerms:
+        """The knee equation's constants (:class:`KneeTerms`) of a lift on this machine."""
+        return knee_terms(
+            body_mass_kg=body_mass_kg,
+            load_kg=load_kg,
+            one_rm_kg=one_rm_kg,
+            ramp_angle_rad=self.ramp_angle_rad,
+            chair_mass_kg=self.chair_mass_kg,
+            friction_n=self.friction_n,
+            limb_mass_fraction=limb_mass_fraction,
+        )
+
+    def one_rm_at_start_kg(
+        self,
+        one_rm_kg: ArrayLike,
+        knee_angle_deg: ArrayLike,
+        *,
+        body_mass_kg: ArrayLike,
+        limb_mass_fraction: ArrayLike = LIMB_MASS_FRACTION,
+    ) -> Any:
+        """1RM at a start knee angle [kg]: M_a μ_w,max(φ₀), the heaviest stack that starts to
+        rise from θ₀ [deg] at a maximal isometric force (MODEL.md, "Strength"), the machine's
+        friction taken off (:meth:`KneeTerms.one_rm_at_start_ratio`)."""
+        terms = self.knee_terms(
+            body_mass_kg=body_mass_kg,
+            load_kg=0.0,
+            one_rm_kg=one_rm_kg,
+            limb_mass_fraction=limb_mass_fraction,
+        )
+        return terms.one_rm_at_start_ratio(start_angle_rad(knee_angle_deg)) * terms.limb_mass_kg
+
+    def minimum_one_rm_kg(
+        self,
+        load_kg: ArrayLike,
+        knee_angle_deg: ArrayLike,
+        *,
+        body_mass_kg: ArrayLike,
+        limb_mass_fraction: ArrayLike = LIMB_MASS_FRACTION,
+    ) -> Any:
+        """Smallest M* [kg] that starts ``load_kg`` from ``knee_angle_deg`` [deg]: the inverse
+        of :meth:`one_rm_at_start_kg`,
+        μ* = (μ_w + μ_f) sin φ₀ − (μ_T + ½) sin γ − (cos γ cos φ₀ − (1 + 2μ_T) sin γ sin φ₀)/2."""
+        m_a, m_t = self.mass_split(body_mass_kg, limb_mass_fraction)
+        mu_t = m_t / m_a
+        phi0 = start_angle_rad(knee_angle_deg)
+        sg, cg = math.sin(self.ramp_angle_rad), math.cos(self.ramp_angle_rad)
+        sp, cp = np.sin(phi0), np.cos(phi0)
+        mu_w = (np.asarray(load_kg, float) + self.friction_n / GRAVITY_M_S2) / m_a  # μ_w + μ_f
+        mu_star = mu_w * sp - (mu_t + 0.5) * sg - 0.5 * (cg * cp - (1.0 + 2.0 * mu_t) * sg * sp)
+        return mu_star * m_a
+
+    @staticmethod
+    def lock_out_travel_m(knee_angle_deg: ArrayLike, limb_length_m: ArrayLike) -> Any:
+        """The stack's travel [m] from the start angle θ₀ [deg] to full extension (φ = 0):
+        2L(1 − cos φ₀) (MODEL.md, "Outputs": z̄ = 2(cos φ − cos φ₀))."""
+        return 2.0 * np.asarray(limb_length_m) * (1.0 - np.cos(start_angle_rad(knee_angle_deg)))
+
 
 @dataclass(frozen=True)
 class Lift:
@@ -258,9 +349,12 @@ class Lift:
         return start_angle_rad(self.knee_angle_deg)
 
 
-def start_angle_rad(knee_angle_deg: float) -> float:
-    """Segment angle φ₀ [rad] for an inner knee angle θ₀ [deg]: φ₀ = (π − θ₀)/2 (figure 4)."""
-    return (math.pi - math.radians(knee_angle_deg)) / 2.0
+def start_angle_rad(knee_angle_deg: ArrayLike) -> Any:
+    """Segment angle φ₀ [rad] for an inner knee angle θ₀ [deg]: φ₀ = (π − θ₀)/2 (figure 4);
+    a float for a number, an array for an array."""
+    if isinstance(knee_angle_deg, int | float):
+        return (math.pi - math.radians(knee_angle_deg)) / 2.0
+    return (math.pi - np.radians(np.asarray(knee_angle_deg, float))) / 2.0
 
 
 @dataclass(frozen=True)
@@ -328,7 +422,113 @@ class ModelParameters:
 
 def torso_mass_kg(athlete: Athlete, machine: Machine) -> float:
     """Torso plus chair mass at the hip M_T = (1 − f_a) BM + M_c [kg] (MODEL.md)."""
-    return (1.0 - athlete.limb_mass_fraction) * athlete.body_mass_kg + machine.chair_mass_kg
+    return float(machine.mass_split(athlete.body_mass_kg, athlete.limb_mass_fraction)[1])
+
+
+def _mass_split(body_mass_kg: ArrayLike, chair_mass_kg: ArrayLike, limb_mass_fraction: ArrayLike):
+    """(M_a, M_T) = (f_a BM, (1 − f_a) BM + M_c) [kg] (:meth:`Machine.mass_split`)."""
+    return (
+        limb_mass_fraction * body_mass_kg,  # type: ignore[operator]
+        (1.0 - limb_mass_fraction) * body_mass_kg + chair_mass_kg,  # type: ignore[operator]
+    )
+
+
+@dataclass(frozen=True)
+class KneeTerms:
+    """The knee equation's constants of one lift, or of many (arrays broadcast).
+
+    Masses are in units of the limb mass M_a (MODEL.md, "Symbols": μ_X = M_X/M_a). With
+    them the knee equation (MODEL.md, "Equations of motion", and the machine's friction,
+    :mod:`engine.dynamics`) reads
+
+        (1 + I sin²φ) φ̈ + I sinφ cosφ φ̇² = B sinφ − cos γ cosφ − 2 F̄ S,
+
+    I = :attr:`inertia`, B = :attr:`drive`, S = :attr:`strength`.
+
+    Attributes
+    ----------
+    limb_mass_kg : float or ndarray
+        M_a [kg].
+    mu_torso, mu_load, mu_star, mu_friction : float or ndarray
+        μ_T (torso and chair at the hip), μ_w (stack), μ* (strength, M*/M_a) and the
+        machine's friction μ_f = F_fr/(M_a g) [-].
+    gamma_rad : float or ndarray
+        Ramp angle γ [rad].
+    """
+
+    limb_mass_kg: Any
+    mu_torso: Any
+    mu_load: Any
+    mu_star: Any
+    mu_friction: Any
+    gamma_rad: Any
+
+    @property
+    def strength(self) -> Any:
+        """S = μ* + (μ_T + ½) sin γ [-], so that F_o = g M_a (L/r) S (MODEL.md, "Strength")."""
+        return self.mu_star + (self.mu_torso + 0.5) * np.sin(self.gamma_rad)
+
+    @property
+    def drive(self) -> Any:
+        """B = (1 + 2μ_T) sin γ + 2μ_w + 2μ_f [-], the coefficient of sin φ."""
+        sg = np.sin(self.gamma_rad)
+        return (1.0 + 2.0 * self.mu_torso) * sg + 2.0 * self.mu_load + 2.0 * self.mu_friction
+
+    @property
+    def inertia(self) -> Any:
+        """I = 4(μ_T + μ_w) [-]: the hip's and the stack's inertia on φ."""
+        return 4.0 * (self.mu_torso + self.mu_load)
+
+    def one_rm_at_start_ratio(self, phi0_rad: ArrayLike) -> Any:
+        """μ_w,max(φ₀) [-] (:func:`start_angle_one_rm_ratio`) of these constants' athlete."""
+        return start_angle_one_rm_ratio(
+            self.mu_star, self.mu_torso, self.gamma_rad, phi0_rad, self.mu_friction
+        )
+
+
+def knee_terms(
+    *,
+    body_mass_kg: ArrayLike,
+    load_kg: ArrayLike,
+    one_rm_kg: ArrayLike,
+    ramp_angle_rad: ArrayLike,
+    chair_mass_kg: ArrayLike,
+    friction_n: ArrayLike,
+    limb_mass_fraction: ArrayLike = LIMB_MASS_FRACTION,
+) -> KneeTerms:
+    """The knee equation's constants of lifts given by arrays (:meth:`Machine.knee_terms`,
+    for batches whose machine varies from lift to lift): μ_T = M_T/M_a, μ_w = M_w/M_a,
+    μ* = M*/M_a, μ_f = F_fr/(M_a g)."""
+    m_a, m_t = _mass_split(body_mass_kg, chair_mass_kg, limb_mass_fraction)
+    return KneeTerms(
+        limb_mass_kg=m_a,
+        mu_torso=m_t / m_a,
+        mu_load=load_kg / m_a,  # type: ignore[operator]
+        mu_star=one_rm_kg / m_a,  # type: ignore[operator]
+        mu_friction=friction_n / (m_a * GRAVITY_M_S2),  # type: ignore[operator]
+        gamma_rad=ramp_angle_rad,
+    )
+
+
+def start_angle_one_rm_ratio(
+    mu_star: ArrayLike,
+    mu_torso: ArrayLike,
+    gamma_rad: ArrayLike,
+    phi0_rad: ArrayLike,
+    mu_friction: ArrayLike = 0.0,
+) -> Any:
+    """μ_w,max(φ₀): largest μ_w whose initial acceleration at φ₀ with F̄ = 1 extends the knee.
+
+    μ_w,max = [2S + cosγ cosφ₀ − (1 + 2μ_T) sinγ sinφ₀] / (2 sinφ₀) − μ_f,
+    S = μ* + (μ_T + ½) sinγ (MODEL.md, "Strength"); equals μ* at φ₀ = π/2 without
+    friction. A machine's friction μ_f = F_fr/(M_a g) (:mod:`engine.dynamics`) takes
+    its own size off the heaviest load that can start.
+    """
+    sg, cg = np.sin(gamma_rad), np.cos(gamma_rad)
+    sp, cp = np.sin(phi0_rad), np.cos(phi0_rad)
+    strength = np.asarray(mu_star) + (np.asarray(mu_torso) + 0.5) * sg
+    ratio = (2.0 * strength + cg * cp - (1.0 + 2.0 * np.asarray(mu_torso)) * sg * sp) / (2.0 * sp)
+    return ratio - np.asarray(mu_friction)
 
 
 def nondimensionalise(athlete: Athlete, machine: Machine, lift: Lift) -> ModelParameters:
@@ -346,17 +546,22 @@ def nondimensionalise(athlete: Athlete, machine: Machine, lift: Lift) -> ModelPa
         fibres=athlete.fibres,
         striation=athlete.striation,
     )
-    m_a = athlete.limb_mass_kg
+    terms = machine.knee_terms(
+        body_mass_kg=athlete.body_mass_kg,
+        load_kg=lift.load_kg,
+        one_rm_kg=athlete.one_rm_kg,
+        limb_mass_fraction=athlete.limb_mass_fraction,
+    )
     return ModelParameters(
-        mu_torso=torso_mass_kg(athlete, machine) / m_a,
-        mu_load=lift.load_kg / m_a,
-        mu_star=athlete.one_rm_kg / m_a,
+        mu_torso=float(terms.mu_torso),
+        mu_load=float(terms.mu_load),
+        mu_star=float(terms.mu_star),
         gamma_rad=machine.ramp_angle_rad,
         G=float(G),
         tau1=float(tau1),
         tau2=float(tau2),
         phi0_rad=lift.start_angle_rad,
-        mu_friction=machine.friction_n / (m_a * GRAVITY_M_S2),
+        mu_friction=float(terms.mu_friction),
     )
 
 

@@ -38,13 +38,16 @@ from engine.errors import LiftFailedError, ModelError, SolverError
 from engine.fibres import kinetic_parameters
 from engine.params import (
     GRAVITY_M_S2,
+    LIMB_MASS_FRACTION,
     Athlete,
     FibreProperties,
     Lift,
     Machine,
     ModelParameters,
+    knee_terms,
     nondimensionalise,
-    torso_mass_kg,
+    start_angle_one_rm_ratio,
+    start_angle_rad,
 )
 
 #: Default tolerances of the single-lift reference solver (Radau).
@@ -153,45 +156,24 @@ class Trajectory:
 # ----------------------------------------------------------------------------- strength
 
 
-def start_angle_one_rm_ratio(
-    mu_star: ArrayLike,
-    mu_torso: ArrayLike,
-    gamma_rad: ArrayLike,
-    phi0_rad: ArrayLike,
-    mu_friction: ArrayLike = 0.0,
-):
-    """μ_w,max(φ₀): largest μ_w whose initial acceleration at φ₀ with F̄ = 1 extends the knee.
-
-    μ_w,max = [2S + cosγ cosφ₀ − (1 + 2μ_T) sinγ sinφ₀] / (2 sinφ₀) − μ_f,
-    S = μ* + (μ_T + ½) sinγ (MODEL.md, "Strength"); equals μ* at φ₀ = π/2 without
-    friction. A machine's friction μ_f = F_fr/(M_a g) (:mod:`engine.dynamics`) takes
-    its own size off the heaviest load that can start.
-    """
-    sg, cg = np.sin(gamma_rad), np.cos(gamma_rad)
-    sp, cp = np.sin(phi0_rad), np.cos(phi0_rad)
-    strength = np.asarray(mu_star) + (np.asarray(mu_torso) + 0.5) * sg
-    ratio = (2.0 * strength + cg * cp - (1.0 + 2.0 * np.asarray(mu_torso)) * sg * sp) / (2.0 * sp)
-    return ratio - np.asarray(mu_friction)
-
-
 def one_rm_at_start_angle_kg(athlete: Athlete, machine: Machine, knee_angle_deg: float) -> float:
-    """1RM at a start knee angle [kg]: M_a · μ_w,max(φ₀), φ₀ = (π − θ₀)/2.
+    """1RM at a start knee angle [kg]: M_a · μ_w,max(φ₀), φ₀ = (π − θ₀)/2
+    (:meth:`~engine.params.Machine.one_rm_at_start_kg`).
 
     The heaviest stack whose initial acceleration from inner knee angle θ₀
     (``knee_angle_deg``) with a maximal isometric force is still extending.
     Larger than ``athlete.one_rm_kg`` (M*, defined at the fully bent knee)
     for θ₀ > 0.
     """
-    lift = Lift(load_kg=0.0, knee_angle_deg=knee_angle_deg)
-    m_a = athlete.limb_mass_kg
-    ratio = start_angle_one_rm_ratio(
-        athlete.one_rm_kg / m_a,
-        torso_mass_kg(athlete, machine) / m_a,
-        machine.ramp_angle_rad,
-        lift.start_angle_rad,
-        machine.friction_n / (m_a * GRAVITY_M_S2),
+    Lift(load_kg=0.0, knee_angle_deg=knee_angle_deg)  # validates the angle
+    return float(
+        machine.one_rm_at_start_kg(
+            athlete.one_rm_kg,
+            knee_angle_deg,
+            body_mass_kg=athlete.body_mass_kg,
+            limb_mass_fraction=athlete.limb_mass_fraction,
+        )
     )
-    return float(ratio * m_a)
 
 
 def initial_acceleration(p: ModelParameters) -> float:
@@ -564,7 +546,7 @@ def simulate_batch(
     moment_arm_ratio: ArrayLike = 0.075,
     ramp_angle_rad: ArrayLike = math.pi / 6,
     chair_mass_kg: ArrayLike = 0.0,
-    limb_mass_fraction: ArrayLike = 0.20,
+    limb_mass_fraction: ArrayLike = LIMB_MASS_FRACTION,
     friction_n: ArrayLike = 0.0,
     tau_ratio: ArrayLike | None = None,
     coupling: str = "thesis",
@@ -653,32 +635,34 @@ def simulate_batch(
             "(check the inputs)"
         )
 
-    m_a = f_a * bm
-    mu_t = ((1.0 - f_a) * bm + m_c) / m_a
-    mu_w = m_w / m_a
-    mu_star = m_star / m_a
-    phi0 = (math.pi - np.radians(theta0)) / 2.0  # φ₀ = (π − θ₀)/2
+    terms = knee_terms(
+        body_mass_kg=bm,
+        load_kg=m_w,
+        one_rm_kg=m_star,
+        ramp_angle_rad=gam,
+        chair_mass_kg=m_c,
+        friction_n=f_n,
+        limb_mass_fraction=f_a,
+    )
+    phi0 = start_angle_rad(theta0)
     G, _, tau2 = kinetic_parameters(
         R, limb_length_m=L, moment_arm_ratio=r_l, fibres=fibres, striation=striation
     )
     tau1 = rho * tau2
-    mu_f = f_n / (m_a * GRAVITY_M_S2)
-    sg = np.sin(gam)
-    strength = mu_star + (mu_t + 0.5) * sg
     T = np.sqrt(L / GRAVITY_M_S2)
     V = np.sqrt(GRAVITY_M_S2 * L)
     consts = BatchConstants(
-        B=(1.0 + 2.0 * mu_t) * sg + 2.0 * mu_w + 2.0 * mu_f,
+        B=terms.drive,
         cg=np.cos(gam),
-        S2=2.0 * strength,
-        mu4=4.0 * (mu_t + mu_w),
+        S2=2.0 * terms.strength,
+        mu4=terms.inertia,
         k_g=k * G,
         a=1.0 / tau1,
         b=1.0 / tau2,
         rho1=1.0 + tau1 / tau2,
         h=dt_s / T,
     )
-    one_rm_start = start_angle_one_rm_ratio(mu_star, mu_t, gam, phi0, mu_f) * m_a
+    one_rm_start = terms.one_rm_at_start_ratio(phi0) * terms.limb_mass_kg
     acc0 = knee_acceleration_sc(np.sin(phi0), np.cos(phi0), 0.0, 1.0, consts)
     failed = acc0 >= 0.0
     return _integrate_batch(consts, phi0, V, L, failed, one_rm_start, dt_s, max_duration_s)
