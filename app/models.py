@@ -337,6 +337,12 @@ class TestSession(Base):
         order_by="Recording.id",
     )
 
+    @property
+    def fit_stale(self) -> bool:
+        """Whether the estimate shown is of inputs that changed since (a re-fit is asked for,
+        running, or failed): the new one has not landed (app.services.invalidation)."""
+        return self.fit_r is not None and self.fit_status != "done"
+
 
 class Recording(Base):
     """An uploaded file, kept verbatim, and what the engine found in it."""

@@ -19,6 +19,7 @@ from app.schemas import (
     load_in_kg,
 )
 from app.services import ingest
+from engine import domain
 
 router = APIRouter(tags=["recordings"])
 
@@ -32,7 +33,9 @@ router = APIRouter(tags=["recordings"])
         422: {
             "model": ErrorResponse,
             "description": "the file cannot be read (one line naming the fault; `field` is "
-            '"file", or "units" when the acceleration unit is the fault) or an input is invalid',
+            '"file", or "units" when the acceleration unit is the fault), an input is invalid, '
+            'or the load is unlikely for the athlete (code "needs_confirmation": send it again '
+            "with confirm=true if it is right)",
         },
     },
 )
@@ -52,6 +55,16 @@ def upload_recording(
             "(default: read from the header); kept with the recording for re-reads"
         ),
     ] = None,
+    confirm: Annotated[
+        bool,
+        Form(
+            description="the load is right although it is unlikely for the athlete (a 422 "
+            'with code "needs_confirmation" asks for it: above '
+            f"{domain.SOFT_LOAD_PER_BODY_MASS:g} times their body mass and "
+            f"{domain.SOFT_LOAD_PER_BEST_EARLIER:g} times their best earlier result); a load "
+            f"above {domain.HARD_LOAD_PER_BODY_MASS:g} times their body mass is refused"
+        ),
+    ] = False,
 ) -> UploadOut:
     """Store the recording verbatim, return the reps found, and enqueue the session's fit.
 
@@ -75,6 +88,7 @@ def upload_recording(
         format=format,
         units=units,
         release_lock=True,  # the analysis holds no transaction: other teams' writes go on
+        confirm=confirm,
     )
     return UploadOut(
         recording=RecordingOut.model_validate(done.recording),

@@ -8,7 +8,11 @@ from sqlalchemy.orm import Session
 from app import queries
 from app.models import Anthropometrics, Athlete
 from app.schemas import AnthropometricsIn, AthleteCreate, AthleteUpdate
+from app.services import invalidation
 from app.services.errors import ConflictError, NotFoundError
+
+#: The measures a fit reads from the ones valid on its test date.
+MEASURES = ("body_mass_kg", "limb_length_m", "moment_arm_ratio")
 
 
 def create_athlete(db: Session, team_id: int, data: AthleteCreate) -> Athlete:
@@ -53,16 +57,19 @@ def delete_athlete(db: Session, team_id: int, athlete_id: int) -> None:
 def add_anthropometrics(
     db: Session, team_id: int, athlete_id: int, data: AnthropometricsIn
 ) -> Anthropometrics:
-    """Record body measures on a date (replacing the ones of that date, if any)."""
+    """Record body measures on a date (replacing the ones of that date, if any).
+
+    The test days whose fit reads other measures now are re-fitted.
+    """
     athlete = queries.athlete(db, team_id, athlete_id)
-    for row in athlete.anthropometrics:
-        if row.measured_on == data.measured_on:
-            for name, value in data.model_dump().items():
-                setattr(row, name, value)
-            db.flush()
-            return row
-    row = Anthropometrics(**data.model_dump())
-    athlete.anthropometrics.append(row)
+    before = _measures_of_sessions(db, athlete)
+    row = next((a for a in athlete.anthropometrics if a.measured_on == data.measured_on), None)
+    if row is not None:
+        for name, value in data.model_dump().items():
+            setattr(row, name, value)
+    else:
+        row = Anthropometrics(**data.model_dump())
+        athlete.anthropometrics.append(row)
     try:
         db.flush()
     except IntegrityError:
@@ -70,6 +77,7 @@ def add_anthropometrics(
             f"measures for {data.measured_on} were just recorded; reload and try again",
             field="measured_on",
         ) from None
+    _refit_changed(db, athlete, before, f"measures of {data.measured_on.isoformat()}")
     return row
 
 
@@ -83,5 +91,29 @@ def delete_anthropometrics(db: Session, team_id: int, athlete_id: int, measure_i
             "an athlete keeps at least one set of measures (body mass is needed to fit); "
             "add the correct one before deleting this one"
         )
+    before = _measures_of_sessions(db, athlete)
     athlete.anthropometrics.remove(row)
     db.flush()
+    _refit_changed(db, athlete, before, f"measures of {row.measured_on.isoformat()} removed")
+
+
+def _measures_of_sessions(db: Session, athlete: Athlete) -> dict[int, tuple[float, ...] | None]:
+    """The measures each of the athlete's test days is fitted with (the rule of the fit)."""
+    out: dict[int, tuple[float, ...] | None] = {}
+    for session_row in db.scalars(queries.sessions(athlete.team_id, athlete.id)):
+        measures = queries.anthropometrics_on(athlete, session_row.test_date)
+        out[session_row.id] = (
+            None if measures is None else tuple(getattr(measures, n) for n in MEASURES)
+        )
+    return out
+
+
+def _refit_changed(
+    db: Session, athlete: Athlete, before: dict[int, tuple[float, ...] | None], reason: str
+) -> None:
+    """Re-fit the test days whose measures the change moved (their estimates go stale)."""
+    db.expire(athlete, ["anthropometrics"])  # read back in date order
+    after = _measures_of_sessions(db, athlete)
+    changed = [sid for sid, values in after.items() if before.get(sid) != values]
+    if changed:
+        invalidation.inputs_changed(db, changed, reason)

@@ -22,7 +22,7 @@ from sqlalchemy.orm import Session
 from app import queries
 from app.config import Settings
 from app.models import ACCELERATION_UNITS, FitJob, Recording, Rep, TestSession
-from app.services import fitting
+from app.services import invalidation, plausibility
 from app.services.errors import ConflictError, InvalidError, PayloadTooLargeError
 from engine.errors import RecordingError
 
@@ -203,11 +203,17 @@ def check_upload(
     session_id: int,
     data: bytes,
     units: str | None = None,
+    *,
+    load_kg: float | None = None,
+    confirm: bool = False,
 ) -> None:
-    """The checks that need no analysis, in this order: the session is the caller's, the unit
-    stated is known, the file could be a recording and is not in the session already
-    (NotFoundError, InvalidError, PayloadTooLargeError, ConflictError). Reads only."""
+    """The checks that need no analysis, in this order: the session is the caller's, the load
+    is plausible for the athlete (when given), the unit stated is known, the file could be a
+    recording and is not in the session already (NotFoundError, InvalidError,
+    NeedsConfirmationError, PayloadTooLargeError, ConflictError). Reads only."""
     session_row = queries.session(db, team_id, session_id)
+    if load_kg is not None:
+        plausibility.check_load(db, session_row, load_kg, confirm=confirm)
     check_units(units)
     check_content(settings, data)
     _refuse_duplicate(db, session_row.id, hashlib.sha256(data).hexdigest())
@@ -240,14 +246,22 @@ def analyse_upload(
 
 
 def store_upload(
-    db: Session, team_id: int, session_id: int, upload: AnalysedUpload, *, load_kg: float
+    db: Session,
+    team_id: int,
+    session_id: int,
+    upload: AnalysedUpload,
+    *,
+    load_kg: float,
+    confirm: bool = False,
 ) -> Ingested:
     """Store an analysed upload with its reps and request the session's fit: a few inserts.
 
-    The session and the duplicate check are read again here, in the writing transaction: the
-    session may have been deleted, or the same file stored, while the file was analysed.
+    The session, the load's plausibility (``confirm``: the coach confirmed an unlikely load)
+    and the duplicate check are read again here, in the writing transaction: the session may
+    have been deleted, or the same file stored, while the file was analysed.
     """
     session_row = queries.session(db, team_id, session_id)
+    plausibility.check_load(db, session_row, load_kg, confirm=confirm)
     _refuse_duplicate(db, session_row.id, upload.sha256)
     recording = Recording(
         session_id=session_row.id,
@@ -266,7 +280,7 @@ def store_upload(
     db.add(recording)
     db.flush()
     refresh_summaries(db, session_row)
-    job = fitting.fit_or_clear(db, session_row)
+    job = invalidation.inputs_changed(db, [session_row.id], "recording added")[session_row.id]
     return Ingested(recording=recording, job=job)
 
 
@@ -292,6 +306,7 @@ def ingest_recording(
     format: str | None = None,
     units: str | None = None,
     release_lock: bool = False,
+    confirm: bool = False,
 ) -> Ingested:
     """Analyse an upload, store it with its reps, and request the session's fit.
 
@@ -313,14 +328,16 @@ def ingest_recording(
     PayloadTooLargeError, InvalidError
         The file is too large, not a recording, or holds no usable lift (the
         engine's message says why).
+    NeedsConfirmationError
+        The load is unlikely for the athlete and ``confirm`` is not set.
     ConflictError
         The same file is in this session already.
     """
-    check_upload(db, settings, team_id, session_id, data, units)
+    check_upload(db, settings, team_id, session_id, data, units, load_kg=load_kg, confirm=confirm)
     if release_lock:
         db.commit()
     upload = analyse_upload(data, filename=filename, format=format, units=units)
-    return store_upload(db, team_id, session_id, upload, load_kg=load_kg)
+    return store_upload(db, team_id, session_id, upload, load_kg=load_kg, confirm=confirm)
 
 
 def _rep_row(index: int, rep: Any) -> Rep:
@@ -404,8 +421,8 @@ def set_rep_excluded(
         db.flush()
         session_row = rep.recording.session
         refresh_summaries(db, session_row)
-        if refit or not session_row.rep_count:  # with no rep left, never keep the old fit
-            fitting.fit_or_clear(db, session_row)
+        reason = "rep excluded" if excluded else "rep included"
+        invalidation.inputs_changed(db, [session_row.id], reason, refit=refit)
     return rep
 
 
@@ -416,7 +433,7 @@ def delete_recording(db: Session, team_id: int, recording_id: int) -> None:
     db.delete(rec)
     db.flush()
     refresh_summaries(db, session_row)
-    fitting.fit_or_clear(db, session_row)
+    invalidation.inputs_changed(db, [session_row.id], "recording deleted")
 
 
 def reprocess_session(
@@ -466,7 +483,7 @@ def reprocess_session(
         rec.reps.extend(rows)
     db.flush()
     refresh_summaries(db, session_row)
-    fitting.fit_or_clear(db, session_row)
+    invalidation.inputs_changed(db, [session_row.id], "recordings re-analysed")
     return recordings
 
 

@@ -8,7 +8,11 @@ from sqlalchemy.orm import Session
 from app import queries
 from app.models import Machine, TestSession
 from app.schemas import MachineCreate, MachineUpdate
+from app.services import invalidation
 from app.services.errors import ConflictError
+
+#: The machine's columns a fit reads.
+FIT_INPUTS = ("ramp_angle_deg", "chair_mass_kg", "friction_n")
 
 
 def _check_name_free(db: Session, team_id: int, name: str, own_id: int | None = None) -> None:
@@ -32,9 +36,14 @@ def update_machine(db: Session, team_id: int, machine_id: int, data: MachineUpda
     if "name" in changes:
         changes["name"] = changes["name"].strip()
         _check_name_free(db, team_id, changes["name"], machine.id)
+    changed = [n for n in FIT_INPUTS if n in changes and getattr(machine, n) != changes[n]]
     for name, value in changes.items():
         setattr(machine, name, value)
     db.flush()
+    if changed:
+        used = db.scalars(select(TestSession.id).where(TestSession.machine_id == machine.id))
+        reason = f"machine {machine.name!r}: {', '.join(changed)}"
+        invalidation.inputs_changed(db, list(used), reason)
     return machine
 
 

@@ -7,7 +7,10 @@ from sqlalchemy.orm import Session
 from app import queries
 from app.models import TestSession
 from app.schemas import SessionCreate, SessionUpdate
-from app.services import fitting, summaries
+from app.services import invalidation, summaries
+
+#: The session's own columns a fit reads (the date also picks the measures of the day).
+FIT_INPUTS = ("machine_id", "test_date", "start_knee_angle_deg")
 
 
 def create_session(db: Session, team_id: int, data: SessionCreate) -> TestSession:
@@ -28,23 +31,21 @@ def create_session(db: Session, team_id: int, data: SessionCreate) -> TestSessio
 
 
 def update_session(db: Session, team_id: int, session_id: int, data: SessionUpdate) -> TestSession:
-    """Change a session; a change that alters the fit's inputs re-fits it."""
+    """Change a session; a change of machine, date or knee angle re-fits it."""
     row = queries.session(db, team_id, session_id)
     changes = {k: v for k, v in data.model_dump(exclude_unset=True).items() if v is not None}
     if "machine_id" in changes:
         queries.machine(db, team_id, changes["machine_id"])
-    refit = any(
-        getattr(row, name) != value
+    changed = [
+        name
         for name, value in changes.items()
-        if name in ("machine_id", "test_date", "start_knee_angle_deg")
-    )
+        if name in FIT_INPUTS and getattr(row, name) != value
+    ]
     for name, value in changes.items():
         setattr(row, name, value)
     db.flush()
-    if "test_date" in changes:
-        summaries.refresh_athlete(db, row.athlete_id)
-    if refit and row.rep_count:
-        fitting.request_fit(db, row)
+    if changed:
+        invalidation.inputs_changed(db, [row.id], ", ".join(changed))
     return row
 
 

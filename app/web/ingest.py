@@ -20,6 +20,7 @@ from app.services import fitting
 from app.services import ingest as ingest_service
 from app.services import sessions as session_service
 from app.services.errors import InvalidError, NotFoundError
+from engine import domain
 
 FIELD_LABELS = {
     "athlete_id": "athlete",
@@ -49,7 +50,7 @@ def session_for_upload(db: Session, team_id: int, form: Any) -> TestSession:
             athlete_id=form.athlete_id or None,
             machine_id=form.machine_id or None,
             test_date=form.test_date or dt.date.today(),
-            start_knee_angle_deg=form.knee_angle_deg or 70.0,
+            start_knee_angle_deg=form.knee_angle_deg or domain.KNEE_ANGLE_DEG,
             notes=form.notes,
         )
     except ValidationError as exc:
@@ -77,9 +78,14 @@ def store_file(
     session_id: int,
     upload: ingest_service.AnalysedUpload,
     load_kg: float,
+    confirm: bool = False,
 ) -> Recording:
-    """Store one analysed file and its reps (the service enqueues the session's fit)."""
-    return ingest_service.store_upload(db, team_id, session_id, upload, load_kg=load_kg).recording
+    """Store one analysed file and its reps (the service checks the load, ``confirm``: the coach
+    confirmed an unlikely one, and enqueues the session's fit)."""
+    stored = ingest_service.store_upload(
+        db, team_id, session_id, upload, load_kg=load_kg, confirm=confirm
+    )
+    return stored.recording
 
 
 def check_units(units: str) -> None:
@@ -121,5 +127,9 @@ def fit_state(db: Session, team_id: int, session_id: int) -> fitting.FitState:
 
 
 def fit_status(state: fitting.FitState) -> str:
-    """ "queued", "running", "done", "failed" or "none" (nothing to fit yet, or any more)."""
-    return state.job.status if state.job is not None else state.session.fit_status or "none"
+    """ "queued", "running", "done", "failed" or "none" (nothing to fit yet, or any more).
+
+    The session's own status, the one its athlete's Test days table and the API's session
+    show, so that the pages never disagree on a fit's state.
+    """
+    return state.session.fit_status or "none"

@@ -33,6 +33,7 @@ from app.services.errors import NotFoundError, ServiceError
 from app.web import queries
 from app.web.deps import CheckedForm, OwnerCoach, PageCoach, page
 from app.web.errors import PageRoute
+from engine import domain
 
 router = APIRouter(prefix="/manage", route_class=PageRoute)
 PHASE_ROWS = 6
@@ -65,13 +66,17 @@ def _fields(data, names: tuple[str, ...]) -> dict[str, str]:
 
 ATHLETE_FIELDS = ("name", "sex", "birth_year", "notes", "plan_id")
 MEASURE_FIELDS = ("measured_on", "body_mass_kg", "limb_length_m", "moment_arm_ratio")
+DEFAULT_MEASURES = {
+    "limb_length_m": f"{domain.LIMB_LENGTH_M:g}",
+    "moment_arm_ratio": f"{domain.MOMENT_ARM_RATIO:g}",
+}
 
 
 def _athletes_page(request, db, coach, values=None, errors=None, status_code=200):
     context = {
         "athletes": queries.athletes(db, coach.team_id),
         "plans": queries.plans(db, coach.team_id),
-        "values": values or {"limb_length_m": "0.48", "moment_arm_ratio": "0.075"},
+        "values": values or DEFAULT_MEASURES,
         "errors": errors or {},
         "latest": queries.latest_anthropometrics,
     }
@@ -116,8 +121,10 @@ def _athlete_page(request, db, coach, athlete_id, values=None, errors=None, stat
             "plan_id": str(athlete.plan_id or ""),
         }
         latest = queries.latest_anthropometrics(athlete)
-        values["limb_length_m"] = str(latest.limb_length_m if latest else 0.48)
-        values["moment_arm_ratio"] = str(latest.moment_arm_ratio if latest else 0.075)
+        values["limb_length_m"] = str(latest.limb_length_m if latest else domain.LIMB_LENGTH_M)
+        values["moment_arm_ratio"] = str(
+            latest.moment_arm_ratio if latest else domain.MOMENT_ARM_RATIO
+        )
     context = {
         "athlete": athlete,
         "plans": queries.plans(db, coach.team_id),
@@ -198,12 +205,17 @@ def athlete_delete(
 # --- machines ---------------------------------------------------------------------------------
 
 MACHINE_FIELDS = ("name", "ramp_angle_deg", "chair_mass_kg", "friction_n", "notes")
+DEFAULT_MACHINE = {
+    "ramp_angle_deg": f"{domain.RAMP_ANGLE_DEG:g}",
+    "chair_mass_kg": "0",
+    "friction_n": "0",
+}
 
 
 def _machines_page(request, db, coach, values=None, errors=None, status_code=200, edit=None):
     context = {
         "machines": queries.machines(db, coach.team_id),
-        "values": values or {"ramp_angle_deg": "30", "chair_mass_kg": "0", "friction_n": "0"},
+        "values": values or DEFAULT_MACHINE,
         "errors": errors or {},
         "edit": edit,
     }

@@ -33,6 +33,8 @@ class FileSlot:
     filename: str = ""
     error: str = ""
     saved: str = ""
+    #: The load looks unlikely for the athlete: stored once the coach confirms it.
+    confirm: bool = False
 
 
 @dataclass
@@ -46,6 +48,8 @@ class UploadForm:
     units: str = ""
     notes: str = ""
     session_id: str = ""
+    #: The coach confirmed the loads that look unlikely for the athlete.
+    confirm_loads: bool = False
     files: list[FileSlot] = field(default_factory=list)
     errors: dict[str, str] = field(default_factory=dict)
 
@@ -93,6 +97,7 @@ def _read_upload_form(data) -> tuple[UploadForm, list[tuple[FileSlot, UploadFile
         units=str(data.get("units", "")),
         notes=str(data.get("notes", "")),
         session_id=str(data.get("session_id", "")),
+        confirm_loads=bool(data.get("confirm_loads")),
     )
     loads = data.getlist("load")
     files = data.getlist("file")
@@ -128,7 +133,7 @@ def _analyse_files(request, db, form, chosen) -> list:
     return analysed
 
 
-def _store_files(db, coach, session, analysed, unit: str) -> int:
+def _store_files(db, coach, session, analysed, unit: str, confirm: bool = False) -> int:
     """Store each analysed file (a short write); a file that fails gets its error. Returns saved."""
     saved = 0
     for slot, upload in analysed:
@@ -138,9 +143,9 @@ def _store_files(db, coach, session, analysed, unit: str) -> int:
             slot.error = f"{exc}; type the load lifted in this file"
             continue
         try:
-            recording = ingest.store_file(db, coach.team_id, session.id, upload, load_kg)
+            recording = ingest.store_file(db, coach.team_id, session.id, upload, load_kg, confirm)
         except ServiceError as exc:
-            slot.error = exc.message
+            slot.error, slot.confirm = exc.message, exc.code == "needs_confirmation"
             continue
         saved += 1
         slot.saved = f"{len(recording.reps)} reps found ({recording.format})"
@@ -167,7 +172,7 @@ def upload_submit(request: Request, db: DbSession, coach: PageCoach, data: Check
 
     saved = 0
     if session is not None and not form.errors:
-        saved = _store_files(db, coach, session, analysed, form.unit)
+        saved = _store_files(db, coach, session, analysed, form.unit, form.confirm_loads)
         form.session_id = str(session.id)
     if not form.errors and not any(slot.error for slot in form.files):
         return RedirectResponse(f"/sessions/{session.id}", status_code=303)

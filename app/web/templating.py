@@ -19,10 +19,13 @@ from fastapi.templating import Jinja2Templates
 
 from app.charts import to_json
 from app.web.assets import PLOTLY_URL, ROOT
+from engine import domain
 
 templates = Jinja2Templates(directory=ROOT / "templates")
 env = templates.env
 env.globals["plotly_src"] = f"{PLOTLY_URL}?v={plotly.__version__}"
+#: The model's domain bounds and defaults, for the forms' min, max and default values.
+env.globals["bounds"] = domain
 
 NAV = (
     ("home", "Team", "/"),
