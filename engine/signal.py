@@ -231,8 +231,13 @@ def analyze_bytes(
     units: str | None = None,
     **options: float | bool,
 ) -> Analysis:
-    """Read an export (see :func:`engine.recordings.read_recording`) and :func:`analyze` it."""
-    return analyze(read_recording(data, filename=filename, format=format, units=units), **options)
+    """Read an export (see :func:`engine.recordings.read_recording`) and :func:`analyze` it.
+
+    The recording read is the analysis' own: its stamps go once its samples are on the
+    clock's grid (14 MB an hour at 500 Hz).
+    """
+    # handed over, not kept here: the callee holds the only reference
+    return _analyze(read_recording(data, filename=filename, format=format, units=units), options)
 
 
 def analyze(recording: Recording, **options: float | bool) -> Analysis:
@@ -255,29 +260,44 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     RecordingError
         When the recording is too short to analyse, or an option is unknown.
     """
+    return _analyze(recording, options)
+
+
+def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis:
+    """:func:`analyze`. Where the caller keeps no reference to ``recording``
+    (:func:`analyze_bytes`), its stamps (and, with a gyroscope, its samples off the grid) go
+    as soon as the grid is made: an hour's peak is made of full-length arrays."""
     opts = _options(options)
     if recording.duration_s < MIN_DURATION_S:
         raise RecordingError(
             f"the recording lasts {recording.duration_s:.2f} s, too short to hold a rep: "
             "start recording before the first rep and stop after the last"
         )
+    fmt, rate_hz, with_gravity = (
+        recording.format,
+        recording.sample_rate_hz,
+        recording.includes_gravity,
+    )
     gyro_given = recording.gyro_rad_s is not None
     values = np.hstack([recording.acc_m_s2, recording.gyro_rad_s]) if gyro_given else None
     t, acc, missing, fs = _clock_grid(recording, opts, values)
+    del values
+    clipped = clipped_times(recording.t_s, recording.acc_m_s2)
+    del recording  # see above: the stamps are not needed again
     acc, gyro = (acc[:, :3], acc[:, 3:]) if gyro_given else (acc, None)
     # the noise above the cutoff, computed once: the rests and the anchoring both use it
     noise = noise_level(acc, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
     quiet = quiet_mask(acc, fs, opts, noise_m_s2=noise)
     runs = quiet_runs(quiet, round(opts.min_rest_s * fs))
-    # np.zeros: pages the system hands out zeroed, no memory until written (14 MB an hour)
-    empty = Analysis(recording.format, recording.sample_rate_hz, (), None, t, np.zeros(t.shape))
     if sum(b - a for a, b in runs) > 0.97 * t.size:  # counted, not listed
-        return replace(
-            empty,
-            message=f"no movement found: the recording holds only rest "
+        return _without_reps(
+            fmt,
+            rate_hz,
+            t,
+            f"no movement found: the recording holds only rest "
             f"({t[-1]:.1f} s); record while the set is performed",
         )
-    world = gyro is not None and acc.shape[1] == 3 and recording.includes_gravity
+    world = gyro is not None and acc.shape[1] == 3 and with_gravity
     # with a gyroscope, the specific force along the world's vertical: one axis that the
     # phone's turning does not move (engine.orientation)
     along = (
@@ -287,7 +307,6 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         if world
         else acc
     )
-    clipped = clipped_times(recording.t_s, recording.acc_m_s2)
     hidden = _clip_allowance(t, clipped, fs)
     anchored = (
         _anchored_velocity(
@@ -310,7 +329,7 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
             t, along, fs, missing, runs, opts, scale_one_axis=not world, hidden_m_s=hidden
         )
     if anchored is None:
-        return replace(empty, message=NO_REST)
+        return _without_reps(fmt, rate_hz, t, NO_REST)
     t_v, v, a_up, vertical, rests = (
         anchored.t_s,
         anchored.v_m_s,
@@ -318,13 +337,13 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         anchored.vertical,
         anchored.rests,
     )
-    if not recording.includes_gravity or np.linalg.norm(acc.mean(0)) < 4.9:
+    if not with_gravity or np.linalg.norm(acc.mean(0)) < 4.9:
         sign = _upward_sign(v, a_up, rests, fs)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
         anchored = replace(anchored, v_m_s=v, v_raw_m_s=sign * anchored.v_raw_m_s)
     reps, aside = sort_segments(t_v, v, a_up, anchored.anchors, opts)
     turned = None
-    if not world and acc.shape[1] == 3 and recording.includes_gravity:
+    if not world and acc.shape[1] == 3 and with_gravity:
         tilt = tilt_without_gyro(acc, quiet, fs, vertical=vertical)
         turned = [tilt.max_between(*np.searchsorted(t, (r.start_s, r.end_s))) for r in reps]
     reps = assess(reps, t_v, v, anchored.v_raw_m_s, anchored.anchors, clipped, turned)
@@ -332,9 +351,11 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
     aside += [(rep, "handling") for rep in handled]
     if anchored.turnarounds and reps and _irregular(reps):
         travels = [rep.displacement_m for rep in reps]
-        return replace(
-            empty,
-            message=f"this does not look like a leg-press set: without a moment of rest, its "
+        return _without_reps(
+            fmt,
+            rate_hz,
+            t,
+            f"this does not look like a leg-press set: without a moment of rest, its "
             f"{len(reps)} upward movement(s) travel {_span(travels)} m, "
             "not one stroke rep after rep as a machine's do. Upload the recording of the "
             "set, made with the phone lying on the weight stack's top plate",
@@ -346,8 +367,8 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
             f"{opts.min_peak_velocity_m_s} m/s over {opts.min_displacement_m * 100:.0f} cm"
         )
     return Analysis(
-        format=recording.format,
-        sample_rate_hz=recording.sample_rate_hz,
+        format=fmt,
+        sample_rate_hz=rate_hz,
         reps=tuple(reps),
         message=message,
         t_s=t_v,
@@ -355,6 +376,12 @@ def analyze(recording: Recording, **options: float | bool) -> Analysis:
         rests=tuple((float(t_v[a]), float(t_v[b - 1])) for a, b in rests),
         vertical=vertical,
     )
+
+
+def _without_reps(fmt: str, rate_hz: float, t: np.ndarray, message: str) -> Analysis:
+    """An analysis that found no reps, saying why; its velocity is zero on the grid ``t``."""
+    # np.zeros: pages the system hands out zeroed, no memory until written (14 MB an hour)
+    return Analysis(fmt, rate_hz, (), message, t, np.zeros(t.shape))
 
 
 #: A set read by its turnarounds alone (no rest) is a set only if at most this fraction of
@@ -473,7 +500,7 @@ def _anchored_velocity(
     *,
     scale_one_axis: bool = True,
     noise_m_s2: float | None = None,
-    hidden_m_s: np.ndarray | None = None,
+    hidden_m_s: tuple[np.ndarray, float] | None = None,
 ) -> _Anchored | None:
     """Velocity anchored on the rests (the anchors are the rests), or None when no quiet
     stretch proves to be a rest.
@@ -492,14 +519,14 @@ def _anchored_velocity(
     samples = _mask(_longest_runs(runs), t.size)
     robust = True
     moving = ~quiet
+    a_up = v_raw = gaps = None
     for _ in range(2):
+        del a_up, v_raw, gaps  # the first round's arrays go before the second's are made
         vertical, a_up = vertical_acceleration(
             acc, samples, moving, robust=robust, scale_one_axis=scale_one_axis
         )
-        v_raw, t_v = integrate_samples(a_up, t, fs)
-        gaps = gap_uncertainty(a_up, missing, fs)
-        if hidden_m_s is not None:
-            gaps += hidden_m_s
+        v_raw = _velocity(a_up, fs)
+        gaps = _with_hidden(gap_uncertainty(a_up, missing, fs), hidden_m_s)
         trimmed = trim_rests(v_raw, runs, tolerance, round(DETREND_REST_S * fs))
         rests = confirm_rests(v_raw, trimmed, opts, walk, anchor, gaps, missing, rise)
         if not opts.anchor_between_reps:
@@ -513,7 +540,7 @@ def _anchored_velocity(
         moving = ~quiet
         moving[: rests[0][0]] = False
         moving[rests[-1][1] :] = False
-    del samples  # the rests' mask is not needed again
+    del samples, moving  # the rests' masks are not needed again
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     for _ in range(MAX_REST_REVISIONS):
         # a quiet stretch in mid-stroke is a steady lowering: drop the worst, anchor again
@@ -521,14 +548,18 @@ def _anchored_velocity(
         if not off:
             break
         rests = [r for r in rests if r not in off]
+        del v  # before its successor is made
         v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     anchors = rests + _turnarounds_between(v, v_raw, a_up, fs, rests)
     if len(anchors) > len(rests):
         anchors = sorted(anchors)
+        del v
         v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
     del gaps  # not needed again: 14 MB an hour less at the filter's peak below
     a_filtered = _at_interval_ends(lowpass(a_up, fs, cutoff))
     del a_up
+    # the velocity's times last, once the filter's arrays are gone (integrate_samples' times)
+    t_v = t + 0.5 * (1.0 / fs)
     return _Anchored(t_v, v, v_raw, a_filtered, vertical, rests, anchors)
 
 
@@ -578,16 +609,22 @@ def _gravity_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, i
 CLIP_HIDDEN_G = 1.0
 
 
-def _clip_allowance(t: np.ndarray, clipped_s: np.ndarray, fs: float) -> np.ndarray:
-    """What each grid sample may hide of the velocity [m/s] because the accelerometer sat
-    at its range limit there: :data:`CLIP_HIDDEN_G` over one period at each clipped
-    sample, zero elsewhere. The zero-velocity update puts a closing error there first,
-    as it does at dropped samples, not as a ramp over the pushes."""
-    allowance = np.zeros(t.size)
-    if clipped_s.size:
-        at = np.clip(np.searchsorted(t, clipped_s), 0, t.size - 1)
-        allowance[at] = CLIP_HIDDEN_G * G_M_S2 / fs
-    return allowance
+def _clip_allowance(t: np.ndarray, clipped_s: np.ndarray, fs: float) -> tuple[np.ndarray, float]:
+    """What grid samples may hide of the velocity because the accelerometer sat at its
+    range limit there: the clipped samples (indices into ``t``) and :data:`CLIP_HIDDEN_G`
+    over one period [m/s] at each, zero elsewhere. The zero-velocity update puts a closing
+    error there first, as it does at dropped samples, not as a ramp over the pushes."""
+    at = np.unique(np.clip(np.searchsorted(t, clipped_s), 0, t.size - 1))
+    return at, CLIP_HIDDEN_G * G_M_S2 / fs
+
+
+def _with_hidden(gaps: np.ndarray, hidden: tuple[np.ndarray, float] | None) -> np.ndarray:
+    """``gaps`` [m/s] with what the clipped samples may hide added there, in place (only at
+    those samples: zeros elsewhere stay pages never written, 14 MB an hour)."""
+    if hidden is not None:
+        at, amount = hidden
+        gaps[at] += amount
+    return gaps
 
 
 #: Two rests further apart than this [s] leave a stretch of touch-and-go reps over which a
@@ -626,7 +663,7 @@ def _turnaround_velocity(
     opts: SignalOptions,
     *,
     scale_one_axis: bool = True,
-    hidden_m_s: np.ndarray | None = None,
+    hidden_m_s: tuple[np.ndarray, float] | None = None,
 ) -> _Anchored | None:
     """Velocity of a set lifted without rests between its reps, anchored on its turnarounds
     (:mod:`engine.turnarounds`); None when it shows fewer than two.
@@ -647,9 +684,7 @@ def _turnaround_velocity(
     anchors = turnaround_anchors(provisional_velocity(v_raw, fs, period), fs)
     if len(anchors) < 2:
         return None
-    gaps = gap_uncertainty(a_up, missing, fs)
-    if hidden_m_s is not None:
-        gaps += hidden_m_s
+    gaps = _with_hidden(gap_uncertainty(a_up, missing, fs), hidden_m_s)
     rise = round(0.4 * fs)
     v = zero_velocity_update(v_raw, anchors, gaps, missing, rise)
     rests = [(a, b) for a, b in runs if float(np.median(np.abs(v[a:b]))) < STILL_M_S]
@@ -742,7 +777,15 @@ def integrate_samples(a: np.ndarray, t: np.ndarray, fs: float) -> tuple[np.ndarr
     the velocity, and a filter would blunt the sharp end of the push.
     """
     dt = 1.0 / fs
-    return np.cumsum(a) * dt, t + 0.5 * dt
+    return _velocity(a, fs), t + 0.5 * dt
+
+
+def _velocity(a: np.ndarray, fs: float) -> np.ndarray:
+    """The running sum of ``a`` times the period (:func:`integrate_samples`), scaled in
+    place."""
+    v = np.cumsum(a)
+    v *= 1.0 / fs
+    return v
 
 
 #: Half-width of the band around -g [fraction of g] in which a coasting stack's

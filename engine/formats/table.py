@@ -428,9 +428,7 @@ def _parse_numbers(
         # loadtxt reads the chunk's own text; whatever it does not read as n_fields numbers
         # on every line (ragged rows, empty fields, NaN spelled out, a trailing separator) is
         # judged on translated text, so both ways give the same array or both refuse
-        numbers = (
-            _loadtxt(chunk.translate(to_point) if comma else chunk, separator) if own_text else None
-        )
+        numbers = _parse_own_text(chunk, separator, to_point) if own_text else None
         if numbers is not None and (numbers.shape[1] != n_fields or np.isnan(numbers).any()):
             numbers = None
         if numbers is None:
@@ -443,6 +441,12 @@ def _parse_numbers(
             out[rows : rows + numbers.shape[0], columns] = numbers[:, at]
         rows += numbers.shape[0]
     return [out[:rows] for out in outs]
+
+
+def _parse_own_text(chunk: bytes, separator: str, to_point: bytes | None) -> np.ndarray | None:
+    """A chunk's numbers read from its own text (a decimal comma made a point first), or
+    None where :func:`numpy.loadtxt` refuses them."""
+    return _loadtxt(chunk.translate(to_point) if to_point else chunk, separator)
 
 
 def _loadtxt(text: bytes, delimiter: str | None) -> np.ndarray | None:
