@@ -327,7 +327,7 @@ _PROGRESS_ROWS = (
 
 def progress_rows(db: Session, athlete_id: int) -> list[Row[Any]]:
     """An athlete's sessions, oldest first: the summary columns only."""
-    return list(db.connection().execute(_PROGRESS_ROWS, {"athlete_id": athlete_id}))
+    return db.connection().execute(_PROGRESS_ROWS, {"athlete_id": athlete_id}).all()
 
 
 _INCLUDED_VELOCITIES = (
@@ -341,7 +341,7 @@ _INCLUDED_VELOCITIES = (
 
 def included_velocities(db: Session, athlete_id: int) -> list[Row[Any]]:
     """(session id, load, mean concentric velocity) of each included rep of the athlete."""
-    return list(db.connection().execute(_INCLUDED_VELOCITIES, {"athlete_id": athlete_id}))
+    return db.connection().execute(_INCLUDED_VELOCITIES, {"athlete_id": athlete_id}).all()
 
 
 _BODY_MASSES = (
@@ -350,11 +350,16 @@ _BODY_MASSES = (
     .where(Athlete.team_id == bindparam("team_id"))
     .order_by(Anthropometrics.athlete_id, Anthropometrics.measured_on)
 )
+_ATHLETE_BODY_MASSES = _BODY_MASSES.where(Athlete.id == bindparam("athlete_id"))
 
 
-def body_masses(db: Session, team_id: int) -> list[Row[Any]]:
-    """(athlete id, measured on, body mass) of every measure of the team, oldest first."""
-    return list(db.connection().execute(_BODY_MASSES, {"team_id": team_id}))
+def body_masses(db: Session, team_id: int, athlete_id: int | None = None) -> list[Row[Any]]:
+    """(athlete id, measured on, body mass) of every measure of the team (or of one of its
+    athletes), oldest first."""
+    if athlete_id is None:
+        return db.connection().execute(_BODY_MASSES, {"team_id": team_id}).all()
+    params = {"team_id": team_id, "athlete_id": athlete_id}
+    return db.connection().execute(_ATHLETE_BODY_MASSES, params).all()
 
 
 def latest_verdicts(db: Session, session_ids: list[int]) -> dict[int, tuple[Any, Any]]:
@@ -423,7 +428,7 @@ _OVERVIEW = _overview_statement()
 
 def overview_rows(db: Session, team_id: int) -> list[Row[Any]]:
     """Each athlete with their latest and previous fitted sessions' summaries (one query)."""
-    return list(db.connection().execute(_OVERVIEW, {"team_id": team_id}))
+    return db.connection().execute(_OVERVIEW, {"team_id": team_id}).all()
 
 
 def export_reps(db: Session, team_id: int, athlete_id: int | None = None) -> Any:

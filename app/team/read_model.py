@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as dt
+import functools
 import statistics
 import weakref
 from collections import defaultdict
@@ -100,7 +101,7 @@ class LoadVelocity:
     load_kg: float
     velocities_m_s: tuple[float, ...]
 
-    @property
+    @functools.cached_property
     def mean_velocity_m_s(self) -> float:
         return statistics.fmean(self.velocities_m_s)
 
@@ -234,10 +235,12 @@ def measures_on(masses: Sequence[tuple[dt.date, float]], day: dt.date) -> float 
     return masses[0][1] if masses else None
 
 
-def _masses_by_athlete(db: Session, team_id: int) -> dict[int, list[tuple[dt.date, float]]]:
+def _masses_by_athlete(
+    db: Session, team_id: int, athlete_id: int | None = None
+) -> dict[int, list[tuple[dt.date, float]]]:
     out: dict[int, list[tuple[dt.date, float]]] = defaultdict(list)
-    for athlete_id, measured_on, mass in queries.body_masses(db, team_id):
-        out[athlete_id].append((measured_on, mass))
+    for athlete_id_, measured_on, mass in queries.body_masses(db, team_id, athlete_id):
+        out[athlete_id_].append((measured_on, mass))
     return out
 
 
@@ -337,19 +340,12 @@ def _load_days(rows: Iterable[Any]) -> dict[int, tuple[LoadVelocity, ...]]:
     }
 
 
-def _with_changes(days: list[Day], t: Thresholds) -> list[Day]:
-    """Each good day with its changes since the previous good day."""
-    out, before = [], None
-    for day in days:
-        if day.good and before is not None:
-            day = dataclasses.replace(
-                day,
-                r_change=_r_change(before.r, day.r, t),
-                m_star_change=_m_star_change(before.m_star_kg, day.m_star_kg, t),
-            )
-        out.append(day)
-        before = day if day.good else before
-    return out
+def _changes_since(
+    before: Day | None, r: Interval, m: Interval, t: Thresholds
+) -> tuple[Change | None, Change | None]:
+    if before is None:
+        return None, None
+    return _r_change(before.r, r, t), _m_star_change(before.m_star_kg, m, t)
 
 
 def velocity_changes(
@@ -390,23 +386,32 @@ def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
     thresholds = _thresholds(team, team_verdicts)
     verdicts = fit_verdicts(db, [(row.id, row.fitted_at) for row in rows])
     loads = _load_days(queries.included_velocities(db, athlete.id))
-    masses = _masses_by_athlete(db, team_id).get(athlete.id, [])
-    days = [
-        Day(
+    masses = _masses_by_athlete(db, team_id, athlete.id).get(athlete.id, [])
+    days: list[Day] = []
+    before: Day | None = None  # the latest good day so far
+    for row in rows:
+        quality, message = verdicts.get(row.id, (None, None))
+        r = Interval(row.fit_r, row.fit_r_low, row.fit_r_high)
+        m = Interval(row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg)
+        good = r.value is not None and m.value is not None and quality == GOOD
+        # each good day against the previous good one
+        r_change, m_change = _changes_since(before, r, m, thresholds) if good else (None, None)
+        day = Day(
             session_id=row.id,
             test_date=row.test_date,
             fit_status=row.fit_status,
-            quality=(verdict := verdicts.get(row.id, (None, None)))[0],
-            quality_message=verdict[1],
-            r=Interval(row.fit_r, row.fit_r_low, row.fit_r_high),
-            m_star_kg=Interval(row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg),
+            quality=quality,
+            quality_message=message,
+            r=r,
+            m_star_kg=m,
             e1rm_kg=row.e1rm_kg,
             body_mass_kg=row.body_mass_kg or measures_on(masses, row.test_date),
             mean_velocity_by_load=loads.get(row.id, ()),
+            r_change=r_change,
+            m_star_change=m_change,
         )
-        for row in rows
-    ]
-    days = _with_changes(days, thresholds)
+        days.append(day)
+        before = day if day.good else before
     te, by_load = velocity_changes(days, thresholds.velocity_m_s)
     plan = queries.plan(db, team_id, athlete.plan_id) if athlete.plan_id else None
     return Progress(

@@ -75,7 +75,14 @@ def smallest_worthwhile_change(values: Sequence[float], floor: float) -> float:
     """0.2 x the between-athlete SD of ``values``, never below ``floor``."""
     if len(values) < MIN_ATHLETES_FOR_SWC:
         return floor
-    return max(SWC_FRACTION_OF_BETWEEN_SD * statistics.stdev(values), floor)
+    return max(SWC_FRACTION_OF_BETWEEN_SD * _sample_sd(values), floor)
+
+
+def _sample_sd(values: Sequence[float]) -> float:
+    """The sample standard deviation in floats (statistics.stdev's exact fractions cost ~1 ms
+    for a team of 200, on every overview read)."""
+    mean = statistics.fmean(values)
+    return math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
 
 
 def classify(
