@@ -24,11 +24,13 @@ def _csv(text: str, name: str) -> Response:
 
 @router.get("/reps.csv", responses=CSV, response_class=Response)
 def reps_csv(actor: CurrentActor, db: DbSession, athlete_id: QueryId = None) -> Response:
-    """Every rep of the team (or of one athlete), excluded ones marked."""
+    """Every rep of the team (or of one athlete, ``athlete_id`` in each row), excluded ones
+    marked."""
     return _csv(export.reps_csv(db, actor.team_id, athlete_id), "reps.csv")
 
 
 @router.get("/fits.csv", responses=CSV, response_class=Response)
 def fits_csv(actor: CurrentActor, db: DbSession, athlete_id: QueryId = None) -> Response:
-    """Every fitted test day of the team (or of one athlete)."""
+    """Every fitted test day of the team (or of one athlete), with the fit's ``quality``: only
+    a good fit's R and M* are to be trusted."""
     return _csv(export.fits_csv(db, actor.team_id, athlete_id), "fits.csv")

@@ -14,6 +14,8 @@ router = APIRouter(prefix="/team", tags=["team"])
 
 @router.get("/overview", response_model=OverviewOut)
 async def overview(request: Request, actor: CurrentActor, db: DbSession) -> Response:
-    """Every athlete's latest R and M* (with intervals), the change since the test before."""
+    """Every athlete's latest R and M* (with intervals) and that fit's quality, the verdict on
+    the change since their previous good fit, and the team's smallest worthwhile changes (from
+    good fits only)."""
     # async, so a bounded read of the embedded database runs inline (app.auth.run_db).
     return json_response(await run_db(request, progress.team_overview, db, actor.team_id), request)
