@@ -16,7 +16,7 @@ import uuid
 
 from sqlalchemy import update
 
-from app.models import FitJob, utcnow
+from app.models import FitJob, TestSession, utcnow
 from app.services.fitting import reap_stale_jobs, run_fit_job
 from tests.app.conftest import seed_session, upload
 
@@ -157,11 +157,16 @@ def test_the_test_day_page_and_the_test_days_table_agree_while_a_job_is_handed_b
     load = sorted(recordings)[0]
     job = upload(team_a.api, ids["session_id"], recordings[load], load).json()["fit_job_id"]
     long_ago = utcnow() - dt.timedelta(seconds=settings.job_stale_after_s * 3)
-    with app.state.db.write() as db:  # what a killed worker leaves
+    with app.state.db.write() as db:  # what a killed worker leaves: its claim, as it made it
         db.execute(
             update(FitJob)
             .where(FitJob.id == job)
             .values(status="running", attempts=1, claim_token=uuid.uuid4().hex)
+        )
+        db.execute(
+            update(TestSession)
+            .where(TestSession.id == ids["session_id"])
+            .values(fit_status="running")
         )
     assert run_fit_job(app.state.db, settings, job) == "skipped"  # held by the other worker
     with app.state.db.write() as db:
