@@ -32,6 +32,8 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
+from engine import domain
+
 NAMING_CONVENTION = {
     "ix": "ix_%(table_name)s_%(column_0_N_name)s",
     "uq": "uq_%(table_name)s_%(column_0_N_name)s",
@@ -308,7 +310,7 @@ class TestSession(Base):
         ForeignKey("machines.id", ondelete="RESTRICT"), index=True
     )
     test_date: Mapped[dt.date] = mapped_column(Date)
-    start_knee_angle_deg: Mapped[float] = mapped_column(Float, default=70.0)
+    start_knee_angle_deg: Mapped[float] = mapped_column(Float, default=domain.KNEE_ANGLE_DEG)
     notes: Mapped[str] = mapped_column(Text, default="")
     created_at: Mapped[dt.datetime] = _created()
 

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from engine import domain
+
 #: Gauss–Newton iterations on each rep's start-time offset.
 OFFSET_ITERATIONS = 6
 #: Largest change of an offset in one Gauss–Newton iteration [s].
@@ -36,8 +38,8 @@ FIT_END_FRACTION = 0.9
 #: Before the decoupling the model's deceleration stays below g; 0.7 g keeps clear of the
 #: noise of one finite difference at 100 Hz (0.1 m/s² noise gives ~1.4 m/s² per step).
 DECOUPLING_FRACTION = 0.7
-#: Gravity [m/s²] (MODEL.md).
-G_M_S2 = 9.81
+#: Gravity [m/s²] (MODEL.md), the model's.
+G_M_S2 = domain.GRAVITY_M_S2
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine import domain
 from engine.errors import LegpressError
 from engine.fit import FitResult, MeasuredLift, fit_lifts
 from engine.params import Athlete, Lift, Machine
@@ -80,7 +81,7 @@ def run_case(rng: np.random.Generator, folder: pathlib.Path, index: int = 0) -> 
         analysis = analyze_bytes(path.read_bytes(), filename=path.name)
         lifts += [MeasuredLift.from_rep(rep, load) for rep in analysis.reps]
         mean_v += [rep.mean_velocity_m_s for rep in analysis.reps]
-    start_1rm = one_rm_at_start_angle_kg(athlete, machine, 70.0)
+    start_1rm = one_rm_at_start_angle_kg(athlete, machine, domain.KNEE_ANGLE_DEG)
     try:
         lv = load_velocity_profile([lift.load_kg for lift in lifts], mean_v).one_rm_kg
     except LegpressError:

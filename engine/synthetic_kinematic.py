@@ -47,6 +47,8 @@ from scipy import integrate
 from scipy import signal as sps
 from scipy.spatial.transform import Rotation
 
+from engine import domain
+
 __all__ = [
     "NUISANCES",
     "RATE_BANDS",
@@ -59,15 +61,17 @@ __all__ = [
     "synthesize_kinematic_set",
 ]
 
-#: Gravity [m/s²] (MODEL.md).
-G_M_S2 = 9.81
+#: Gravity [m/s²] (MODEL.md), the model's.
+G_M_S2 = domain.GRAVITY_M_S2
 #: Step [s] of the stack's piecewise-linear velocity table (10 points per 500 Hz period).
 TRUTH_STEP_S = 2e-4
 #: Shortest and longest rise time [s] from the start of a push to its peak.
 RISE_S = (0.2, 2.5)
 #: Change of a rep's travel [m] per degree of start (knee) angle: d(2L cos phi)/d theta
-#: = L sin(phi0) with L = 0.48 m, phi0 = 55 deg (MODEL.md's defaults).
-TRAVEL_PER_DEG_M = 0.48 * np.sin(np.radians(55.0)) * np.pi / 180.0
+#: = L sin(phi0) with MODEL.md's defaults L = 0.48 m and phi0 = (180 - 70)/2 = 55 deg.
+TRAVEL_PER_DEG_M = (
+    domain.LIMB_LENGTH_M * np.sin(np.radians((180.0 - domain.KNEE_ANGLE_DEG) / 2)) * np.pi / 180.0
+)
 #: Time [s] in which the deceleration rises to g when the stack leaves the feet.
 DECOUPLE_S = 0.01
 #: Step [s] of the central difference for the velocity of the sensor's lever arm.
@@ -78,7 +82,7 @@ LANDING_STOP_S = 0.015
 #: with the stack held at the top), or the first rep from rest and the others touch-and-go.
 SET_STYLES = ("rest", "touch_and_go", "mixed")
 #: 1 g [m/s²] for the clipping range (ISO 80000-3).
-STANDARD_GRAVITY = 9.80665
+STANDARD_GRAVITY = domain.STANDARD_GRAVITY_M_S2
 
 
 @dataclass(frozen=True)

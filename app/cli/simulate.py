@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from engine import domain
+
 
 @click.command("simulate")
 @click.option("--body-mass-kg", type=float, required=True, help="Athlete body mass BM [kg].")
@@ -12,13 +14,31 @@ import click
     "--one-rm-kg", type=float, required=True, help="Model 1RM M* (from the fully bent knee) [kg]."
 )
 @click.option("--fast-fraction", type=float, required=True, help="Fast-twitch fraction R, 0-1.")
-@click.option("--limb-length-m", type=float, default=0.48, show_default=True, help="L [m].")
-@click.option("--ramp-deg", type=float, default=30.0, show_default=True, help="Ramp angle γ [°].")
 @click.option(
-    "--knee-deg", type=float, default=70.0, show_default=True, help="Start inner knee angle [°]."
+    "--limb-length-m", type=float, default=domain.LIMB_LENGTH_M, show_default=True, help="L [m]."
+)
+@click.option(
+    "--ramp-deg",
+    type=float,
+    default=domain.RAMP_ANGLE_DEG,
+    show_default=True,
+    help="Ramp angle γ [°].",
+)
+@click.option(
+    "--knee-deg",
+    type=float,
+    default=domain.KNEE_ANGLE_DEG,
+    show_default=True,
+    help="Start inner knee angle [°].",
 )
 @click.option("--chair-mass-kg", type=float, default=0.0, show_default=True, help="M_c [kg].")
-@click.option("--moment-arm-ratio", type=float, default=0.075, show_default=True, help="r/L.")
+@click.option(
+    "--moment-arm-ratio",
+    type=float,
+    default=domain.MOMENT_ARM_RATIO,
+    show_default=True,
+    help="r/L.",
+)
 @click.option(
     "--coupling",
     type=click.Choice(["thesis", "work-consistent"]),
