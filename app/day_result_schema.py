@@ -88,7 +88,7 @@ class DayInputsOut(_Strict):
     samples_per_rep: list[int]
 
 
-class LoadVelocityOut(_Strict):
+class LoadVelocityLineOut(_Strict):
     slope_m_s_per_kg: float
     intercept_m_s: float
     r_squared: Number = Field(description="null with two points")
@@ -132,7 +132,7 @@ class DayResultOut(_Strict):
     message: str
     engine_verdict: VerdictOut = Field(description="the engine's own verdict on the curves")
     inputs: DayInputsOut
-    load_velocity_profile: LoadVelocityOut | None = Field(
+    load_velocity_profile: LoadVelocityLineOut | None = Field(
         description="the coaches' profile on the reps the fit used; null below two loads"
     )
     load_velocity_error: str | None

@@ -201,7 +201,7 @@ class DayInputs:
 
 
 @dataclass(frozen=True)
-class LoadVelocity:
+class LoadVelocityLine:
     """The load–velocity profile (:class:`engine.profile.LoadVelocityProfile`): slope [m/s/kg],
     intercept [m/s], R² [-], points and loads, threshold [m/s], e1RM and L0 [kg]."""
 
@@ -274,7 +274,7 @@ class DayResult:
         The engine's own verdict on the curves.
     inputs : DayInputs
         What the fit used.
-    load_velocity_profile : LoadVelocity or None
+    load_velocity_profile : LoadVelocityLine or None
         The coaches' profile on the reps the fit used; None with fewer than two loads
         or when no 1RM can be extrapolated (``load_velocity_error`` says why).
     load_velocity_error : str or None
@@ -302,7 +302,7 @@ class DayResult:
     message: str
     engine_verdict: Verdict
     inputs: DayInputs
-    load_velocity_profile: LoadVelocity | None
+    load_velocity_profile: LoadVelocityLine | None
     load_velocity_error: str | None
     start_angles: StartAngleSpread | None
     sensitivity: SystematicBand | None
@@ -453,7 +453,7 @@ def flagged_verdict(
 # --- building the parts ----------------------------------------------------------------------
 
 
-def _load_velocity(used: Sequence[DayLift]) -> tuple[LoadVelocity | None, str | None]:
+def _load_velocity(used: Sequence[DayLift]) -> tuple[LoadVelocityLine | None, str | None]:
     """The profile of the reps the fit used; (None, why) when no 1RM can be extrapolated."""
     if len({day_lift.lift.load_kg for day_lift in used}) < 2:
         return None, None
@@ -464,7 +464,7 @@ def _load_velocity(used: Sequence[DayLift]) -> tuple[LoadVelocity | None, str | 
         )
     except FitError as exc:
         return None, str(exc)
-    return _from_json(LoadVelocity, dataclasses.asdict(profile)), None
+    return _from_json(LoadVelocityLine, dataclasses.asdict(profile)), None
 
 
 def _interval(estimate: Any) -> IntervalEstimate:

@@ -131,7 +131,10 @@ def day_of(result: FitResult | None) -> DayResult | None:
 
 
 @dataclass(frozen=True)
-class FitInputs:
+class JobInputs:
+    """What a fit job read from the database: the day's reps, the body and the machine, and
+    the record of them stored beside the result (``fit_results.inputs``)."""
+
     lifts: list[DayLift]
     body: Body
     machine: EngineMachine
@@ -238,7 +241,7 @@ def _heartbeat(database: Database, settings: Settings, job_id: int, token: str) 
         thread.join(timeout=5)
 
 
-def _gather_inputs(db: Session, job_id: int) -> FitInputs:
+def _gather_inputs(db: Session, job_id: int) -> JobInputs:
     from engine.fit import MeasuredLift
 
     job = db.get(FitJob, job_id)
@@ -295,7 +298,7 @@ def _gather_inputs(db: Session, job_id: int) -> FitInputs:
             for rep, rec in reps
         ],
     }
-    return FitInputs(
+    return JobInputs(
         lifts=lifts,
         body=Body(measures.body_mass_kg, measures.limb_length_m, measures.moment_arm_ratio),
         machine=EngineMachine(
@@ -318,7 +321,7 @@ class FitOutcome:
     day: DayResult
 
 
-def _compute(inputs: FitInputs) -> FitOutcome:
+def _compute(inputs: JobInputs) -> FitOutcome:
     # engine.day.assess, as `legpress fit` and the demo (through this worker) call it
     return FitOutcome(day=assess(inputs.lifts, inputs.body, inputs.machine))
 
@@ -363,7 +366,7 @@ def _finite(value: float) -> float | None:
 
 
 def _store(
-    database: Database, job_id: int, token: str, inputs: FitInputs, outcome: FitOutcome
+    database: Database, job_id: int, token: str, inputs: JobInputs, outcome: FitOutcome
 ) -> bool:
     """Write the result, the job's end and the session's summary in one transaction."""
     with database.write() as db:

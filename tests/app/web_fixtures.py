@@ -31,7 +31,7 @@ from engine.day import (
     DayInputs,
     DayResult,
     IntervalEstimate,
-    LoadVelocity,
+    LoadVelocityLine,
     RepCurve,
     Verdict,
 )
@@ -185,7 +185,7 @@ def _day_result(r: float, m_star_kg: float, model_t: list[float]) -> DayResult:
         inputs=DayInputs(
             70.0, 0.48, 0.075, math.radians(30), 0.0, 0.0, loads, (70.0,) * 3, (21,) * 3
         ),
-        load_velocity_profile=LoadVelocity(-0.005, 1.1, math.nan, 3, 2, 0.21, 178.0, 220.0),
+        load_velocity_profile=LoadVelocityLine(-0.005, 1.1, math.nan, 3, 2, 0.21, 178.0, 220.0),
         load_velocity_error=None,
         start_angles=None,
         sensitivity=None,
