@@ -226,28 +226,6 @@ def session_with_reps(
     return row
 
 
-def summary_sessions(db: Session, team_id: int, athletes_: list[Athlete]) -> dict[int, TestSession]:
-    """The latest and previous fitted sessions of ``athletes_`` (their kept summary ids), by id.
-
-    Two rows per athlete however long the season, instead of every session of the team.
-    """
-    ids = [i for a in athletes_ for i in (a.latest_session_id, a.previous_session_id) if i]
-    if not ids:
-        return {}
-    query = select(TestSession).where(TestSession.team_id == team_id, TestSession.id.in_(ids))
-    return {row.id: row for row in db.scalars(query)}
-
-
-def last_test_dates(db: Session, team_id: int) -> dict[int, dt.date]:
-    """Each athlete's latest test day, fitted or not."""
-    query = (
-        select(TestSession.athlete_id, func.max(TestSession.test_date))
-        .where(TestSession.team_id == team_id)
-        .group_by(TestSession.athlete_id)
-    )
-    return {athlete_id: day for athlete_id, day in db.execute(query)}
-
-
 def sessions_with_recordings(db: Session, team_id: int | None = None) -> list[tuple[int, int]]:
     """(session id, team id) of every session holding a recording (of one team, or all)."""
     query = (

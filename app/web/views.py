@@ -1,4 +1,6 @@
-"""From rows to what a page shows: estimates, verdicts on changes, chart figures.
+"""From rows to what the test-day page shows: estimates and chart figures.
+
+The team pages render the team's read model instead (:mod:`app.web.team_views`).
 
 Pure functions over the model rows that :mod:`app.web.queries` returns; no
 query is run here.
@@ -6,25 +8,15 @@ query is run here.
 
 from __future__ import annotations
 
-import datetime as dt
-import statistics
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from app import charts
 from app.charts import Estimate
-from app.models import TestSession, TrainingPlan
-from app.web import trends
-from app.web.queries import AthleteSummary
+from app.models import TestSession
 from engine.day import DayResult
 from engine.profile import LEG_PRESS_MVT_M_S
-
-# Floors of the smallest worthwhile change when the team is too small to estimate it.
-SWC_FLOOR_R = 0.05
-SWC_FLOOR_M_STAR_KG = 5.0
-SWC_FLOOR_VELOCITY_M_S = 0.03
 
 
 def r_estimate(s: TestSession) -> Estimate | None:
@@ -43,153 +35,7 @@ def m_star_estimate(s: TestSession) -> Estimate | None:
     return Estimate(s.fit_m_star_kg, low, high)
 
 
-# --- changes ----------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TeamThresholds:
-    """Smallest worthwhile changes of the team (0.2 x between-athlete SD, with floors)."""
-
-    r: float
-    m_star_kg: float
-    velocity_m_s: float
-
-
-def team_thresholds(summaries: Sequence[AthleteSummary]) -> TeamThresholds:
-    latest = [s.latest for s in summaries if s.latest is not None]
-    r_values = [s.fit_r for s in latest if s.fit_r is not None]
-    m_values = [s.fit_m_star_kg for s in latest if s.fit_m_star_kg is not None]
-    v_values = [s.mean_peak_velocity_m_s for s in latest if s.mean_peak_velocity_m_s is not None]
-    return TeamThresholds(
-        r=trends.smallest_worthwhile_change(r_values, SWC_FLOOR_R),
-        m_star_kg=trends.smallest_worthwhile_change(m_values, SWC_FLOOR_M_STAR_KG),
-        velocity_m_s=trends.smallest_worthwhile_change(v_values, SWC_FLOOR_VELOCITY_M_S),
-    )
-
-
-def estimate_change(
-    what: str,
-    before: Estimate | None,
-    after: Estimate | None,
-    swc: float,
-    *,
-    digits: int,
-    unit: str = "",
-) -> trends.Change | None:
-    if before is None or after is None:
-        return None
-    noise = trends.noise_of_difference_from_intervals(
-        (before.low, before.high), (after.low, after.high)
-    )
-    return trends.classify(
-        what,
-        before.value,
-        after.value,
-        noise=noise,
-        smallest_worthwhile=swc,
-        digits=digits,
-        unit=unit,
-        noise_source="from the two fits' 95 % intervals",
-    )
-
-
-def session_changes(
-    previous: TestSession | None, latest: TestSession | None, thresholds: TeamThresholds
-) -> dict[str, trends.Change | None]:
-    if previous is None or latest is None:
-        return {"r": None, "m_star": None}
-    return {
-        "r": estimate_change("R", r_estimate(previous), r_estimate(latest), thresholds.r, digits=2),
-        "m_star": estimate_change(
-            "M*",
-            m_star_estimate(previous),
-            m_star_estimate(latest),
-            thresholds.m_star_kg,
-            digits=1,
-            unit="kg",
-        ),
-    }
-
-
-# --- velocity per load --------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class LoadDay:
-    """The kept reps of one load on one test day."""
-
-    date: dt.date
-    load_kg: float
-    velocities_m_s: tuple[float, ...]
-
-    @property
-    def mean(self) -> float:
-        return statistics.fmean(self.velocities_m_s)
-
-
-def load_days(sessions: Sequence[TestSession]) -> list[LoadDay]:
-    """Mean concentric velocity of the kept reps per (test day, load), loads rounded to 0.5 kg."""
-    groups: dict[tuple[dt.date, float], list[float]] = defaultdict(list)
-    for s in sessions:
-        for rec in s.recordings:
-            load = round(rec.load_kg * 2) / 2
-            for rep in rec.reps:
-                if not rep.excluded:
-                    groups[(s.test_date, load)].append(rep.mean_velocity_m_s)
-    return [LoadDay(date, load, tuple(values)) for (date, load), values in sorted(groups.items())]
-
-
-def velocity_changes(days: Sequence[LoadDay], swc: float) -> list[tuple[float, trends.Change]]:
-    """For each load seen on two or more days: last vs previous day, against the typical error."""
-    te = trends.typical_error([d.velocities_m_s for d in days])
-    by_load: dict[float, list[LoadDay]] = defaultdict(list)
-    for d in days:
-        by_load[d.load_kg].append(d)
-    out = []
-    for load, series in sorted(by_load.items()):
-        if len(series) < 2 or te is None:
-            continue
-        before, after = series[-2], series[-1]
-        noise = trends.noise_of_difference_of_means(
-            te, len(before.velocities_m_s), len(after.velocities_m_s)
-        )
-        change = trends.classify(
-            f"Mean velocity at {load:g} kg",
-            before.mean,
-            after.mean,
-            noise=noise,
-            smallest_worthwhile=swc,
-            digits=3,
-            unit="m/s",
-            noise_source=f"typical error {te:.3f} m/s from repeated reps",
-        )
-        out.append((load, change))
-    return out
-
-
 # --- figures ------------------------------------------------------------------------
-
-
-def plan_phases(plan: TrainingPlan | None) -> list[charts.Phase]:
-    if plan is None:
-        return []
-    return [charts.Phase(p.name, p.start_date, p.end_date) for p in plan.phases]
-
-
-def progress_figure(sessions: Sequence[TestSession], plan: TrainingPlan | None) -> dict:
-    days = [
-        charts.TestDay(s.test_date, r_estimate(s), m_star_estimate(s), s.e1rm_kg)
-        for s in sessions
-        if s.fit_r is not None
-    ]
-    return charts.progress(days, plan_phases(plan))
-
-
-def velocity_per_load_figure(days: Sequence[LoadDay], plan: TrainingPlan | None) -> dict:
-    series: dict[float, list[tuple[dt.date, float]]] = defaultdict(list)
-    for d in days:
-        series[d.load_kg].append((d.date, d.mean))
-    return charts.velocity_per_load(series, plan_phases(plan))
 
 
 def recording_figure(recording) -> dict:
@@ -344,64 +190,6 @@ def load_velocity_figure(session: TestSession, day: DayResult | None) -> dict:
         e1rm_kg=profile.one_rm_kg if profile else None,
         model_one_rm=m_star_estimate(session),
     )
-
-
-def typical_setup(summaries: Sequence[AthleteSummary]) -> tuple[Any, float]:
-    """The machine most latest tests were done on, and their median start knee angle [deg]."""
-    latest = [s.latest for s in summaries if s.latest is not None]
-    if not latest:
-        return None, 70.0
-    counts: dict[int, int] = defaultdict(int)
-    for s in latest:
-        counts[s.machine_id] += 1
-    machine_id = max(counts, key=counts.__getitem__)
-    machine = next(s.machine for s in latest if s.machine_id == machine_id)
-    knee = statistics.median(s.start_knee_angle_deg for s in latest)
-    return machine, round(float(knee))
-
-
-def team_map_points(summaries: Sequence[AthleteSummary]) -> list[charts.MapPoint]:
-    return [
-        charts.MapPoint(
-            s.athlete.name,
-            s.latest.mean_time_to_peak_s,
-            s.latest.mean_peak_velocity_m_s,
-            s.latest.fit_r,
-        )
-        for s in summaries
-        if s.latest is not None
-        and s.latest.mean_time_to_peak_s is not None
-        and s.latest.mean_peak_velocity_m_s is not None
-    ]
-
-
-@dataclass(frozen=True)
-class Leaderboards:
-    m_star: list[tuple[str, Estimate]]
-    m_star_per_kg: list[tuple[str, Estimate]]
-    r: list[tuple[str, Estimate]]
-
-
-def leaderboards(summaries: Sequence[AthleteSummary]) -> Leaderboards:
-    m, mk, r = [], [], []
-    for s in summaries:
-        if s.latest is None:
-            continue
-        name = s.athlete.name
-        me = m_star_estimate(s.latest)
-        re_ = r_estimate(s.latest)
-        if me is not None:
-            m.append((name, me))
-            if s.body_mass_kg:
-                bm = s.body_mass_kg
-                mk.append((name, Estimate(me.value / bm, me.low / bm, me.high / bm)))
-        if re_ is not None:
-            r.append((name, re_))
-
-    def order(rows):
-        return sorted(rows, key=lambda row: row[1].value, reverse=True)
-
-    return Leaderboards(order(m), order(mk), order(r))
 
 
 def fit_overlay_figure(session: TestSession, day: DayResult | None) -> dict:
