@@ -116,17 +116,17 @@ def geometric_factor(
     v_max: ArrayLike, limb_length_m: ArrayLike, moment_arm_ratio: ArrayLike
 ) -> NDArray[np.float64]:
     """G = (r/v_max)√(g/L) [-] (section 3.1): maps φ̇ to the relative shortening velocity."""
-    L = np.asarray(limb_length_m, dtype=float)
-    r = np.asarray(moment_arm_ratio, dtype=float) * L
-    return r / np.asarray(v_max, dtype=float) * np.sqrt(GRAVITY_M_S2 / L)
+    L = np.asarray(limb_length_m, dtype=np.float64)
+    r = np.asarray(moment_arm_ratio, dtype=np.float64) * L
+    return r / np.asarray(v_max, dtype=np.float64) * np.sqrt(GRAVITY_M_S2 / L)
 
 
 def detachment_time_s(
     v_max: ArrayLike, muscle_length_m: ArrayLike, fibres: FibreProperties = _DEFAULT_FIBRES
 ) -> NDArray[np.float64]:
     """τ₂ = N_sc l / v_max [s] with N_sc = L_m/l_sc sarcomeres in series (section 3.1)."""
-    n_sarcomeres = np.asarray(muscle_length_m, dtype=float) / fibres.sarcomere_length_m
-    return n_sarcomeres * fibres.power_stroke_m / np.asarray(v_max, dtype=float)
+    n_sarcomeres = np.asarray(muscle_length_m, dtype=np.float64) / fibres.sarcomere_length_m
+    return n_sarcomeres * fibres.power_stroke_m / np.asarray(v_max, dtype=np.float64)
 
 
 def kinetic_parameters(

@@ -37,7 +37,8 @@ def quiet_mask(
     width = max(3, round(opts.rest_window_s * fs))
     # axis by axis, summing in axis order as the (N, k) reductions do: the same bits with
     # 1-D temporaries (an hour at 500 Hz is 43 MB an (N, 3) array)
-    variance = magnitude_sq = None
+    variance: np.ndarray | None = None
+    magnitude_sq: np.ndarray | None = None
     for column in acc.reshape(acc.shape[0], -1).T:
         smooth = lowpass(column, fs, smooth_hz, order=2)
         mean = ndimage.uniform_filter1d(smooth, width, mode="nearest")
@@ -49,19 +50,20 @@ def quiet_mask(
         square = mean * mean
         magnitude_sq = square if magnitude_sq is None else magnitude_sq + square
         del mean, square
-    spread = np.sqrt(variance)
+    assert variance is not None and magnitude_sq is not None  # acc has a column
+    spread: np.ndarray = np.sqrt(variance)
     del variance
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
     if noise_m_s2 is None:
         noise_m_s2 = noise_level(acc, fs, cutoff)
-    sigma = noise_m_s2 * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
+    sigma: float = noise_m_s2 * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
     threshold = opts.rest_floor_m_s2 + 3.0 * sigma
     steady = spread < threshold
     if not steady.any():
         return steady
     # the level's magnitude, not its direction: a phone tilted between two rests reads the
     # same |g| at both, a stack accelerating steadily does not
-    magnitude = np.sqrt(magnitude_sq)
+    magnitude: np.ndarray = np.sqrt(magnitude_sq)
     ends = _end_runs(steady)
     level = modal_level(magnitude[ends], threshold)
     if level < GRAVITY_FREE_LEVEL_M_S2 and acc.ndim == 2 and acc.shape[1] > 1:
@@ -142,7 +144,7 @@ def quiet_runs(mask: np.ndarray, min_length: int) -> list[tuple[int, int]]:
 
 def still_tolerance(sigma: float, fs: float, opts: SignalOptions) -> float:
     """Velocity drift [m/s] that noise alone reaches over ``still_window_s`` (3 sigma)."""
-    return opts.still_velocity_m_s + 3.0 * sigma * np.sqrt(opts.still_window_s / fs)
+    return opts.still_velocity_m_s + 3.0 * sigma * float(np.sqrt(opts.still_window_s / fs))
 
 
 def trim_rests(
@@ -215,7 +217,7 @@ def _drift_line(v_raw: np.ndarray, start: int, stop: int, core_lo: int, core_hi:
     x = np.arange(core_lo, core_hi) - (core_lo + core_hi - 1) / 2.0
     # elementwise sums, not np.dot: no BLAS threads spun up for each rest
     slope = float(np.sum(x * (core - core.mean())) / np.sum(x * x))
-    return core.mean() + slope * (np.arange(start, stop) - (core_lo + core_hi - 1) / 2.0)
+    return float(core.mean()) + slope * (np.arange(start, stop) - (core_lo + core_hi - 1) / 2.0)
 
 
 def gap_uncertainty(a: np.ndarray, missing: np.ndarray, fs: float) -> np.ndarray:
@@ -260,7 +262,7 @@ def stop_potential(
         entering = v_raw[i - 1]  # the speed the stack enters the gap with
         speed = abs(entering - level)
         rise = abs(
-            entering - v_raw[max(0, i - rise_samples)]
+            entering - v_raw[max(0, int(i) - rise_samples)]
         )  # either sign: the axis may be flipped
         if speed >= STOP_SPEED_M_S and rise >= STOP_SPEED_M_S:
             potential[i] = speed
@@ -308,7 +310,9 @@ def confirm_rests(
             return long_runs[k] if k < len(long_runs) else None
         return next((r for r in long_runs if r[0] >= stop), None)
 
-    def way(lo: int, hi: int, level: float, anchor_level: float, origin: float):
+    def way(
+        lo: int, hi: int, level: float, anchor_level: float, origin: float
+    ) -> tuple[bool | None, float]:
         return _arrival(
             v_raw[lo:hi],
             missing[lo:hi],

@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from engine.errors import ModelError
@@ -462,17 +463,17 @@ class SyntheticSet:
     machine: Machine
     lift: Lift
     reps: tuple[RepTruth, ...]
-    truth_t_s: np.ndarray = field(repr=False)
-    truth_v_m_s: np.ndarray = field(repr=False)
-    t_s: np.ndarray = field(repr=False)
-    acc_m_s2: np.ndarray = field(repr=False)
-    gravity_m_s2: np.ndarray = field(repr=False)
+    truth_t_s: NDArray[np.float64] = field(repr=False)
+    truth_v_m_s: NDArray[np.float64] = field(repr=False)
+    t_s: NDArray[np.float64] = field(repr=False)
+    acc_m_s2: NDArray[np.float64] = field(repr=False)
+    gravity_m_s2: NDArray[np.float64] = field(repr=False)
     artifacts: PhoneArtifacts
-    sensor_t_s: np.ndarray | None = field(default=None, repr=False)
-    gravity_samples_m_s2: np.ndarray | None = field(default=None, repr=False)
+    sensor_t_s: NDArray[np.float64] | None = field(default=None, repr=False)
+    gravity_samples_m_s2: NDArray[np.float64] | None = field(default=None, repr=False)
     handling_intervals_s: tuple[tuple[float, float], ...] = ()
     timing: SetTiming | None = None
-    gyro_rad_s: np.ndarray | None = field(default=None, repr=False)
+    gyro_rad_s: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @property
     def sample_rate_hz(self) -> float:
@@ -572,6 +573,7 @@ def synthesize_set(
     reps = []
     drawn = draw_rep(0) if n_reps else None
     for k in range(n_reps):
+        assert drawn is not None  # drawn before each rep
         angle, one_rm, trajectory = drawn
         partial = None
         if timing.partial_probability > 0.0 and rng.uniform() < timing.partial_probability:
@@ -610,7 +612,7 @@ def synthesize_set(
     if handling:
         pieces.append(np.zeros(_steps(handling[1])))
     v = np.concatenate(pieces)
-    t = np.arange(v.size) * FINE_DT_S
+    t = np.arange(v.size, dtype=np.float64) * FINE_DT_S
     t_true, t_phone = _sample_times(t[-1], artifacts, rng)
     window = 1.0 / artifacts.sensor_rate_hz
     a_up = _interval_mean_acceleration(t, v, t_true, window)
@@ -888,7 +890,7 @@ def _eccentric(displacement_m: float, duration_s: float, end_acc_m_s2: float = 0
 
 def _touchdown(artifacts: PhoneArtifacts, rest_s: float) -> np.ndarray:
     """The plates meet: a velocity ringing (A/ω) sin(ωt) e^(-t/τ), starting and ending at 0."""
-    t = np.arange(_steps(rest_s)) * FINE_DT_S
+    t = np.arange(_steps(rest_s), dtype=np.float64) * FINE_DT_S
     omega = 2.0 * np.pi * artifacts.ringing_hz
     ring = (
         artifacts.ringing_m_s2 / omega * np.sin(omega * t) * np.exp(-t / artifacts.ringing_decay_s)
@@ -927,8 +929,9 @@ def _sample_times(
 
 
 def _batched_stamps(
-    true: np.ndarray, period: float, artifacts: PhoneArtifacts, rng: np.random.Generator
+    true: NDArray[np.float64], period: float, artifacts: PhoneArtifacts, rng: np.random.Generator
 ) -> np.ndarray:
+    assert artifacts.batch_size is not None  # called for a batching phone only
     lo, hi = artifacts.batch_size
     sizes = rng.integers(lo, hi + 1, size=true.size // lo + 1)
     ends = np.minimum(np.cumsum(sizes), true.size)
@@ -938,14 +941,16 @@ def _batched_stamps(
     latency = np.abs(rng.normal(0.0, artifacts.jitter_fraction * period, size=ends.size))
     latency = np.minimum(latency, 0.45 * period)
     spacing = min(artifacts.batch_spacing_s, 0.05 * period)
-    stamps = true[last] + latency[burst] - spacing * (last - np.arange(true.size))
+    stamps: NDArray[np.float64] = (
+        true[last] + latency[burst] - spacing * (last - np.arange(true.size))
+    )
     stamps = np.maximum.accumulate(stamps)
     return stamps - np.mean(stamps - true)
 
 
 def _interval_mean_acceleration(
-    t: np.ndarray, v: np.ndarray, t_sample: np.ndarray, window_s: float
-) -> np.ndarray:
+    t: NDArray[np.float64], v: NDArray[np.float64], t_sample: NDArray[np.float64], window_s: float
+) -> NDArray[np.float64]:
     """The sensor's reading: mean acceleration over the sample interval (its own low-pass)."""
     before = np.interp(t_sample - 0.5 * window_s, t, v)
     after = np.interp(t_sample + 0.5 * window_s, t, v)
@@ -1021,12 +1026,22 @@ def _handled_phone(
         inside = (t_sample > t0 - window_s) & (t_sample < t1 + window_s)
         ts = t_sample[inside]
 
-        def velocity(tq, amp=amp, hz=hz, phase=phase, t0=t0, t1=t1, put_down=put_down):
+        def velocity(
+            tq: NDArray[np.float64],
+            amp: NDArray[np.float64] = amp,
+            hz: NDArray[np.float64] = hz,
+            phase: NDArray[np.float64] = phase,
+            t0: float = t0,
+            t1: float = t1,
+            put_down: bool = put_down,
+        ) -> np.ndarray:
             s = np.clip((tq - t0) / (t1 - t0), 0.0, 1.0)[:, None]
             w, dw = ((1 - s) ** 3, -3 * (1 - s) ** 2) if put_down else (s**3, 3 * s**2)
             arg = 2 * np.pi * hz[None] * tq[:, None, None] + phase[None]
-            sines = (amp[None] * np.sin(arg)).sum(axis=2)
-            rates = (amp[None] * 2 * np.pi * hz[None] * np.cos(arg)).sum(axis=2)
+            sines: NDArray[np.float64] = (amp[None] * np.sin(arg)).sum(axis=2)
+            rates: NDArray[np.float64] = (amp[None] * 2 * np.pi * hz[None] * np.cos(arg)).sum(
+                axis=2
+            )
             return dw / (t1 - t0) * sines + w * rates
 
         # the sensor's interval mean, as for the stack
@@ -1034,11 +1049,20 @@ def _handled_phone(
             velocity(ts + 0.5 * window_s) - velocity(ts - 0.5 * window_s)
         ) / window_s
 
-        def rotation(tq, amp=rot_amp, hz=rot_hz, phase=rot_phase, t0=t0, t1=t1, put_down=put_down):
+        def rotation(
+            tq: NDArray[np.float64],
+            amp: NDArray[np.float64] = rot_amp,
+            hz: NDArray[np.float64] = rot_hz,
+            phase: NDArray[np.float64] = rot_phase,
+            t0: float = t0,
+            t1: float = t1,
+            put_down: bool = put_down,
+        ) -> np.ndarray:
             s = np.clip((tq - t0) / (t1 - t0), 0.0, 1.0)[:, None]
             w = (1 - s) ** 3 if put_down else s**3
             arg = 2 * np.pi * hz[None] * tq[:, None, None] + phase[None]
-            return w * (amp[None] * np.sin(arg)).sum(axis=2)
+            turned: NDArray[np.float64] = (amp[None] * np.sin(arg)).sum(axis=2)
+            return w * turned
 
         turn[inside] = rotation(ts)
         # the gyroscope's interval mean: the body rotation over the sample interval

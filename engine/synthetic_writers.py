@@ -347,6 +347,7 @@ def _write_generic(
     units_style: str | None = None,
     gyro: bool = True,
 ) -> bytes:
+    factor: float | None
     if units_style is not None:
         if units_style not in GENERIC_UNITS_STYLES:
             raise RecordingError(
