@@ -1,5 +1,9 @@
 """The demo team: a dozen athletes over a 12-week plan, recordings made by the engine, fitted.
 
+Each test day is fitted as an upload is, by the worker's
+:func:`app.services.fitting.run_fit_job` (so through :func:`engine.day.assess`, as
+``legpress fit``), not by a path of its own.
+
 Idempotent: every row is looked up by a stable key before it is created, and
 the recordings are generated from fixed seeds (so their sha256 repeats), so a
 second run adds nothing and a run that was interrupted is completed.
