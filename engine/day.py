@@ -19,6 +19,7 @@ fallback of its own.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
@@ -574,8 +575,13 @@ def _to_json(value: Any) -> Any:
 
 def _from_json(cls: type, data: Mapping[str, Any]) -> Any:
     """An instance of dataclass ``cls`` from its stored form (unknown keys are ignored)."""
+    return cls(**{name: _read(kind, data[name]) for name, kind in _field_types(cls)})
+
+
+@functools.cache
+def _field_types(cls: type) -> tuple[tuple[str, Any], ...]:
     hints = typing.get_type_hints(cls)
-    return cls(**{f.name: _read(hints[f.name], data[f.name]) for f in dataclasses.fields(cls)})
+    return tuple((f.name, hints[f.name]) for f in dataclasses.fields(cls))
 
 
 def _read(kind: Any, value: Any) -> Any:
@@ -584,6 +590,8 @@ def _read(kind: Any, value: Any) -> Any:
         (inner,) = (a for a in args if a is not type(None))
         return None if value is None else _read(inner, value)
     if origin is tuple:
+        if args == (float, Ellipsis):  # the curves: thousands of numbers
+            return tuple(math.nan if v is None else float(v) for v in value)
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_read(args[0], v) for v in value)
         return tuple(_read(a, v) for a, v in zip(args, value, strict=True))
