@@ -11,7 +11,8 @@ samples are rebinned onto a uniform grid so that the velocity at every stamp is 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import isotonic_regression
@@ -183,8 +184,10 @@ class SampleGrid:
 
     Attributes
     ----------
-    t_s : numpy.ndarray, shape (M,)
-        Uniform grid [s] from 0, at ``rate_hz``.
+    times : callable
+        Makes the uniform grid [s] from 0, at ``rate_hz`` (:attr:`t_s`): where no sample is
+        dropped it is a multiple of the period, made when a caller needs it, not held (14 MB
+        an hour at 500 Hz) while the samples alone are worked on.
     acc_m_s2 : numpy.ndarray, shape (M,) or (M, k)
         The samples on it (every column carried alike, e.g. a gyroscope beside the
         acceleration [m/s²]); dropped samples filled by linear interpolation.
@@ -200,13 +203,18 @@ class SampleGrid:
         Spread of the stamps about the sample times [periods] (see :class:`Clock`).
     """
 
-    t_s: np.ndarray
+    times: Callable[[], np.ndarray] = field(repr=False)
     acc_m_s2: np.ndarray
     missing: np.ndarray
     rate_hz: float
     clock: str
     clock_rate_hz: float
     jitter_periods: float
+
+    @property
+    def t_s(self) -> np.ndarray:
+        """The uniform grid [s] from 0, shape (M,), at ``rate_hz``."""
+        return self.times()
 
 
 def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> SampleGrid:
@@ -282,8 +290,8 @@ def sample_grid(t_s: np.ndarray, acc_m_s2: np.ndarray, max_rate_hz: float) -> Sa
     else:
         grid, out, missing = _on_stamps(times, values, fs)
     return SampleGrid(
-        t_s=grid,
-        acc_m_s2=out.reshape((grid.size, *acc.shape[1:])),
+        times=grid,
+        acc_m_s2=out.reshape((out.shape[0], *acc.shape[1:])),
         missing=missing,
         rate_hz=float(fs),
         clock=kind,
@@ -308,8 +316,9 @@ def _jittered(t_s: np.ndarray, clock: Clock) -> bool:
 
 def _on_ticks(
     ticks: np.ndarray, values: np.ndarray, period_s: float, fs: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The samples on their ticks, dropped ones filled; rebinned when ``fs`` is lower.
+) -> tuple[Callable[[], np.ndarray], np.ndarray, np.ndarray]:
+    """The grid's times (a maker), the samples on their ticks, dropped ones filled (rebinned
+    when ``fs`` is lower), and the missing ticks.
 
     Where no tick is dropped the samples are returned as they are (``values`` itself,
     when row-major), not copied.
@@ -318,9 +327,7 @@ def _on_ticks(
     if n == ticks.size and fs * period_s > 1.0 - 1e-9 and values.flags.c_contiguous:
         # no tick dropped: the samples are the grid's as they are (no copy of 43 MB an hour
         # at 500 Hz; row-major as the filled copy would be, so every reduction sums alike)
-        grid = np.arange(n, dtype=np.float64)  # np.arange(n) * period_s, with no int array
-        grid *= period_s
-        return grid, values, np.zeros(n, dtype=bool)
+        return _multiples(n, period_s), values, np.zeros(n, dtype=bool)
     missing = np.ones(n, dtype=bool)
     missing[ticks] = False
     full = np.empty((n, values.shape[1]))
@@ -329,18 +336,34 @@ def _on_ticks(
     for c in range(values.shape[1]):  # only the dropped ticks are interpolated
         full[gaps, c] = np.interp(gaps, ticks, values[:, c])
     if fs * period_s > 1.0 - 1e-9:
-        return np.arange(n) * period_s, full, missing
+        return _multiples(n, period_s), full, missing
     grid = np.arange(0.0, (n - 1) * period_s + 0.5 / fs, 1.0 / fs)
     edges = (np.arange(n + 1) - 0.5) * period_s
     cells = np.concatenate((grid - 0.5 / fs, [grid[-1] + 0.5 / fs]))
     out = rebin(edges, full, cells)
     held = rebin(edges, missing[:, None].astype(np.float64), cells)[:, 0]
-    return grid, out, held >= 0.5
+    return _held(grid), out, held >= 0.5
+
+
+def _multiples(n: int, period_s: float) -> Callable[[], np.ndarray]:
+    """A maker of the ``n`` ticks' times [s], ``np.arange(n) * period_s``."""
+
+    def times() -> np.ndarray:
+        grid = np.arange(n, dtype=np.float64)  # the same values, with no int array
+        grid *= period_s
+        return grid
+
+    return times
+
+
+def _held(grid: np.ndarray) -> Callable[[], np.ndarray]:
+    """A maker that gives ``grid`` itself (a grid made anyway, to rebin the samples on)."""
+    return lambda: grid
 
 
 def _on_stamps(
     times_s: np.ndarray, values: np.ndarray, fs: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[Callable[[], np.ndarray], np.ndarray, np.ndarray]:
     """The samples rebinned from their stamps, each the mean up to its neighbours' midpoints."""
     grid = np.arange(0.0, times_s[-1] + 0.5 / fs, 1.0 / fs)
     grid = grid[grid <= times_s[-1]]
@@ -363,7 +386,7 @@ def _on_stamps(
     change = np.zeros(grid.size + 1, dtype=np.int64)
     np.add.at(change, first, 1)
     np.add.at(change, np.maximum(stop, first), -1)
-    return grid, out, np.cumsum(change[:-1]) > 0
+    return _held(grid), out, np.cumsum(change[:-1]) > 0
 
 
 def rebin(edges_s: np.ndarray, values: np.ndarray, cells_s: np.ndarray) -> np.ndarray:
@@ -425,7 +448,9 @@ def find_clock(t_s: np.ndarray) -> Clock:
     """
     # Memory: an hour at 500 Hz is 14 MB an array, and this function's arrays were the peak
     # of a whole analysis; each goes once used, and the steps work in place (same numbers)
-    t = np.asarray(t_s, dtype=np.float64) - t_s[0]
+    t = np.asarray(t_s, dtype=np.float64)
+    if t[0] != 0.0:  # a recording's stamps start at 0 (engine.recordings): no copy of them
+        t = t - t[0]
     d = np.diff(t)
     rough = _rough_period(t)
     short = d < BURST_INTERVAL * rough
@@ -533,7 +558,12 @@ def _line(k: np.ndarray, t: np.ndarray) -> tuple[float, float]:
     # elementwise sums, not np.dot: BLAS threads cost milliseconds per call on a busy machine
     k_mean, t_mean = float(np.mean(k)), float(np.mean(t))
     dk = k - k_mean
-    period = float(np.sum(dk * (t - t_mean)) / np.sum(dk * dk))
+    # the products in place: two full-length temporaries at a time, not three
+    products = t - t_mean
+    products *= dk
+    covariance = float(np.sum(products))
+    np.multiply(dk, dk, out=products)
+    period = float(covariance / np.sum(products))
     return period, t_mean - period * k_mean
 
 

@@ -165,31 +165,54 @@ class Tilt:
 
     Attributes
     ----------
-    angle_deg : numpy.ndarray, shape (N,)
-        Angle [deg] between the low-passed specific force and the fixed vertical; NaN
-        where it is undefined (the specific force along the vertical below
-        :data:`TILT_MIN_SUPPORT` of g: near free fall).
     rest_angles_deg : numpy.ndarray, shape (R,)
         Angle [deg] of the mean specific force of each rest (quiet run of at least
         :data:`MIN_REST_S`) from the fixed vertical, in time order.
     vertical : numpy.ndarray, shape (3,)
         The fixed vertical [unit vector, phone axes] the angles are measured from.
+    block_angle_deg : numpy.ndarray, shape (M,)
+        The angle [deg] at the centres of the blocks of samples it is computed on (see
+        :attr:`angle_deg`).
+    block_centres : numpy.ndarray, shape (M,)
+        Those centres [sample numbers, float].
+    n_samples : int
+        Samples N of the recording.
     """
 
-    angle_deg: np.ndarray = field(repr=False)
     rest_angles_deg: np.ndarray
     vertical: np.ndarray
+    block_angle_deg: np.ndarray = field(repr=False)
+    block_centres: np.ndarray = field(repr=False)
+    n_samples: int = 0
+
+    @property
+    def angle_deg(self) -> np.ndarray:
+        """Angle [deg] per sample, shape (N,), between the low-passed specific force and the
+        fixed vertical; NaN where it is undefined (the specific force along the vertical
+        below :data:`TILT_MIN_SUPPORT` of g: near free fall). Interpolated from the blocks
+        when asked for (14 MB an hour at 500 Hz, where a rep needs its own samples only)."""
+        return self._between(0, self.n_samples)
 
     @property
     def max_deg(self) -> float:
         """Largest tilt [deg] anywhere: over the motion and at the rests."""
-        return float(max(self.max_between(0, self.angle_deg.size), *self.rest_angles_deg, 0.0))
+        return float(max(self.max_between(0, self.n_samples), *self.rest_angles_deg, 0.0))
 
     def max_between(self, start: int, stop: int) -> float:
         """Largest tilt [deg] over the samples ``start:stop`` (a rep), 0 if none is defined."""
-        part = self.angle_deg[start:stop]
+        part = self._between(start, stop)
         part = part[np.isfinite(part)]
         return float(part.max()) if part.size else 0.0
+
+    def _between(self, start: int, stop: int) -> np.ndarray:
+        """The angle [deg] at samples ``start:stop``: each sample's value of the interpolation
+        over the whole recording (np.interp is pointwise), with none of the others."""
+        if self.block_angle_deg.size == self.n_samples:  # a block a sample
+            return self.block_angle_deg[start:stop]
+        start, stop = max(start, 0), min(stop, self.n_samples)
+        # float sample numbers: the same values as integers, without interp's float copy
+        samples = np.arange(start, max(start, stop), dtype=np.float64)
+        return np.interp(samples, self.block_centres, self.block_angle_deg)
 
 
 # --- with a gyroscope ------------------------------------------------------------------
@@ -516,7 +539,60 @@ def tilt_without_gyro(
     quiet = np.asarray(quiet, dtype=bool)
     if vertical is None:
         vertical = np.median(acc[quiet] if quiet.any() else acc, axis=0)
-    vertical = _unit(np.asarray(vertical, dtype=float))
+    return tilt_source(acc, quiet, sample_rate_hz).tilt(vertical)
+
+
+@dataclass(frozen=True)
+class TiltSource:
+    """What :func:`tilt_without_gyro` needs of the samples, before the vertical is known: a
+    few numbers per block of samples and per rest, so that an analysis can let the samples
+    go (43 MB an hour at 500 Hz) before it has found its vertical.
+
+    Attributes
+    ----------
+    smooth : numpy.ndarray, shape (M, 3)
+        Block means of the specific force [m/s²], low-passed below :data:`TILT_LOWPASS_HZ`.
+    block_centres : numpy.ndarray, shape (M,)
+        The blocks' centres [sample numbers, float].
+    gravity_m_s2 : float
+        The median magnitude of the specific force over the quiet samples [m/s²].
+    rest_directions : numpy.ndarray, shape (R, 3)
+        Unit mean specific force of each rest (quiet run of at least :data:`MIN_REST_S`).
+    n_samples : int
+        Samples N.
+    """
+
+    smooth: np.ndarray
+    block_centres: np.ndarray
+    gravity_m_s2: float
+    rest_directions: np.ndarray
+    n_samples: int
+
+    def tilt(self, vertical: np.ndarray) -> Tilt:
+        """The tilt from the fixed ``vertical`` [phone axes]."""
+        vertical = _unit(np.asarray(vertical, dtype=float))
+        along = self.smooth @ vertical
+        across = np.linalg.norm(self.smooth - along[:, None] * vertical, axis=1)
+        angle = np.degrees(np.arctan2(across, along))
+        angle[along < TILT_MIN_SUPPORT * self.gravity_m_s2] = np.nan
+        rests = [
+            np.degrees(np.arccos(np.clip(mean @ vertical, -1.0, 1.0)))
+            for mean in self.rest_directions
+        ]
+        return Tilt(
+            rest_angles_deg=np.asarray(rests),
+            vertical=vertical,
+            block_angle_deg=angle,
+            block_centres=self.block_centres,
+            n_samples=self.n_samples,
+        )
+
+
+def tilt_source(acc_m_s2: np.ndarray, quiet: np.ndarray, sample_rate_hz: float) -> TiltSource:
+    """:class:`TiltSource` of the specific force [m/s²] (N, 3), its quiet samples (N,) and
+    rate [Hz] (see :func:`tilt_without_gyro`)."""
+    acc = np.asarray(acc_m_s2, dtype=float)
+    quiet = np.asarray(quiet, dtype=bool)
     # the direction only matters below TILT_LOWPASS_HZ: filter block means, not every sample
     n = acc.shape[0]
     step = max(1, int(sample_rate_hz // TILT_RATE_HZ))
@@ -525,21 +601,17 @@ def tilt_without_gyro(
     rate = sample_rate_hz / step
     if 0.45 * rate > TILT_LOWPASS_HZ and smooth.shape[0] > 16:
         smooth = lowpass(smooth, rate, TILT_LOWPASS_HZ, order=2)
-    along = smooth @ vertical
-    across = np.linalg.norm(smooth - along[:, None] * vertical, axis=1)
-    angle = np.degrees(np.arctan2(across, along))
     gravity = float(np.median(_row_norms(acc, quiet))) if quiet.any() else G_M_S2
-    angle[along < TILT_MIN_SUPPORT * gravity] = np.nan
     centres = starts + 0.5 * (np.diff(np.append(starts, n)) - 1)
-    # float sample numbers: the same values as integers, without interp's float copy of them
-    angle = np.interp(np.arange(n, dtype=np.float64), centres, angle) if step > 1 else angle
-
-    rests = []
     min_len = max(1, round(MIN_REST_S * sample_rate_hz))
-    for start, stop in quiet_runs(quiet, min_len):
-        mean = _unit(acc[start:stop].mean(axis=0))
-        rests.append(np.degrees(np.arccos(np.clip(mean @ vertical, -1.0, 1.0))))
-    return Tilt(angle_deg=angle, rest_angles_deg=np.asarray(rests), vertical=vertical)
+    rests = [_unit(acc[a:b].mean(axis=0)) for a, b in quiet_runs(quiet, min_len)]
+    return TiltSource(
+        smooth=smooth,
+        block_centres=centres,
+        gravity_m_s2=gravity,
+        rest_directions=np.reshape(rests, (-1, 3)),
+        n_samples=n,
+    )
 
 
 def _row_norms(acc: np.ndarray, rows: np.ndarray) -> np.ndarray:

@@ -48,6 +48,7 @@ with acceleration above -g, Sanchez-Medina et al. 2010). Tuning lives in
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -56,7 +57,7 @@ from scipy import signal as sps
 from engine.clock import regular_times, sample_grid
 from engine.errors import RecordingError
 from engine.filters import lowpass, noise_level
-from engine.orientation import tilt_without_gyro, vertical_specific_force
+from engine.orientation import tilt_source, vertical_specific_force
 from engine.recordings import Recording, read_recording
 from engine.rep_quality import assess, clipped_times
 from engine.rests import (
@@ -280,7 +281,7 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
     )
     gyro_given = recording.gyro_rad_s is not None
     values = np.hstack([recording.acc_m_s2, recording.gyro_rad_s]) if gyro_given else None
-    t, acc, missing, fs = _clock_grid(recording, opts, values)
+    times, acc, missing, fs = _clock_grid(recording, opts, values)
     del values
     clipped = clipped_times(recording.t_s, recording.acc_m_s2)
     del recording  # see above: the stamps are not needed again
@@ -289,6 +290,7 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
     noise = noise_level(acc, fs, min(opts.cutoff_hz, opts.cutoff_fraction * fs))
     quiet = quiet_mask(acc, fs, opts, noise_m_s2=noise)
     runs = quiet_runs(quiet, round(opts.min_rest_s * fs))
+    t = times()  # the grid's times, made once the samples alone have been worked on
     if sum(b - a for a, b in runs) > 0.97 * t.size:  # counted, not listed
         return _without_reps(
             fmt,
@@ -307,6 +309,13 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
         if world
         else acc
     )
+    # what the steps after the anchoring need of the samples, taken now, so that the samples
+    # go once anchored (43 MB an hour at 500 Hz): whether gravity tells which way is up, and
+    # what a tilt without gyroscope is measured on
+    up_unknown = not with_gravity or np.linalg.norm(acc.mean(0)) < 4.9
+    tilts = not world and acc.shape[1] == 3 and with_gravity
+    source = tilt_source(acc, quiet, fs) if tilts else None
+    del acc, gyro
     hidden = _clip_allowance(t, clipped, fs)
     anchored = (
         _anchored_velocity(
@@ -328,6 +337,7 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
         anchored = _turnaround_velocity(
             t, along, fs, missing, runs, opts, scale_one_axis=not world, hidden_m_s=hidden
         )
+    del along
     if anchored is None:
         return _without_reps(fmt, rate_hz, t, NO_REST)
     t_v, v, a_up, vertical, rests = (
@@ -337,14 +347,14 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
         anchored.vertical,
         anchored.rests,
     )
-    if not with_gravity or np.linalg.norm(acc.mean(0)) < 4.9:
+    if up_unknown:
         sign = _upward_sign(v, a_up, rests, fs)
         v, a_up, vertical = sign * v, sign * a_up, sign * vertical
         anchored = replace(anchored, v_m_s=v, v_raw_m_s=sign * anchored.v_raw_m_s)
     reps, aside = sort_segments(t_v, v, a_up, anchored.anchors, opts)
     turned = None
-    if not world and acc.shape[1] == 3 and with_gravity:
-        tilt = tilt_without_gyro(acc, quiet, fs, vertical=vertical)
+    if source is not None:
+        tilt = source.tilt(vertical)
         turned = [tilt.max_between(*np.searchsorted(t, (r.start_s, r.end_s))) for r in reps]
     reps = assess(reps, t_v, v, anchored.v_raw_m_s, anchored.anchors, clipped, turned)
     reps, handled = _without_handling(reps, rests, t_v)
@@ -458,13 +468,14 @@ def _set_aside_message(
 
 def _clock_grid(
     recording: Recording, opts: SignalOptions, values: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Uniform grid [s], the acceleration (or ``values``, e.g. acceleration and gyroscope
-    side by side) on it, dropped-sample mask, rate [Hz] (:func:`engine.clock.sample_grid`)."""
+) -> tuple[Callable[[], np.ndarray], np.ndarray, np.ndarray, float]:
+    """A maker of the uniform grid [s], the acceleration (or ``values``, e.g. acceleration
+    and gyroscope side by side) on it, dropped-sample mask, rate [Hz]
+    (:func:`engine.clock.sample_grid`)."""
     samples = recording.acc_m_s2 if values is None else values
     grid = sample_grid(recording.t_s, samples, opts.max_rate_hz)
     acc = grid.acc_m_s2 if grid.acc_m_s2.ndim == 2 else grid.acc_m_s2[:, None]
-    return grid.t_s, acc, grid.missing, grid.rate_hz
+    return grid.times, acc, grid.missing, grid.rate_hz
 
 
 @dataclass(frozen=True)
@@ -899,18 +910,20 @@ def find_segments(
     height = opts.min_peak_velocity_m_s
     peaks, _ = sps.find_peaks(v, height=height, prominence=height)
     edges = np.diff((v > 0).astype(np.int8), prepend=0, append=0)
-    excursion = np.cumsum(edges[:-1] == 1)
     # each excursion's first and last index: the onset searches stay inside (linear time)
     run_first, run_last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    del edges
+    # each peak's excursion, counted from 1: the excursions begun at or before it (a running
+    # count over every sample would be 14 MB an hour)
+    excursion = np.searchsorted(run_first, peaks, side="right")
     highest: dict[int, int] = {}
-    for peak in peaks:
-        run = int(excursion[peak])
+    for peak, run in zip(peaks, excursion.tolist(), strict=True):
         if run not in highest or v[peak] > v[highest[run]]:
             highest[run] = int(peak)
     reps = []
-    for peak in sorted(highest.values()):
+    for peak, run in sorted((p, r) for r, p in highest.items()):
         threshold = opts.onset_fraction * v[peak]
-        first, last = run_first[excursion[peak] - 1], run_last[excursion[peak] - 1]
+        first, last = run_first[run - 1], run_last[run - 1]
         below = np.flatnonzero(v[first:peak] < threshold)
         lo = first + int(below[-1]) + 1 if below.size else first
         above = np.flatnonzero(v[peak : last + 1] < threshold)
