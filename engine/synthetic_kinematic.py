@@ -41,8 +41,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy import integrate
 from scipy import signal as sps
 from scipy.spatial.transform import Rotation
@@ -413,13 +415,13 @@ class KinematicSet:
     motion: KinematicMotion
     phone: KinematicPhone
     reps: tuple[KinematicRep, ...]
-    truth_t_s: np.ndarray = field(repr=False)
-    truth_v_m_s: np.ndarray = field(repr=False)
-    t_s: np.ndarray = field(repr=False)
-    acc_m_s2: np.ndarray = field(repr=False)
-    gravity_m_s2: np.ndarray = field(repr=False)
-    gyro_rad_s: np.ndarray | None = field(repr=False)
-    sample_times_s: np.ndarray = field(repr=False)
+    truth_t_s: NDArray[np.float64] = field(repr=False)
+    truth_v_m_s: NDArray[np.float64] = field(repr=False)
+    t_s: NDArray[np.float64] = field(repr=False)
+    acc_m_s2: NDArray[np.float64] = field(repr=False)
+    gravity_m_s2: NDArray[np.float64] = field(repr=False)
+    gyro_rad_s: NDArray[np.float64] | None = field(repr=False)
+    sample_times_s: NDArray[np.float64] = field(repr=False)
     orientation: Rotation = field(repr=False)
 
     @property
@@ -448,7 +450,7 @@ class _Plan:
 
 
 def _smoothstep(u: np.ndarray) -> np.ndarray:
-    w = np.clip(u, 0.0, 1.0)
+    w: NDArray[np.float64] = np.clip(u, 0.0, 1.0)
     return w * w * (3 - 2 * w)
 
 
@@ -482,7 +484,7 @@ def _rise_integral(shape: float) -> float:
 def _rise_time(peak: float, travel: float, motion: KinematicMotion) -> float:
     """Rise time [s] for which a push to ``peak`` [m/s] travels ``travel`` [m] in all."""
     after = _after_peak(peak, motion)
-    return (travel - after.sum() * TRUTH_STEP_S) / (peak * _rise_integral(motion.rise_shape))
+    return (travel - float(after.sum()) * TRUTH_STEP_S) / (peak * _rise_integral(motion.rise_shape))
 
 
 def _peak_for_rise(travel: float, rise_s: float, motion: KinematicMotion) -> float:
@@ -542,7 +544,7 @@ def _lowering(drop_m: float, duration_s: float, landing: float, touch_and_go: bo
     speed = drop_m / (
         duration_s * (1.0 - np.cos(np.pi * c)) / (np.pi * c) + np.sin(np.pi * c) * stop_s / 2
     )
-    v = -speed * np.sin(np.pi * c * np.arange(1, n + 1) / n)
+    v: NDArray[np.float64] = -speed * np.sin(np.pi * c * np.arange(1, n + 1) / n)
     if stop_s:
         m = round(stop_s / TRUTH_STEP_S)
         v = np.concatenate([v, v[-1] * (1 + np.cos(np.pi * np.arange(1, m + 1) / m)) / 2])
@@ -697,7 +699,7 @@ def _phone_path(
     lever = _random_horizontal(rng) * phone.pivot_m + np.array([0.0, 0.0, 0.004])
 
     def rocking(t: np.ndarray) -> np.ndarray:
-        r = t[:, None] * drift_axis[None, :]
+        r: NDArray[np.float64] = t[:, None] * drift_axis[None, :]
         for t0, t1, axis, keep in rocks:
             u = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
             r += (
@@ -798,8 +800,8 @@ def _interval_mean(table: np.ndarray, t1: np.ndarray, period: float) -> np.ndarr
     """Mean acceleration [m/s²] over ``[t1 - period, t1]`` of a velocity table [m/s]: the
     difference of its piecewise-linear values, so exactly the integral over the interval."""
     grid = np.arange(table.size) * TRUTH_STEP_S
-    v1 = np.interp(t1, grid, table, right=0.0)
-    v0 = np.interp(t1 - period, grid, table, left=0.0, right=0.0)
+    v1: NDArray[np.float64] = np.interp(t1, grid, table, right=0.0)
+    v0: NDArray[np.float64] = np.interp(t1 - period, grid, table, left=0.0, right=0.0)
     return (v1 - v0) / period
 
 
@@ -936,8 +938,13 @@ def _case(
     def draw(rng: np.random.Generator) -> tuple[KinematicMotion, KinematicPhone]:
         m = KinematicMotion.random(rng, style=style)
         p = KinematicPhone.random(rng)
-        m = replace(m, **{k: (f(rng) if callable(f) else f) for k, f in (motion or {}).items()})
-        p = replace(p, **{k: f(rng) for k, f in (phone or {}).items()})
+        # the fields a nuisance class sets are data, so their types are not known here
+        motion_fields: dict[str, Any] = {
+            k: (f(rng) if callable(f) else f) for k, f in (motion or {}).items()
+        }
+        phone_fields: dict[str, Any] = {k: f(rng) for k, f in (phone or {}).items()}
+        m = replace(m, **motion_fields)
+        p = replace(p, **phone_fields)
         return m, p
 
     return draw
