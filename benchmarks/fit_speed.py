@@ -17,6 +17,13 @@ Times are medians; wall time and CPU time (time.process_time) of this
 process are both shown: the machine is shared, so CPU time is the fairer
 figure for "one core". numpy's element-wise kernels run on one core.
 
+Measured (issue 12 follow-up; 4 sessions, seed 4, the tree before and after run back to back
+on a shared 2-core machine at load 6-8.5): fit_lifts 1.119 -> 0.384 s CPU median, of which
+the sensitivity band 0.123 -> 0.058 s. The start-angle passes had made the fit 3 full
+searches and 3 stage-5 evaluations (0.43 -> 1.4 s); now: a step of the batched simulator
+costs about 90 numpy calls instead of 200, the passes start where the last one ended, and
+stage 5 runs once (engine.fit, stage 6).
+
     python benchmarks/fit_speed.py            # 4 sessions (the baseline takes ~20 s CPU each)
     python benchmarks/fit_speed.py --full     # 12 sessions
 """
