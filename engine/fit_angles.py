@@ -327,14 +327,12 @@ def _invert_decreasing(angles_deg, travel_m, target_m: float):
 
 
 def _lock_out_angle(travel_m: float, limb_length_m: float):
-    """(θ₀, dD/dθ₀ [m/deg]) of a rep stopped at lock-out: cos φ₀ = 1 − D/(2L)."""
-    cos_phi = 1.0 - travel_m / (2.0 * limb_length_m)
-    if not -1.0 < cos_phi < 1.0:
+    """(θ₀, dD/dθ₀ [m/deg]) of a rep stopped at lock-out
+    (:meth:`Machine.lock_out_knee_angle_deg`), None where no angle gives its travel."""
+    angle = Machine.lock_out_knee_angle_deg(travel_m, limb_length_m)
+    if math.isnan(angle):
         return None
-    phi0 = math.acos(cos_phi)
-    angle = math.degrees(math.pi - 2.0 * phi0)
-    slope = -limb_length_m * math.sin(phi0) * math.pi / 180.0  # dD/dθ₀ = −L sin φ₀ dθ₀
-    return angle, slope
+    return angle, Machine.lock_out_travel_slope_m_per_deg(angle, limb_length_m)
 
 
 def angle_scatter_deg(angles: Sequence[StartAngle]) -> float:

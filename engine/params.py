@@ -200,8 +200,8 @@ class Machine:
     start knee angle (:meth:`start_angle_rad`), the knee equation's constants of a lift
     (:meth:`knee_terms`), the 1RM at a start angle (:meth:`one_rm_at_start_kg`) and its
     inverse (:meth:`minimum_one_rm_kg`), and the stack's travel to lock-out
-    (:meth:`lock_out_travel_m`). The simulators, the fit and the start-angle estimate
-    all use them; array arguments broadcast.
+    (:meth:`lock_out_travel_m`, its inverse and slope). The simulators, the fit and the
+    start-angle estimate all use them; array arguments broadcast.
 
     Parameters
     ----------
@@ -315,6 +315,20 @@ class Machine:
         """The stack's travel [m] from the start angle θ₀ [deg] to full extension (φ = 0):
         2L(1 − cos φ₀) (MODEL.md, "Outputs": z̄ = 2(cos φ − cos φ₀))."""
         return 2.0 * np.asarray(limb_length_m) * (1.0 - np.cos(start_angle_rad(knee_angle_deg)))
+
+    @staticmethod
+    def lock_out_knee_angle_deg(travel_m: float, limb_length_m: float) -> float:
+        """The start knee angle θ₀ [deg] whose travel to lock-out is ``travel_m`` [m], the
+        inverse of :meth:`lock_out_travel_m` (cos φ₀ = 1 − D/(2L)); NaN where none is."""
+        cos_phi = 1.0 - travel_m / (2.0 * limb_length_m)
+        if not -1.0 < cos_phi < 1.0:
+            return math.nan
+        return math.degrees(math.pi - 2.0 * math.acos(cos_phi))
+
+    @staticmethod
+    def lock_out_travel_slope_m_per_deg(knee_angle_deg: float, limb_length_m: float) -> float:
+        """dD/dθ₀ [m/deg] of :meth:`lock_out_travel_m`: −L sin φ₀ · π/180 (dφ₀ = −dθ₀/2)."""
+        return -limb_length_m * math.sin(start_angle_rad(knee_angle_deg)) * math.pi / 180.0
 
 
 @dataclass(frozen=True)

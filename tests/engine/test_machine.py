@@ -137,3 +137,15 @@ def test_the_fit_s_1rm_at_the_start_angle_takes_the_machine_s_friction_off() -> 
     assert fit.one_rm_at_start_angle_kg.ci95_high == pytest.approx(high, rel=1e-12)
     assert m_star.ci95_low < m_star.estimate < m_star.ci95_high
     assert m_star.contains(200.0)
+
+
+def test_the_lock_out_travel_s_inverse_and_slope() -> None:
+    for knee in (30.0, 70.0, 110.0):
+        travel = float(Machine.lock_out_travel_m(knee, 0.48))
+        assert Machine.lock_out_knee_angle_deg(travel, 0.48) == pytest.approx(knee, abs=1e-9)
+        h = 1e-4
+        slope = (Machine.lock_out_travel_m(knee + h, 0.48) - travel) / h
+        assert Machine.lock_out_travel_slope_m_per_deg(knee, 0.48) == pytest.approx(
+            float(slope), rel=1e-4
+        )
+    assert math.isnan(Machine.lock_out_knee_angle_deg(2.0, 0.48))  # longer than 2L
