@@ -517,9 +517,10 @@ def _anchored_velocity(
     stretch proves to be a rest.
 
     Gravity and offset come first from the long quiet stretches (median), then again
-    from the confirmed rests only (mean). ``noise_m_s2``: :func:`noise_level` of ``acc``
-    where the caller has it. ``hidden_m_s``: what each sample may hide of the velocity
-    besides dropped samples (:func:`_clip_allowance`).
+    from the confirmed rests only (mean), kept where it confirms at least as many rests.
+    ``noise_m_s2``: :func:`noise_level` of ``acc`` where the caller has it.
+    ``hidden_m_s``: what each sample may hide of the velocity besides dropped samples
+    (:func:`_clip_allowance`).
     """
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
     sigma = noise_level(acc, fs, cutoff) if noise_m_s2 is None else noise_m_s2
@@ -531,7 +532,8 @@ def _anchored_velocity(
     robust = True
     moving = ~quiet
     a_up = v_raw = gaps = None
-    for _ in range(2):
+    first: tuple[np.ndarray, int] | None = None  # round one's gravity samples, rests found
+    for round_ in range(3):
         del a_up, v_raw, gaps  # the first round's arrays go before the second's are made
         vertical, a_up = vertical_acceleration(
             acc, samples, moving, robust=robust, scale_one_axis=scale_one_axis
@@ -542,8 +544,17 @@ def _anchored_velocity(
         rests = confirm_rests(v_raw, trimmed, opts, walk, anchor, gaps, missing, rise)
         if not opts.anchor_between_reps:
             rests = sorted({trimmed[0], trimmed[-1]}) if trimmed else []
+        if round_ == 2 or (first is not None and len(rests) >= first[1]):
+            break
+        if first is not None:
+            # gravity from the long rests alone anchors fewer rests than the first estimate
+            # did (a sensor offset that wanders between the rests): round one again, rather
+            # than hold its arrays through round two
+            samples, robust, moving = first[0], True, ~quiet
+            continue
         if len(rests) < 2:
             return None  # one rest anchors nothing: the set is read by its turnarounds
+        first = (samples, len(rests))
         samples = _mask(_gravity_rests(rests, fs), t.size)
         robust = False
         # the motion's axis (without gravity) from the set alone: the phone handled before
@@ -551,7 +562,7 @@ def _anchored_velocity(
         moving = ~quiet
         moving[: rests[0][0]] = False
         moving[rests[-1][1] :] = False
-    del samples, moving  # the rests' masks are not needed again
+    del samples, moving, first  # the rests' masks are not needed again
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     for _ in range(MAX_REST_REVISIONS):
         # a quiet stretch in mid-stroke is a steady lowering: drop the worst, anchor again

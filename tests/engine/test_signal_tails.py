@@ -248,3 +248,46 @@ def test_slow_reps_that_outlast_the_rests_leave_the_rests_level():
         for sets in (rest_style, touch_and_go)
     ]
     assert exact[0] == 6 and exact[1] >= 4, exact
+
+
+def test_a_wandering_offset_keeps_the_gravity_that_anchors_the_most_rests():
+    # Slow reps (0.35 m/s) on a phone whose offset wanders 0.03 m/s² over seconds: gravity
+    # taken again from the two long rests at the set's ends fits neither rest between them,
+    # which then failed as rests; the set was read by its turnarounds alone and its first
+    # rep came out 22 % fast. Round one's gravity, which anchored those rests, is kept.
+    motion = KinematicMotion(
+        n_reps=3,
+        peak_velocity_m_s=0.345,
+        travel_m=0.362,
+        rise_shape=1.74,
+        ease_off_fraction=0.33,
+        ease_off_decel_g=0.95,
+        ease_off_ramp_s=0.11,
+        fatigue=0.037,
+        effort_jitter=0.0095,
+        top_pause_s=(0.0, 1.0),
+        top_pause_probability=0.66,
+    )
+    phone = KinematicPhone(
+        sample_rate_hz=200.0,
+        tilt_deg=27.9,
+        tilt_drift_deg=1.06,
+        rep_rotation_deg=2.0,
+        rotation_residual=0.19,
+        pivot_m=0.069,
+        gyro=False,
+        gain_error=0.0102,
+        offset_m_s2=0.068,
+        noise_density_ug=376.0,
+        coloured_m_s2=0.0288,
+        coloured_tau_s=3.08,
+        ringing_m_s2=5.4,
+        ringing_hz=36.8,
+        ringing_decay_s=0.076,
+        jitter_fraction=0.037,
+        gravity_removal_error_m_s2=0.0104,
+    )
+    s = synthesize_kinematic_set(motion, phone, rng=np.random.default_rng(1))
+    analysis = analyze_bytes(write_recording(s, "generic-csv"))
+    assert len(analysis.reps) == len(s.reps)
+    assert max(_peak_errors(analysis.reps, s.reps)) < 0.05  # 0.22 before
