@@ -63,7 +63,12 @@ def delete_athlete(athlete_id: PathId, actor: OwnerActor, db: DbSession) -> None
 def add_anthropometrics(
     athlete_id: PathId, body: AnthropometricsIn, actor: CurrentActor, db: DbSession
 ) -> AnthropometricsOut:
-    """Record body measures on a date (replacing that date's ones); fits use each day's values."""
+    """Record body measures on a date (replacing that date's ones); fits use each day's values.
+
+    The test days whose fit reads other measures now are fitted again; until the new fit
+    lands their session reads `stale: true`. A body mass is one the fit takes
+    (engine.domain: 20-300 kg).
+    """
     row = athletes.add_anthropometrics(db, actor.team_id, athlete_id, body)
     return AnthropometricsOut.model_validate(row)
 
@@ -72,6 +77,7 @@ def add_anthropometrics(
 def delete_anthropometrics(
     athlete_id: PathId, measure_id: PathId, actor: CurrentActor, db: DbSession
 ) -> None:
+    """Delete the measures of a date; the test days that read them are fitted again."""
     athletes.delete_anthropometrics(db, actor.team_id, athlete_id, measure_id)
 
 

@@ -39,6 +39,8 @@ def get_machine(machine_id: PathId, actor: CurrentActor, db: DbSession) -> Machi
 def update_machine(
     machine_id: PathId, body: MachineUpdate, actor: CurrentActor, db: DbSession
 ) -> MachineOut:
+    """Change a machine; a new ramp angle, chair mass or friction re-fits its test days (their
+    sessions read `stale: true` until the new fits land)."""
     return MachineOut.model_validate(machines.update_machine(db, actor.team_id, machine_id, body))
 
 
