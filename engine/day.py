@@ -19,13 +19,12 @@ fallback of its own.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -40,6 +39,8 @@ SCHEMA_VERSION = 2
 
 #: Quality code of an otherwise good fit that used a flagged rep.
 FLAGGED_QUALITY = "flagged_reps"
+
+_T = TypeVar("_T")
 
 #: Decimals the stored curves keep (a micro-second, a micro-metre per second).
 _CURVE_DECIMALS = 6
@@ -323,7 +324,7 @@ class DayResult:
 
     def to_json(self, *, curves: bool = True) -> dict[str, Any]:
         """The stored form: JSON types only, nan as None; ``curves=False`` leaves out ``reps``."""
-        out = _to_json(self)
+        out: dict[str, Any] = _to_json(self)
         if not curves:
             del out["reps"]
         return out
@@ -573,15 +574,20 @@ def _to_json(value: Any) -> Any:
     return value
 
 
-def _from_json(cls: type, data: Mapping[str, Any]) -> Any:
+def _from_json(cls: type[_T], data: Mapping[str, Any]) -> _T:
     """An instance of dataclass ``cls`` from its stored form (unknown keys are ignored)."""
     return cls(**{name: _read(kind, data[name]) for name, kind in _field_types(cls)})
 
 
-@functools.cache
 def _field_types(cls: type) -> tuple[tuple[str, Any], ...]:
-    hints = typing.get_type_hints(cls)
-    return tuple((f.name, hints[f.name]) for f in dataclasses.fields(cls))
+    """(name, type) of each field of dataclass ``cls``, resolved once per class."""
+    if cls not in _FIELD_TYPES:
+        hints = typing.get_type_hints(cls)
+        _FIELD_TYPES[cls] = tuple((f.name, hints[f.name]) for f in dataclasses.fields(cls))
+    return _FIELD_TYPES[cls]
+
+
+_FIELD_TYPES: dict[type, tuple[tuple[str, Any], ...]] = {}
 
 
 def _read(kind: Any, value: Any) -> Any:
@@ -597,7 +603,7 @@ def _read(kind: Any, value: Any) -> Any:
         return tuple(_read(a, v) for a, v in zip(args, value, strict=True))
     if kind is float:
         return math.nan if value is None else float(value)
-    if dataclasses.is_dataclass(kind):
+    if isinstance(kind, type) and dataclasses.is_dataclass(kind):
         return _from_json(kind, value)
     if kind in (int, str, bool) and not isinstance(value, kind):
         raise TypeError(f"{value!r} is not a {kind.__name__}")
