@@ -1,6 +1,7 @@
 """Read a phone-sensor export (CSV or zip bytes) into a :class:`Recording`.
 
-Supported exports (names in :data:`FORMATS`, detected automatically, or forced):
+Supported exports (one entry each in :mod:`engine.formats.registry`, where their names,
+detection, readers and gravity live; detected automatically, or forced):
 
 ========================== ===================================================== ========
 format                     file                                                  gravity
@@ -43,20 +44,11 @@ from types import MappingProxyType
 import numpy as np
 
 from engine.errors import RecordingError
-from engine.formats import readers, units
+from engine.formats import readers, registry, units
 from engine.formats.table import MAX_LINES, MAX_SAMPLES, Table, parse_table, too_many_samples
 
-FORMATS: tuple[str, ...] = (
-    "phyphox-csv",
-    "phyphox-zip",
-    "sensorlogger-accelerometer",
-    "sensorlogger-total",
-    "sensorlogger-zip",
-    "physicstoolbox-gforce",
-    "physicstoolbox-linear",
-    "sensorlog-ios",
-    "generic-csv",
-)
+#: The formats' names (:mod:`engine.formats.registry`, where each is one entry).
+FORMATS: tuple[str, ...] = registry.names()
 
 #: Fewest valid samples a recording may hold.
 MIN_SAMPLES = 20
@@ -150,11 +142,14 @@ def read_recording(
     if not isinstance(data, bytes | bytearray | memoryview):
         raise RecordingError("the recording must be given as bytes")
     data = bytes(data)
-    if format is not None and format not in FORMATS:
-        raise RecordingError(f"unknown format '{format}': choose one of {', '.join(FORMATS)}")
+    forced = registry.get(format) if format is not None else None
+    if format is not None and forced is None:
+        raise RecordingError(
+            f"unknown format '{format}': choose one of {', '.join(registry.names())}"
+        )
     if data[:4] == b"PK\x03\x04":
         return _read_zip(data, format=format, units=units)
-    if format in ("phyphox-zip", "sensorlogger-zip"):
+    if forced is not None and forced.archive:
         raise RecordingError(f"the file is not a zip archive, so it is not a {format} export")
     # the table is not kept while cleaning: only the columns used stay in memory
     name, raw = _read_table(parse_table(data), filename=filename, format=format, units=units)
@@ -176,25 +171,22 @@ def _read_table(
             "this is Sensor Logger's Gyroscope.csv, not an accelerometer recording: upload "
             "TotalAcceleration.csv (or the whole zip, which reads the gyroscope too)"
         )
-    name = format or _detect(table, filename)
-    raw = _READERS[name](table, units)
-    if name.startswith("sensorlogger"):
-        name = _sensorlogger_kind(name, raw, filename, forced=format is not None)
+    fmt = registry.get(format) if format is not None else _detect(table)
+    raw = fmt.read(table, units)
+    name = fmt.name
+    if format is None and fmt.refine is not None:
+        name = fmt.refine(raw, filename)
     return name, raw
 
 
-def _detect(table: Table, filename: str | None) -> str:
-    if readers.is_sensorlogger(table):
-        return "sensorlogger-total"  # refined from the data and filename afterwards
+def _detect(table: Table) -> registry.Format:
+    """The format a table is (:func:`engine.formats.registry.detect`); a metadata file that
+    no format reads is refused as one."""
+    name = registry.detect(table)
+    if name is not None:
+        return registry.get(name)
     header = table.header
     if header is not None:
-        if readers.is_sensorlog(header):
-            return "sensorlog-ios"
-        if readers.is_phyphox(header):
-            return "phyphox-csv"
-        if readers.is_physicstoolbox(header):
-            raw = readers.read_physicstoolbox(table)
-            return "physicstoolbox-gforce" if raw.includes_gravity else "physicstoolbox-linear"
         if len(header) >= 2 and all(h.lower() == "property" for h in header[:1]):
             raise RecordingError(
                 "this is a metadata file, not a recording: upload the accelerometer CSV"
@@ -204,40 +196,7 @@ def _detect(table: Table, filename: str | None) -> str:
                 "this is Sensor Logger's Metadata.csv, not a recording: upload "
                 "TotalAcceleration.csv or Accelerometer.csv (or the whole zip)"
             )
-    return "generic-csv"
-
-
-def _sensorlogger_kind(
-    name: str, raw: readers.RawSeries, filename: str | None, forced: bool
-) -> str:
-    if forced and name in ("sensorlogger-accelerometer", "sensorlogger-total"):
-        return name
-    lower = (filename or "").lower()
-    if "totalacceleration" in lower:
-        return "sensorlogger-total"
-    if "accelerometer" in lower and "uncalibrated" not in lower:
-        return "sensorlogger-accelerometer"
-    return "sensorlogger-total" if _gravity_in_data(raw.acc) else "sensorlogger-accelerometer"
-
-
-def _gravity_in_data(acc: np.ndarray) -> bool:
-    """Whether the median magnitude [m/s²] of the rows with numbers is gravity's."""
-    magnitude = np.sqrt(np.einsum("ij,ij->i", acc, acc))  # no (N, 3) temporary
-    magnitude = magnitude[np.isfinite(magnitude)]
-    return magnitude.size > 0 and bool(np.median(magnitude) > readers.GRAVITY_PRESENT_M_S2)
-
-
-_READERS = {
-    "phyphox-csv": lambda table, units: readers.read_phyphox(table),
-    "phyphox-zip": lambda table, units: readers.read_phyphox(table),
-    "sensorlogger-accelerometer": lambda table, units: readers.read_sensorlogger(table),
-    "sensorlogger-total": lambda table, units: readers.read_sensorlogger(table),
-    "sensorlogger-zip": lambda table, units: readers.read_sensorlogger(table),
-    "physicstoolbox-gforce": lambda table, units: readers.read_physicstoolbox(table, linear=False),
-    "physicstoolbox-linear": lambda table, units: readers.read_physicstoolbox(table, linear=True),
-    "sensorlog-ios": lambda table, units: readers.read_sensorlog(table),
-    "generic-csv": lambda table, units: readers.read_generic(table, units=units),
-}
+    return registry.fallback()
 
 
 # --- zip archives ----------------------------------------------------------------------
@@ -357,7 +316,7 @@ def _finish(name: str, raw: readers.RawSeries, metadata: Mapping[str, str]) -> R
     gyro = _gyro(raw, rows, t_used)
     gravity = raw.includes_gravity
     if gravity is None:
-        gravity = _gravity_in_data(acc_used)
+        gravity = readers.gravity_in_data(acc_used)
     used = {"rows": str(t.size), "rows used": str(t_used.size)}
     return Recording(
         format=name,

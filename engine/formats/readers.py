@@ -77,6 +77,13 @@ class RawSeries:
     metadata: dict[str, str] = field(default_factory=dict)
 
 
+def gravity_in_data(acc: np.ndarray) -> bool:
+    """Whether the median magnitude [m/s²] of the rows with numbers is gravity's."""
+    magnitude = np.sqrt(np.einsum("ij,ij->i", acc, acc))  # no (N, 3) temporary
+    magnitude = magnitude[np.isfinite(magnitude)]
+    return magnitude.size > 0 and bool(np.median(magnitude) > GRAVITY_PRESENT_M_S2)
+
+
 def _norm(name: str) -> str:
     return " ".join(name.strip().strip('"').lower().split())
 
