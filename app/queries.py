@@ -371,6 +371,7 @@ def _overview_statement() -> Select[Any]:
             Athlete.test_count,
             latest.id.label("session_id"),
             latest.fitted_at.label("fitted_at"),
+            latest.fit_status.label("fit_status"),
             latest.machine_id.label("machine_id"),
             latest.start_knee_angle_deg.label("start_knee_angle_deg"),
             latest.test_date.label("last_test_date"),

@@ -554,6 +554,11 @@ class ProgressPoint(BaseModel):
     session_id: int
     test_date: dt.date
     fit_status: JobStatus | None
+    stale: bool = Field(
+        validation_alias=AliasChoices("stale", "fit_stale"),
+        description="the estimate is of inputs changed since: a re-fit is queued, running or "
+        "failed, and replaces it when it lands",
+    )
     quality: str | None = _quality()
     quality_message: str | None = Field(description="the verdict in words")
     r: Interval
@@ -586,6 +591,10 @@ class OverviewAthlete(BaseModel):
     tests: int
     last_test_date: dt.date | None
     body_mass_kg: float | None
+    stale: bool = Field(
+        validation_alias=AliasChoices("stale", "fit_stale"),
+        description="the latest estimate is of inputs that changed since (a re-fit is due)",
+    )
     quality: str | None = _quality()
     quality_message: str | None
     r: Interval

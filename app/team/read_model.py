@@ -137,6 +137,11 @@ class Day:
         return self.fitted and self.quality == GOOD
 
     @property
+    def fit_stale(self) -> bool:
+        """The estimate shown is of inputs that changed since (TestSession.fit_stale)."""
+        return self.fitted and self.fit_status != "done"
+
+    @property
     def quality_label(self) -> str:
         return quality_label(self.quality)
 
@@ -174,6 +179,7 @@ class AthleteOverview:
     last_test_date: dt.date | None
     body_mass_kg: float | None
     session_id: int | None
+    fit_status: str | None
     quality: str | None
     quality_message: str | None
     r: Interval
@@ -196,6 +202,11 @@ class AthleteOverview:
     @property
     def good(self) -> bool:
         return self.fitted and self.quality == GOOD
+
+    @property
+    def fit_stale(self) -> bool:
+        """The estimate shown is of inputs that changed since (TestSession.fit_stale)."""
+        return self.fitted and self.fit_status != "done"
 
     @property
     def quality_label(self) -> str:
@@ -498,6 +509,7 @@ def team_overview(db: Session, team_id: int) -> Overview:
                 last_test_date=row.last_test_date,
                 body_mass_kg=body_mass,
                 session_id=row.session_id,
+                fit_status=row.fit_status,
                 quality=quality if row.session_id else None,
                 quality_message=message if row.session_id else None,
                 r=Interval(row.r, row.r_low, row.r_high),

@@ -374,3 +374,23 @@ def test_a_new_fit_of_a_day_brings_its_own_verdict(app, team_a) -> None:
     assert overview["thresholds"]["fits_left_out"] == 0
     assert "Cat" in _block(team_a.browser.get("/team/map").text, "section", "aria-labelledby",
                            "board-m_star")  # fmt: skip
+
+
+def test_a_fit_awaiting_its_refit_reads_stale_in_the_api_and_the_pages(app, team_a) -> None:
+    ids = _seed(app, team_a.team_id)
+    with app.state.db.write() as db:
+        s = db.query(TestSession).filter(TestSession.fit_m_star_kg == 205.0).one()
+        s.fit_status = "queued"  # its inputs changed: the old estimate stays until the new one
+        bob_day = s.id
+    (bob,) = [a for a in team_a.api.get("/api/v1/team/overview").json()["athletes"]
+              if a["athlete_id"] == ids["bob"]]  # fmt: skip
+    assert bob["stale"] is True and bob["m_star_kg"]["value"] == 205.0
+    points = team_a.api.get(f"/api/v1/athletes/{ids['bob']}/progress").json()["points"]
+    assert [p["stale"] for p in points] == [False, True]
+    assert "stale — re-fitting" in _block(team_a.browser.get("/").text, "tr", "data-athlete",
+                                          ids["bob"])  # fmt: skip
+    page = team_a.browser.get(f"/athletes/{ids['bob']}").text
+    assert "stale — re-fitting" in _block(page, "tr", "data-session", bob_day)
+    others = [a for a in team_a.api.get("/api/v1/team/overview").json()["athletes"]
+              if a["athlete_id"] != ids["bob"]]  # fmt: skip
+    assert not any(a["stale"] for a in others)
