@@ -250,8 +250,8 @@ def _masses_by_athlete(
     db: Session, team_id: int, athlete_id: int | None = None
 ) -> dict[int, list[tuple[dt.date, float]]]:
     out: dict[int, list[tuple[dt.date, float]]] = defaultdict(list)
-    for athlete_id_, measured_on, mass in queries.body_masses(db, team_id, athlete_id):
-        out[athlete_id_].append((measured_on, mass))
+    for row in queries.body_masses(db, team_id, athlete_id):
+        out[row.athlete_id].append((row.measured_on, row.body_mass_kg))
     return out
 
 
@@ -552,25 +552,25 @@ class Leaderboards:
     left_out: tuple[AthleteOverview, ...]
 
 
+def _entry(name: str, interval: Interval, per: float = 1.0) -> Entry:
+    """A leaderboard entry of ``interval`` (divided by ``per``: M* per kg of body mass)."""
+    assert interval.value is not None
+    low, high = interval.bounds()
+    return Entry(name, interval.value / per, low / per, high / per)
+
+
 def leaderboards(overview: Overview) -> Leaderboards:
     """The latest good fits ranked; athletes whose latest fit is not good are left out."""
     good = [a for a in overview.athletes if a.good]
-    m, mk, r = [], [], []
-    for a in good:
-        m_low, m_high = a.m_star_kg.bounds()
-        m.append(Entry(a.name, a.m_star_kg.value, m_low, m_high))  # type: ignore[arg-type]
-        if a.body_mass_kg:
-            bm = a.body_mass_kg
-            mk.append(Entry(a.name, a.m_star_kg.value / bm, m_low / bm, m_high / bm))  # type: ignore[operator]
-        r.append(Entry(a.name, a.r.value, *a.r.bounds()))  # type: ignore[arg-type]
 
-    def order(rows: list[Entry]) -> tuple[Entry, ...]:
+    def order(rows: Iterable[Entry]) -> tuple[Entry, ...]:
         return tuple(sorted(rows, key=lambda e: e.value, reverse=True))
 
-    left_out = tuple(a for a in overview.athletes if a.fitted and not a.good)
-    return Leaderboards(order(m), order(mk), order(r), left_out)
-
-
-def changes_by_day(progress: Progress) -> list[Day]:
-    """The days with a verdict on their change, oldest first."""
-    return [d for d in progress.points if d.r_change is not None]
+    return Leaderboards(
+        m_star=order(_entry(a.name, a.m_star_kg) for a in good),
+        m_star_per_kg=order(
+            _entry(a.name, a.m_star_kg, a.body_mass_kg) for a in good if a.body_mass_kg
+        ),
+        r=order(_entry(a.name, a.r) for a in good),
+        left_out=tuple(a for a in overview.athletes if a.fitted and not a.good),
+    )

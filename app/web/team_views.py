@@ -30,7 +30,7 @@ def plan_phases(plan: TrainingPlan | None) -> list[charts.Phase]:
     return [charts.Phase(p.name, p.start_date, p.end_date) for p in plan.phases]
 
 
-def progress_figure(progress: Progress) -> dict | None:
+def progress_figure(progress: Progress) -> charts.Figure | None:
     """R and M* per fitted day; fits that are not good are drawn apart, outside the band."""
     days = [
         charts.TestDay(d.test_date, estimate(d.r), estimate(d.m_star_kg), d.e1rm_kg, d.good)
@@ -40,7 +40,7 @@ def progress_figure(progress: Progress) -> dict | None:
     return charts.progress(days, plan_phases(progress.plan)) if days else None
 
 
-def velocity_per_load_figure(progress: Progress) -> dict | None:
+def velocity_per_load_figure(progress: Progress) -> charts.Figure | None:
     series: dict[float, list[tuple[dt.date, float]]] = defaultdict(list)
     for d in progress.points:
         for lv in d.mean_velocity_by_load:
