@@ -57,6 +57,7 @@ from scipy import signal as sps
 from engine.clock import regular_times, sample_grid
 from engine.errors import RecordingError
 from engine.filters import lowpass, noise_level
+from engine.memory import map_large_arrays
 from engine.orientation import tilt_source, vertical_specific_force
 from engine.recordings import Recording, read_recording
 from engine.rep_quality import assess, clipped_times
@@ -76,6 +77,9 @@ from engine.turnarounds import (
     provisional_velocity,
     turnaround_anchors,
 )
+
+# an hour's analysis frees and makes full-length arrays by the dozen (engine.memory)
+map_large_arrays()
 
 __all__ = [
     "DEFAULT_OPTIONS",
@@ -317,8 +321,8 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
     source = tilt_source(acc, quiet, fs) if tilts else None
     del acc, gyro
     hidden = _clip_allowance(t, clipped, fs)
-    anchored = (
-        _anchored_velocity(
+    fit = (
+        _rest_fit(
             t,
             along,
             fs,
@@ -333,11 +337,15 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
         if runs
         else None
     )
-    if anchored is None:
+    anchored = None
+    if fit is None:
         anchored = _turnaround_velocity(
             t, along, fs, missing, runs, opts, scale_one_axis=not world, hidden_m_s=hidden
         )
-    del along
+    del along  # the samples go before the anchoring's own arrays are made
+    if fit is not None:
+        anchored = _anchored_on([fit], t, fs, missing, opts)
+        del fit
     if anchored is None:
         return _without_reps(fmt, rate_hz, t, NO_REST)
     t_v, v, a_up, vertical, rests = (
@@ -500,7 +508,20 @@ class _Anchored:
     turnarounds: bool = False
 
 
-def _anchored_velocity(
+@dataclass(frozen=True)
+class _RestFit:
+    """What the rests give before the velocity is anchored on them: the unit vertical, the
+    acceleration along it [m/s²], its integral [m/s], what each sample may hide of the
+    velocity [m/s] (:func:`gap_uncertainty`), and the confirmed rests (index ranges)."""
+
+    vertical: np.ndarray
+    a_up: np.ndarray
+    v_raw: np.ndarray
+    gaps: np.ndarray
+    rests: list[tuple[int, int]]
+
+
+def _rest_fit(
     t: np.ndarray,
     acc: np.ndarray,
     fs: float,
@@ -512,9 +533,11 @@ def _anchored_velocity(
     scale_one_axis: bool = True,
     noise_m_s2: float | None = None,
     hidden_m_s: tuple[np.ndarray, float] | None = None,
-) -> _Anchored | None:
-    """Velocity anchored on the rests (the anchors are the rests), or None when no quiet
-    stretch proves to be a rest.
+) -> _RestFit | None:
+    """The rests and the vertical they give (:class:`_RestFit`), or None when no quiet
+    stretch proves to be a rest; :func:`_anchored_on` anchors the velocity on them. The
+    samples ``acc`` are needed here only, so that the caller lets them go before the
+    anchoring's own arrays are made (43 MB an hour at 500 Hz).
 
     Gravity and offset come first from the long quiet stretches (median), then again
     from the confirmed rests only (mean), kept where it confirms at least as many rests.
@@ -562,7 +585,20 @@ def _anchored_velocity(
         moving = ~quiet
         moving[: rests[0][0]] = False
         moving[rests[-1][1] :] = False
-    del samples, moving, first  # the rests' masks are not needed again
+    return _RestFit(vertical, a_up, v_raw, gaps, rests)
+
+
+def _anchored_on(
+    fits: list[_RestFit], t: np.ndarray, fs: float, missing: np.ndarray, opts: SignalOptions
+) -> _Anchored:
+    """Velocity anchored on the rests of the fit in ``fits`` (a list of one, emptied here:
+    its arrays are this function's to let go), and on the turnarounds of the long stretches
+    between them (:func:`_turnarounds_between`)."""
+    fit = fits.pop()
+    vertical, a_up, v_raw, gaps, rests = fit.vertical, fit.a_up, fit.v_raw, fit.gaps, fit.rests
+    del fit
+    cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
+    rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
     v = zero_velocity_update(v_raw, rests, gaps, missing, rise)
     for _ in range(MAX_REST_REVISIONS):
         # a quiet stretch in mid-stroke is a steady lowering: drop the worst, anchor again
