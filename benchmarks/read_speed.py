@@ -15,10 +15,12 @@ files, and each file's analysis is judged against the goal: one PASS/FAIL line
 for CPU time, wall time and peak memory each (the CPU time is the fair figure
 on a shared machine; the wall time shows the load).
 
-Three earlier trees are quoted (they are no longer in the tree): the reader that
+Four earlier trees are quoted (they are no longer in the tree): the reader that
 built Python lists per row, the numpy reader and analysis before the pandas
-reader and the analysis's performance work (issue 11, item 7), and the pandas
-reader on translated chunks before it read each chunk's own text.
+reader and the analysis's performance work (issue 11, item 7), the pandas
+reader on translated chunks before it read each chunk's own text, and the pandas
+reader with the analysis before it held fewer full-length arrays at once (the
+tree reads with ``numpy.loadtxt`` now, the columns a reader uses in one pass).
 ``--blas-threads 1`` also analyses with OpenBLAS on one thread (its threads spin
 on a busy machine in the rests' ``np.dot``).
 
@@ -85,6 +87,21 @@ BEFORE_OWN_TEXT = {
     "phyphox-csv": {
         "read": {"wall": 8.78, "cpu": 3.11, "mb": 424},
         "analyze": {"wall": 9.74, "cpu": 3.88, "mb": 518},
+    },
+}
+
+#: The tree before numpy.loadtxt read the columns used in one pass and the analysis held fewer
+#: full-length arrays at once (commit ad265bd: pandas, a whole table, sosfiltfilt's three
+#: arrays), measured with this script, p50 of 3 runs, on the same machine at a load average
+#: of 0.8, 2026-12-17.
+BEFORE_LOADTXT = {
+    "generic-csv": {
+        "read": {"wall": 1.24, "cpu": 1.20, "mb": 336},
+        "analyze": {"wall": 4.03, "cpu": 3.10, "mb": 420},
+    },
+    "phyphox-csv": {
+        "read": {"wall": 1.61, "cpu": 1.58, "mb": 417},
+        "analyze": {"wall": 3.71, "cpu": 3.59, "mb": 506},
     },
 }
 
@@ -231,6 +248,8 @@ def main() -> None:
                 print(_quoted(f"{what} 3134e4d (quoted)", before))
             for what, before in BEFORE_OWN_TEXT[name].items():
                 print(_quoted(f"{what} 660e31d (quoted)", before))
+            for what, before in BEFORE_LOADTXT[name].items():
+                print(_quoted(f"{what} ad265bd (quoted)", before))
             print(_line("read_recording", measure(path, "read", args.runs)))
             if not args.read_only:
                 runs = measure(path, "analyze", args.runs)
