@@ -28,6 +28,7 @@ from app.models import Athlete, FitJob, Machine, TestSession, TrainingPlan
 from app.schemas import AnthropometricsIn, AthleteCreate, MachineCreate, PhaseIn, PlanCreate
 from app.services import athletes, fitting, ingest, machines, plans, summaries
 from app.services.errors import ConflictError
+from engine import domain
 
 DEMO_TEAM = "Demo team"
 DEMO_EMAIL = "coach@demo.legpress.local"
@@ -271,7 +272,7 @@ def synthesize(spec: RecordingSpec) -> bytes:
     synthetic = synthesize_set(
         model,
         EngineMachine(ramp_angle_rad=math.radians(30)),
-        Lift(spec.load_kg, 70.0),
+        Lift(spec.load_kg, domain.KNEE_ANGLE_DEG),
         n_reps=3,
         rng=rng,
         timing=SetTiming(),

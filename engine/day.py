@@ -28,6 +28,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from engine import domain
 from engine.errors import FitError
 from engine.fit import FitResult, MeasuredLift, fit_lifts
 from engine.params import Machine
@@ -64,8 +65,8 @@ class Body:
     """
 
     body_mass_kg: float
-    limb_length_m: float = 0.48
-    moment_arm_ratio: float = 0.075
+    limb_length_m: float = domain.LIMB_LENGTH_M
+    moment_arm_ratio: float = domain.MOMENT_ARM_RATIO
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from engine import domain
 from engine.errors import ModelError
 from engine.params import GRAVITY_M_S2, STRIATIONS, FibreProperties
 
@@ -33,7 +34,7 @@ def _fraction(fast_fraction: ArrayLike) -> NDArray[np.float64]:
 
 def v_max_horizontal_m_s(
     fast_fraction: ArrayLike,
-    muscle_length_m: ArrayLike = 0.48,
+    muscle_length_m: ArrayLike = domain.LIMB_LENGTH_M,
     fibres: FibreProperties = _DEFAULT_FIBRES,
 ) -> NDArray[np.float64]:
     """Net unloaded shortening velocity, horizontal striation [m/s].
@@ -59,7 +60,7 @@ def v_max_horizontal_m_s(
 
 def v_max_vertical_m_s(
     fast_fraction: ArrayLike,
-    muscle_length_m: ArrayLike = 0.48,
+    muscle_length_m: ArrayLike = domain.LIMB_LENGTH_M,
     fibres: FibreProperties = _DEFAULT_FIBRES,
 ) -> NDArray[np.float64]:
     """Net unloaded shortening velocity, vertical striation [m/s].
@@ -88,7 +89,7 @@ def v_max_vertical_m_s(
 
 def v_max_m_s(
     fast_fraction: ArrayLike,
-    muscle_length_m: ArrayLike = 0.48,
+    muscle_length_m: ArrayLike = domain.LIMB_LENGTH_M,
     fibres: FibreProperties = _DEFAULT_FIBRES,
     striation: str = "horizontal",
 ) -> NDArray[np.float64]:
@@ -132,8 +133,8 @@ def detachment_time_s(
 def kinetic_parameters(
     fast_fraction: ArrayLike,
     *,
-    limb_length_m: ArrayLike = 0.48,
-    moment_arm_ratio: ArrayLike = 0.075,
+    limb_length_m: ArrayLike = domain.LIMB_LENGTH_M,
+    moment_arm_ratio: ArrayLike = domain.MOMENT_ARM_RATIO,
     fibres: FibreProperties = _DEFAULT_FIBRES,
     striation: str = "horizontal",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

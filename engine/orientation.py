@@ -67,6 +67,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal as sps
 
+from engine import domain
 from engine.filters import lowpass
 from engine.rests import quiet_runs
 
@@ -118,7 +119,7 @@ TILT_FLAG_DEG = 5.0
 #: Shortest quiet run [s] whose mean direction counts as a rest's.
 MIN_REST_S = 0.5
 #: Gravity [m/s²] assumed by :func:`tilt_without_gyro` when no quiet sample shows it.
-G_M_S2 = 9.81
+G_M_S2 = domain.GRAVITY_M_S2
 
 
 @dataclass(frozen=True)

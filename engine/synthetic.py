@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from engine import domain
 from engine.errors import ModelError
 from engine.formats.readers import STANDARD_GRAVITY
 from engine.params import Athlete, Lift, Machine
@@ -73,7 +74,7 @@ __all__ = [
 ]
 
 #: Gravity [m/s²] of the synthetic world (MODEL.md).
-G_M_S2 = 9.81
+G_M_S2 = domain.GRAVITY_M_S2
 #: Step [s] of the fine time grid on which the set's motion is built.
 FINE_DT_S = 1e-3
 #: How a rep starts: from a still stack, or at the turnaround of the lowering before it.

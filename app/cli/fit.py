@@ -10,6 +10,8 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from engine import domain
+
 if TYPE_CHECKING:
     from engine.day import DayResult
 
@@ -42,21 +44,21 @@ def parse_set(text: str) -> SetFile:
 @click.option(
     "--limb-length-m",
     type=float,
-    default=0.48,
+    default=domain.LIMB_LENGTH_M,
     show_default=True,
     help="Thigh (= shank) length [m].",
 )
 @click.option(
     "--moment-arm-ratio",
     type=float,
-    default=0.075,
+    default=domain.MOMENT_ARM_RATIO,
     show_default=True,
     help="Knee moment arm over limb length r/L [-].",
 )
 @click.option(
     "--ramp-deg",
     type=float,
-    default=30.0,
+    default=domain.RAMP_ANGLE_DEG,
     show_default=True,
     help="Ramp angle of the machine from the horizontal [deg].",
 )
@@ -70,7 +72,7 @@ def parse_set(text: str) -> SetFile:
 @click.option(
     "--knee-deg",
     type=float,
-    default=70.0,
+    default=domain.KNEE_ANGLE_DEG,
     show_default=True,
     help="Inner knee angle at the start of every rep [deg].",
 )

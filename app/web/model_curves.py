@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from app.charts import ModelCurve
+from engine import domain
 
 FAST_FRACTIONS = (0.0, 0.5, 1.0)
 LOAD_FRACTIONS = tuple(np.linspace(0.10, 0.95, 18))
@@ -34,8 +35,8 @@ def reference(body_masses_kg: Sequence[float], one_rms_kg: Sequence[float]) -> t
 def curves(
     body_mass_kg: float,
     one_rm_kg: float,
-    knee_angle_deg: float = 70.0,
-    ramp_angle_deg: float = 30.0,
+    knee_angle_deg: float = domain.KNEE_ANGLE_DEG,
+    ramp_angle_deg: float = domain.RAMP_ANGLE_DEG,
     chair_mass_kg: float = 0.0,
 ) -> tuple[ModelCurve, ...]:
     """One :class:`ModelCurve` per R of :data:`FAST_FRACTIONS` (failed lifts dropped)."""

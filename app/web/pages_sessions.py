@@ -11,16 +11,17 @@ from starlette.datastructures import UploadFile
 
 from app.auth import DbSession
 from app.models import ACCELERATION_UNITS
+from app.schemas import LB_TO_KG
 from app.services.errors import NotFoundError, ServiceError
 from app.services.ingest import describe_size
 from app.web import ingest, queries, views
 from app.web.deps import CheckedForm, PageCoach, page
 from app.web.errors import PageRoute
+from engine import domain
 from engine.signal import REP_FLAGS, START_KINDS
 
 router = APIRouter(route_class=PageRoute)
 
-LB_TO_KG = 0.45359237
 FILE_SLOTS = 4
 
 
@@ -42,7 +43,7 @@ class UploadForm:
     athlete_id: str = ""
     machine_id: str = ""
     test_date: str = ""
-    knee_angle_deg: str = "70"
+    knee_angle_deg: str = f"{domain.KNEE_ANGLE_DEG:g}"
     unit: str = "kg"
     #: Acceleration unit of files whose header states none; "" reads it from the file.
     units: str = ""
@@ -81,8 +82,10 @@ def _parse_load(text: str, unit: str) -> float:
         value = float(text.replace(",", "."))
     except ValueError:
         raise ValueError(f"the load {text!r} is not a number") from None
-    if not 0 < value < 2000:
-        raise ValueError("the load must be between 0 and 2000")
+    if not domain.LOAD_KG.low < value < domain.LOAD_KG.high:
+        raise ValueError(
+            f"the load must be between {domain.LOAD_KG.low:g} and {domain.LOAD_KG.high:g}"
+        )
     return value * LB_TO_KG if unit == "lb" else value
 
 
@@ -92,7 +95,7 @@ def _read_upload_form(data) -> tuple[UploadForm, list[tuple[FileSlot, UploadFile
         athlete_id=str(data.get("athlete_id", "")),
         machine_id=str(data.get("machine_id", "")),
         test_date=str(data.get("test_date", "")),
-        knee_angle_deg=str(data.get("knee_angle_deg", "70")),
+        knee_angle_deg=str(data.get("knee_angle_deg", f"{domain.KNEE_ANGLE_DEG:g}")),
         unit="lb" if data.get("unit") == "lb" else "kg",
         units=str(data.get("units", "")),
         notes=str(data.get("notes", "")),

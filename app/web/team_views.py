@@ -13,8 +13,9 @@ from app import charts
 from app.charts import Estimate
 from app.models import TrainingPlan
 from app.team.read_model import Entry, Interval, Overview, Progress
+from engine import domain
 
-DEFAULT_KNEE_ANGLE_DEG = 70.0
+DEFAULT_KNEE_ANGLE_DEG = domain.KNEE_ANGLE_DEG
 
 
 def estimate(interval: Interval) -> Estimate | None:
