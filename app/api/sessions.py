@@ -128,5 +128,5 @@ def get_fit(session_id: PathId, actor: CurrentActor, db: DbSession) -> FitOut:
 
 @router.post("/{session_id}/fit", response_model=FitJobOut, status_code=202)
 def refit(session_id: PathId, actor: CurrentActor, db: DbSession) -> FitJobOut:
-    """Fit the session again (e.g. after correcting the athlete's body mass)."""
+    """Fit the session again (a change of its inputs, body mass included, re-fits it by itself)."""
     return FitJobOut.model_validate(fitting.refit(db, actor.team_id, session_id))

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sqlalchemy import delete, or_, select, update
+from sqlalchemy import or_, select, update
 from sqlalchemy.orm import Session
 
 from app import queries
@@ -55,7 +55,8 @@ def request_fit(db: Session, session_row: TestSession) -> FitJob:
     return job
 
 
-# The session's copy of its latest fit, cleared when no rep is left to fit.
+# The session's copy of its latest fit, cleared when no rep is left to fit
+# (app.services.invalidation).
 FIT_SUMMARY_COLUMNS = (
     "fit_status",
     "fit_r",
@@ -70,25 +71,8 @@ FIT_SUMMARY_COLUMNS = (
 )
 
 
-def fit_or_clear(db: Session, session_row: TestSession) -> FitJob | None:
-    """After the session's reps changed: fit what is left, or show no estimate if nothing is.
-
-    An estimate of reps that were deleted or excluded would be a wrong answer on every
-    page and in the API; the results already computed stay stored, as history.
-    """
-    if session_row.rep_count:
-        return request_fit(db, session_row)
-    # A waiting job has nothing left to fit; its queued task finds no job and skips.
-    db.execute(delete(FitJob).where(FitJob.session_id == session_row.id, FitJob.status == "queued"))
-    for name in FIT_SUMMARY_COLUMNS:
-        setattr(session_row, name, None)
-    db.flush()
-    summaries.refresh_athlete(db, session_row.athlete_id)
-    return None
-
-
 def refit(db: Session, team_id: int, session_id: int) -> FitJob:
-    """Re-fit a session (e.g. after correcting body mass)."""
+    """Re-fit a session on its coach's word ("Fit again"; a changed input re-fits by itself)."""
     from app.services.errors import ConflictError
 
     row = queries.session(db, team_id, session_id)
@@ -109,7 +93,7 @@ class FitState:
 def fit_state(db: Session, team_id: int, session_id: int) -> FitState:
     """The session's latest fit job and the latest result it has (none once no rep is left)."""
     row = queries.session(db, team_id, session_id)
-    if row.fit_status is None:  # never fitted, or cleared by fit_or_clear
+    if row.fit_status is None:  # never fitted, or cleared (app.services.invalidation)
         return FitState(session=row, job=None, result=None)
     job = queries.latest_job(db, row.id)
     result = queries.latest_result(db, row.id)
@@ -210,7 +194,7 @@ def _set_session_status(db: Session, job: FitJob, status: str) -> None:
     if latest is not None and latest.id == job.id:
         db.execute(
             update(TestSession)
-            # A session left without reps shows no fit at all (fit_or_clear).
+            # A session left without reps shows no fit at all (app.services.invalidation).
             .where(TestSession.id == job.session_id, TestSession.rep_count > 0)
             .values(fit_status=status)
         )
@@ -393,7 +377,7 @@ def _store(
         latest = queries.latest_job(db, job.session_id)
         session_row = db.get(TestSession, job.session_id)
         assert session_row is not None and latest is not None
-        if not session_row.rep_count:  # its reps went while it ran (fit_or_clear): history only
+        if not session_row.rep_count:  # its reps went while it ran (cleared): history only
             return True
         if latest.id == job_id:
             session_row.fit_status = "done"
