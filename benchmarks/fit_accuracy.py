@@ -57,6 +57,7 @@ from engine.calibration import (
     run_case,
     summarize,
 )
+from engine.domain import LIMB_LENGTH_M, MOMENT_ARM_RATIO
 from engine.errors import LegpressError
 from engine.fit import DEFAULT_MACHINE, MeasuredLift, fit_lifts
 from engine.fit_problem import _FINE_DT_S, _setup
@@ -295,7 +296,7 @@ def run_noiseless_case(
     case = _fit_case(R, M, body_mass, 100.0, len(lifts), lifts, [], start_1rm, None)
     if case.fit is None:
         return case, math.nan
-    setup = _setup(lifts, body_mass, 0.48, 0.075, DEFAULT_MACHINE)
+    setup = _setup(lifts, body_mass, LIMB_LENGTH_M, MOMENT_ARM_RATIO, DEFAULT_MACHINE)
     estimate = case.fit.fast_fraction.estimate, case.fit.one_rm_kg.estimate
     sse, _, _ = setup.sse(np.array([R, estimate[0]]), np.array([M, estimate[1]]), _FINE_DT_S)
     return case, float(sse[1] / sse[0])

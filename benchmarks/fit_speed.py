@@ -43,6 +43,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from engine.calibration import CASE_FORMATS
+from engine.domain import LIMB_LENGTH_M, MOMENT_ARM_RATIO
 from engine.errors import LegpressError
 from engine.fit import DEFAULT_MACHINE, MeasuredLift, _setup, fit_lifts
 from engine.params import Athlete, Lift
@@ -75,7 +76,7 @@ def session(rng: np.random.Generator, folder: pathlib.Path, index: int):
 
 def baseline(lifts, body_mass_kg: float):
     """least_squares over (R, M*, offsets) with solve_ivp in every evaluation."""
-    setup = _setup(lifts, body_mass_kg, 0.48, 0.075, DEFAULT_MACHINE)
+    setup = _setup(lifts, body_mass_kg, LIMB_LENGTH_M, MOMENT_ARM_RATIO, DEFAULT_MACHINE)
     reps = setup.reps
     m_low = math.exp(setup.log_m_low)
     cache: dict[tuple[float, float], list] = {}
@@ -153,7 +154,9 @@ def main() -> None:
         base_cpu.append(time.process_time() - c)
         if fit.excluded:  # compare on the same reps
             keep = [i for i in range(len(lifts)) if i not in {e.index for e in fit.excluded}]
-            setup = _setup([lifts[i] for i in keep], bm, 0.48, 0.075, DEFAULT_MACHINE)
+            setup = _setup(
+                [lifts[i] for i in keep], bm, LIMB_LENGTH_M, MOMENT_ARM_RATIO, DEFAULT_MACHINE
+            )
         est = np.array([fit.fast_fraction.estimate, R_b]), np.array([fit.one_rm_kg.estimate, M_b])
         sse, _, _ = setup.sse(*est, 2e-3)
         worse += bool(sse[1] > 1.01 * sse[0] + 1e-9)

@@ -88,6 +88,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from engine.alignment import Misfit, predict
+from engine.domain import LIMB_LENGTH_M, MOMENT_ARM_RATIO
 from engine.errors import FitError
 from engine.fit_angles import (
     ANGLE_PASSES,
@@ -204,8 +205,8 @@ def fit_lifts(
     lifts: Sequence[MeasuredLift],
     *,
     body_mass_kg: float,
-    limb_length_m: float = 0.48,
-    moment_arm_ratio: float = 0.075,
+    limb_length_m: float = LIMB_LENGTH_M,
+    moment_arm_ratio: float = MOMENT_ARM_RATIO,
     machine: Machine = DEFAULT_MACHINE,
     start_angles: str = "from_travel",
 ) -> FitResult:

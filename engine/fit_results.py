@@ -15,6 +15,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from engine.domain import KNEE_ANGLE_DEG
 from engine.errors import FitError
 from engine.intervals import NoiseModel, RobustAdjustment
 
@@ -79,7 +80,9 @@ class MeasuredLift:
         object.__setattr__(self, "v_m_s", v)
 
     @classmethod
-    def from_rep(cls, rep: Any, load_kg: float, knee_angle_deg: float = 70.0) -> MeasuredLift:
+    def from_rep(
+        cls, rep: Any, load_kg: float, knee_angle_deg: float = KNEE_ANGLE_DEG
+    ) -> MeasuredLift:
         """From an :class:`engine.signal.Rep` (its rep-relative ``t_s`` and ``v_m_s``)."""
         return cls(float(load_kg), float(knee_angle_deg), rep.t_s, rep.v_m_s)
 

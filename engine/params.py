@@ -25,13 +25,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+# The model's constants and defaults live in engine.domain, for the engine and the app alike;
+# g and the limb mass fraction are also imported from here by the engine's modules.
+from engine.domain import GRAVITY_M_S2 as GRAVITY_M_S2
+from engine.domain import KNEE_ANGLE_DEG, LIMB_LENGTH_M, MOMENT_ARM_RATIO, RAMP_ANGLE_RAD
+from engine.domain import LIMB_MASS_FRACTION as LIMB_MASS_FRACTION
 from engine.errors import ModelError
-
-#: Standard gravity [m/s²] (MODEL.md).
-GRAVITY_M_S2 = 9.81
-#: Mass of both lower limbs, lumped at the knee, over body mass M_a/BM [-] (MODEL.md,
-#: "Symbols": 0.20; thesis table 1). The rest of the body, 1 − 0.20, sits at the hip.
-LIMB_MASS_FRACTION = 0.20
 
 #: Fibre arrangements understood by :func:`engine.fibres.v_max_m_s`.
 STRIATIONS = ("horizontal", "vertical", "random")
@@ -130,8 +129,8 @@ class Athlete:
     body_mass_kg: float
     one_rm_kg: float
     fast_fraction: float
-    limb_length_m: float = 0.48
-    moment_arm_ratio: float = 0.075
+    limb_length_m: float = LIMB_LENGTH_M
+    moment_arm_ratio: float = MOMENT_ARM_RATIO
     limb_mass_fraction: float = LIMB_MASS_FRACTION
     striation: Striation = "horizontal"
     fibres: FibreProperties = field(default_factory=FibreProperties)
@@ -218,7 +217,7 @@ class Machine:
         knee equation it is μ_f = F_fr/(M_a g) (:mod:`engine.dynamics`).
     """
 
-    ramp_angle_rad: float = math.pi / 6
+    ramp_angle_rad: float = RAMP_ANGLE_RAD
     chair_mass_kg: float = 0.0
     friction_n: float = 0.0
 
@@ -345,7 +344,7 @@ class Lift:
     """
 
     load_kg: float
-    knee_angle_deg: float = 70.0
+    knee_angle_deg: float = KNEE_ANGLE_DEG
 
     def __post_init__(self) -> None:
         _finite("load_kg", self.load_kg)
@@ -670,7 +669,7 @@ def _thesis_run(mu_torso: float, mu_load: float, mu_star: float, **kw: float) ->
         mu_torso=mu_torso,
         mu_load=mu_load,
         mu_star=mu_star,
-        gamma_rad=math.pi / 6,
+        gamma_rad=RAMP_ANGLE_RAD,
         **kw,
     )
 
@@ -689,9 +688,9 @@ def thesis_parameters(
     mu_load: float,
     mu_star: float,
     mu_torso: float,
-    moment_arm_ratio: float = 0.075,
-    limb_length_m: float = 0.48,
-    gamma_rad: float = math.pi / 6,
+    moment_arm_ratio: float = MOMENT_ARM_RATIO,
+    limb_length_m: float = LIMB_LENGTH_M,
+    gamma_rad: float = RAMP_ANGLE_RAD,
     phi0_rad: float = math.pi / 2,
     fibres: FibreProperties | None = None,
     striation: Striation = "horizontal",

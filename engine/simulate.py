@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from engine.domain import KNEE_ANGLE_DEG, LIMB_LENGTH_M, MOMENT_ARM_RATIO, RAMP_ANGLE_RAD
 from engine.dynamics import (
     BatchConstants,
     coupling_factor,
@@ -540,11 +541,11 @@ def simulate_batch(
     fast_fraction: ArrayLike,
     one_rm_kg: ArrayLike,
     load_kg: ArrayLike,
-    knee_angle_deg: ArrayLike = 70.0,
+    knee_angle_deg: ArrayLike = KNEE_ANGLE_DEG,
     body_mass_kg: ArrayLike,
-    limb_length_m: ArrayLike = 0.48,
-    moment_arm_ratio: ArrayLike = 0.075,
-    ramp_angle_rad: ArrayLike = math.pi / 6,
+    limb_length_m: ArrayLike = LIMB_LENGTH_M,
+    moment_arm_ratio: ArrayLike = MOMENT_ARM_RATIO,
+    ramp_angle_rad: ArrayLike = RAMP_ANGLE_RAD,
     chair_mass_kg: ArrayLike = 0.0,
     limb_mass_fraction: ArrayLike = LIMB_MASS_FRACTION,
     friction_n: ArrayLike = 0.0,
