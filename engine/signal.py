@@ -581,10 +581,12 @@ def _rest_fit(
         samples = _mask(_gravity_rests(rests, fs), t.size)
         robust = False
         # the motion's axis (without gravity) from the set alone: the phone handled before
-        # the first rest or after the last moves along every axis
+        # the first rest or after the last moves along every axis, and a short rest beyond
+        # the set's long ones is the phone put down elsewhere
+        ends = _set_rests(rests, fs)
         moving = ~quiet
-        moving[: rests[0][0]] = False
-        moving[rests[-1][1] :] = False
+        moving[: ends[0][0]] = False
+        moving[ends[-1][1] :] = False
     return _RestFit(vertical, a_up, v_raw, gaps, rests)
 
 
@@ -653,6 +655,14 @@ def _longest_runs(runs: list[tuple[int, int]]) -> list[tuple[int, int]]:
     """The quiet runs at least :data:`LONG_RUN_FRACTION` of the longest one's length."""
     longest = max(b - a for a, b in runs)
     return [(a, b) for a, b in runs if b - a >= LONG_RUN_FRACTION * longest]
+
+
+def _set_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, int]]:
+    """The rests from the set's first to its last long one (:data:`GRAVITY_REST_S`) where
+    there are two, else all: a short rest before or after them is the phone lying elsewhere,
+    before it was put on the stack or after it was picked up (its handling is no rep)."""
+    long = [i for i, (a, b) in enumerate(rests) if b - a >= GRAVITY_REST_S * fs]
+    return rests[long[0] : long[-1] + 1] if len(long) >= 2 else rests
 
 
 def _gravity_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, int]]:
@@ -872,7 +882,7 @@ def _upward_sign(v: np.ndarray, a: np.ndarray, rests: list[tuple[int, int]], fs:
     more decides; a shorter one may be a landing.
     """
     coast, dwell = _coast_sign(a)
-    last = _last_movement_sign(v, rests)
+    last = _last_movement_sign(v, _set_rests(rests, fs))
     if coast and (not last or last == coast or dwell >= SURE_COAST_S * fs):
         return coast
     return last or 1.0

@@ -291,3 +291,44 @@ def test_a_wandering_offset_keeps_the_gravity_that_anchors_the_most_rests():
     analysis = analyze_bytes(write_recording(s, "generic-csv"))
     assert len(analysis.reps) == len(s.reps)
     assert max(_peak_errors(analysis.reps, s.reps)) < 0.05  # 0.22 before
+
+
+def test_a_phone_put_down_elsewhere_after_the_set_leaves_the_axis_and_the_sign_alone():
+    # Without gravity the motion's axis is the principal axis of the movements between the
+    # first and the last rest, and up makes the last movement before the last rest a
+    # lowering. The phone picked up after the set and put down elsewhere makes a short
+    # last "rest": its handling set the axis and the sign, and the reps came out upside
+    # down or 40 % slow, unflagged. The set's movements now end at its last long rest.
+    motion = KinematicMotion(
+        n_reps=2,
+        peak_velocity_m_s=1.29,
+        travel_m=0.265,
+        rise_shape=1.1,
+        ease_off_fraction=0.57,
+        ease_off_decel_g=0.72,
+        top_pause_probability=0.87,
+        top_pause_s=(0.0, 1.0),
+        handling=True,
+    )
+    phone = KinematicPhone(
+        sample_rate_hz=100.0,
+        face_down=True,
+        tilt_deg=7.6,
+        tilt_drift_deg=3.0,
+        rep_rotation_deg=1.5,
+        rotation_residual=0.1,
+        pivot_m=0.018,
+        gyro=False,
+        gain_error=0.025,
+        offset_m_s2=0.137,
+        noise_density_ug=960.0,
+        coloured_m_s2=0.012,
+        coloured_tau_s=3.9,
+        ringing_m_s2=4.7,
+        ringing_hz=17.7,
+        jitter_fraction=0.07,
+        gravity_removal_error_m_s2=0.029,
+    )
+    s = synthesize_kinematic_set(motion, phone, rng=np.random.default_rng(1))
+    analysis = analyze_bytes(write_recording(s, "sensorlog-ios", gravity=False))
+    assert max(_peak_errors(analysis.reps, s.reps)) < 0.05  # a rep read upside down before
