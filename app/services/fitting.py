@@ -416,6 +416,7 @@ def _release(database: Database, settings: Settings, job_id: int, token: str, er
             _set_session_status(db, job, "failed")
         else:
             job.status, job.claim_token = "queued", None
+            _set_session_status(db, job, "queued")  # the pages say what the job is
 
 
 # --- the reaper ------------------------------------------------------------------------------
@@ -443,5 +444,6 @@ def reap_stale_jobs(database: Database, settings: Settings) -> list[int]:
             if job.status == "running":
                 job.status, job.claim_token = "queued", None
                 job.error = "the worker stopped during the fit; it was handed back to the queue"
+                _set_session_status(db, job, "queued")
             job.enqueued_at = now
         return [job.id for job in rows]

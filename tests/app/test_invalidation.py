@@ -173,6 +173,7 @@ def test_the_test_day_page_and_the_test_days_table_agree_while_a_job_is_handed_b
         db.execute(update(FitJob).where(FitJob.id == job).values(heartbeat_at=long_ago))
     assert reap_stale_jobs(app.state.db, settings) == [job]
     status = _session_page_status(team_a, ids)
+    assert status == "queued"  # what the job is: back in the queue
     assert _test_days_cell(team_a, ids).startswith(status)
     assert team_a.browser.get(f"/sessions/{ids['session_id']}/fit.json").json()["status"] == (
         status
