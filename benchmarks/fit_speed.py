@@ -19,7 +19,8 @@ figure for "one core". numpy's element-wise kernels run on one core.
 
 Measured (issue 12 follow-up; 4 sessions, seed 4, the tree before and after run back to back
 on a shared 2-core machine at load 6-8.5): fit_lifts 1.119 -> 0.384 s CPU median, of which
-the sensitivity band 0.123 -> 0.058 s. The start-angle passes had made the fit 3 full
+the sensitivity band 0.123 -> 0.058 s; the least of 3 runs per session over 12 sessions, load
+4-5: 1.102 -> 0.301 s. The start-angle passes had made the fit 3 full
 searches and 3 stage-5 evaluations (0.43 -> 1.4 s); now: a step of the batched simulator
 costs about 90 numpy calls instead of 200, the passes start where the last one ended, and
 stage 5 runs once (engine.fit, stage 6).
