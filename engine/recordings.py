@@ -210,23 +210,18 @@ def _read_zip(data: bytes, *, format: str | None, units: str | None) -> Recordin
     except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError) as exc:
         raise RecordingError(f"the zip archive is damaged ({exc}): export it again") from None
     base = {name.rsplit("/", 1)[-1].lower(): name for name in names}
+    view = registry.Archive(names, base, lambda name: parse_table(_member(archive, name)))
     with archive:
-        if "raw data.csv" in base and format in (None, "phyphox-zip", "phyphox-csv"):
-            table = parse_table(_member(archive, base["raw data.csv"]))
-            meta = _phyphox_meta(archive, names)
-            _, raw = _read_table(table, filename=None, format="phyphox-csv", units=units)
-            return _finish("phyphox-zip", raw, {**raw.metadata, **meta})
-        for member, kind in (
-            ("totalacceleration.csv", "sensorlogger-total"),
-            ("accelerometer.csv", "sensorlogger-accelerometer"),
-        ):
-            if member in base and format in (None, "sensorlogger-zip", kind):
-                table = parse_table(_member(archive, base[member]))
-                _, raw = _read_table(table, filename=member, format=kind, units=units)
-                if "gyroscope.csv" in base:
-                    gyro_table = parse_table(_member(archive, base["gyroscope.csv"]))
-                    raw = readers.with_sensorlogger_gyro(raw, table, gyro_table)
-                return _finish("sensorlogger-zip", raw, {**raw.metadata, "member": base[member]})
+        for fmt in registry.archives():  # each zip export's members, in its order
+            for member, kind in fmt.members:
+                if member in base and format in (None, fmt.name, kind):
+                    table = view.table(base[member])
+                    _, raw = _read_table(table, filename=member, format=kind, units=units)
+                    metadata = dict(raw.metadata)
+                    if fmt.companion is not None:
+                        raw, metadata = fmt.companion(raw, table, view, member)
+                    del table  # the member's bytes go before the samples are cleaned
+                    return _finish(fmt.name, raw, metadata)
     raise RecordingError(
         "the zip archive holds no accelerometer recording that this app reads "
         "(expected phyphox 'Raw Data.csv' or Sensor Logger 'TotalAcceleration.csv')"
@@ -275,21 +270,6 @@ def _member(archive: zipfile.ZipFile, name: str) -> bytes:
         raise RecordingError(f"could not unpack '{name}' from the zip ({exc})") from None
     except RuntimeError as exc:  # encrypted member
         raise RecordingError(f"could not unpack '{name}' from the zip ({exc})") from None
-
-
-def _phyphox_meta(archive: zipfile.ZipFile, names: list[str]) -> dict[str, str]:
-    meta: dict[str, str] = {}
-    for name in names:
-        if name.lower().endswith("meta/device.csv"):
-            try:
-                table = parse_table(_member(archive, name))
-            except RecordingError:
-                continue
-            for i in range(table.n_rows):
-                row = table.row(i)
-                if len(row) >= 2 and row[0] in ("deviceModel", "deviceBrand", "version"):
-                    meta[f"phyphox {row[0]}"] = row[1]
-    return meta
 
 
 # --- cleaning and checks, the same for every format --------------------------------------

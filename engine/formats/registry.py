@@ -9,8 +9,9 @@ they were registered), the fallback (``generic-csv``) last, and a forced format 
 registered name. Adding a
 sensor app is one :func:`register` call; nothing else in the engine lists formats.
 
-Zip exports (``archive``) are registered too, for their names and labels; their members are
-found and read in :mod:`engine.recordings`.
+A zip export (``archive``) names the members it reads (``members``: each read as a CSV
+format) and what else it takes from the archive (``companion``: a gyroscope file, device
+metadata); :mod:`engine.recordings` opens the archive and inflates the members.
 """
 
 from __future__ import annotations
@@ -18,11 +19,37 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from engine.errors import RecordingError
 from engine.formats import readers
 from engine.formats.readers import RawSeries
 from engine.formats.table import Table
 
-__all__ = ["Format", "detect", "get", "names", "register", "unregister"]
+__all__ = ["Archive", "Format", "detect", "get", "names", "register", "unregister"]
+
+
+@dataclass(frozen=True)
+class Archive:
+    """A zip export's members, as an archive format's ``companion`` reads them.
+
+    Attributes
+    ----------
+    names : list of str
+        The members' full names.
+    base : dict
+        Each member's full name by its base name, lower case (``"gyroscope.csv"``).
+    table : callable
+        ``table(name)``: the member's parsed :class:`~engine.formats.table.Table`, by full
+        name (raises :class:`~engine.errors.RecordingError` where it cannot be read).
+    """
+
+    names: list[str]
+    base: dict[str, str]
+    table: Callable[[str], Table]
+
+
+#: ``companion(raw, table, archive, member)``: the series read from the member ``member``
+#: (its table ``table``) with what else the archive holds, and the recording's metadata.
+Companion = Callable[[RawSeries, Table, Archive, str], tuple[RawSeries, dict[str, str]]]
 
 
 @dataclass(frozen=True)
@@ -52,6 +79,11 @@ class Format:
         to a forced format.
     archive : bool
         A zip export (its members are read, :func:`engine.recordings.read_recording`).
+    members : tuple of (str, str)
+        An archive's members it reads, by base name (lower case), each with the CSV format
+        it is read as, in order of preference: the first the archive holds is read.
+    companion : callable or None
+        An archive's ``companion(raw, table, archive, member)`` (:data:`Companion`).
     fallback : bool
         Detected last, when no other format's ``detect`` names the table.
     priority : int
@@ -66,6 +98,8 @@ class Format:
     detect: Callable[[Table], str | None] | None = None
     refine: Callable[[RawSeries, str | None], str] | None = None
     archive: bool = False
+    members: tuple[tuple[str, str], ...] = ()
+    companion: Companion | None = None
     fallback: bool = False
     priority: int = 100
 
@@ -113,6 +147,11 @@ def detect(table: Table) -> str | None:
     return None
 
 
+def archives() -> tuple[Format, ...]:
+    """The zip exports, in registration order (the order their members are looked for)."""
+    return tuple(fmt for fmt in _REGISTRY.values() if fmt.archive)
+
+
 def fallback() -> Format:
     """The format a table no other format detects is read as."""
     return next(fmt for fmt in _REGISTRY.values() if fmt.fallback)
@@ -153,6 +192,34 @@ def _sensorlogger(table: Table) -> str | None:
     return "sensorlogger-total" if readers.is_sensorlogger(table) else None
 
 
+def _phyphox_device(
+    raw: RawSeries, table: Table, archive: Archive, member: str
+) -> tuple[RawSeries, dict[str, str]]:
+    """phyphox's ``meta/device.csv``: the phone's model, brand and the app's version."""
+    meta: dict[str, str] = {}
+    for name in archive.names:
+        if name.lower().endswith("meta/device.csv"):
+            try:
+                device = archive.table(name)
+            except RecordingError:
+                continue
+            for i in range(device.n_rows):
+                row = device.row(i)
+                if len(row) >= 2 and row[0] in ("deviceModel", "deviceBrand", "version"):
+                    meta[f"phyphox {row[0]}"] = row[1]
+    return raw, {**raw.metadata, **meta}
+
+
+def _sensorlogger_gyroscope(
+    raw: RawSeries, table: Table, archive: Archive, member: str
+) -> tuple[RawSeries, dict[str, str]]:
+    """Sensor Logger's ``Gyroscope.csv`` beside the accelerometer's member, where there is one."""
+    if "gyroscope.csv" in archive.base:
+        gyro = archive.table(archive.base["gyroscope.csv"])
+        raw = readers.with_sensorlogger_gyro(raw, table, gyro)
+    return raw, {**raw.metadata, "member": archive.base[member]}
+
+
 def _phyphox(table: Table, units: str | None) -> RawSeries:
     return readers.read_phyphox(table)
 
@@ -178,6 +245,8 @@ for _fmt in (
         _phyphox,
         includes_gravity=None,
         archive=True,
+        members=(("raw data.csv", "phyphox-csv"),),
+        companion=_phyphox_device,
     ),
     Format(
         "sensorlogger-accelerometer",
@@ -201,6 +270,11 @@ for _fmt in (
         _sensorlogger_read,
         includes_gravity=True,
         archive=True,
+        members=(
+            ("totalacceleration.csv", "sensorlogger-total"),
+            ("accelerometer.csv", "sensorlogger-accelerometer"),
+        ),
+        companion=_sensorlogger_gyroscope,
     ),
     Format(
         "physicstoolbox-gforce",

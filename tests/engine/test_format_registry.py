@@ -8,6 +8,8 @@ then take it like any built-in format, without a line of engine code naming it.
 from __future__ import annotations
 
 import contextlib
+import io
+import zipfile
 
 import numpy as np
 import pytest
@@ -85,6 +87,30 @@ def test_without_its_entry_the_format_is_unknown() -> None:
     # the fallback reads it, or refuses it: either way it is not a Blip file
     with contextlib.suppress(RecordingError):
         assert read_recording(_blip_file(), units="g").format == "generic-csv"
+
+
+def test_a_registered_zip_export_reads_its_member(blip) -> None:
+    blip_zip = registry.Format(
+        name="blip-zip",
+        label="Blip zip export (blip.csv and notes.txt)",
+        read=_read_blip,
+        includes_gravity=True,
+        archive=True,
+        members=(("blip.csv", "blip-csv"),),
+        companion=lambda raw, table, archive, member: (raw, {"member": archive.base[member]}),
+    )
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w") as archive:
+        archive.writestr("export/Blip.csv", _blip_file())
+        archive.writestr("export/notes.txt", "a set of two pushes")
+    registry.register(blip_zip)
+    try:
+        recording = read_recording(out.getvalue())
+    finally:
+        registry.unregister(blip_zip.name)
+    assert recording.format == "blip-zip"
+    assert recording.metadata["member"] == "export/Blip.csv"
+    np.testing.assert_allclose(recording.acc_m_s2[0], [0.002 * G0, -0.003 * G0, G0])
 
 
 def test_a_name_is_registered_once(blip) -> None:
