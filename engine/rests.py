@@ -42,16 +42,22 @@ def quiet_mask(
     for column in acc.reshape(acc.shape[0], -1).T:
         smooth = lowpass(column, fs, smooth_hz, order=2)
         mean = ndimage.uniform_filter1d(smooth, width, mode="nearest")
-        mean_sq = ndimage.uniform_filter1d(smooth**2, width, mode="nearest")
+        # the squares and their window means in the filter's own output (the bits of
+        # smooth**2 and of a new array: ndimage copies a line into its buffer first)
+        np.multiply(smooth, smooth, out=smooth)
+        mean_sq = ndimage.uniform_filter1d(smooth, width, mode="nearest", output=smooth)
         del smooth
-        var = np.clip(mean_sq - mean**2, 0.0, None)
-        variance = var if variance is None else variance + var
-        del var, mean_sq
         square = mean * mean
-        magnitude_sq = square if magnitude_sq is None else magnitude_sq + square
+        mean_sq -= square
+        var = np.clip(mean_sq, 0.0, None, out=mean_sq)
+        variance = var if variance is None else np.add(variance, var, out=variance)
+        del var, mean_sq
+        magnitude_sq = (
+            square if magnitude_sq is None else np.add(magnitude_sq, square, out=magnitude_sq)
+        )
         del mean, square
     assert variance is not None and magnitude_sq is not None  # acc has a column
-    spread: np.ndarray = np.sqrt(variance)
+    spread: np.ndarray = np.sqrt(variance, out=variance)
     del variance
     cutoff = min(opts.cutoff_hz, opts.cutoff_fraction * fs)
     if noise_m_s2 is None:
@@ -59,11 +65,13 @@ def quiet_mask(
     sigma: float = noise_m_s2 * np.sqrt(2.0 * smooth_hz / fs * acc.shape[1])
     threshold = opts.rest_floor_m_s2 + 3.0 * sigma
     steady = spread < threshold
+    del spread
     if not steady.any():
         return steady
     # the level's magnitude, not its direction: a phone tilted between two rests reads the
     # same |g| at both, a stack accelerating steadily does not
-    magnitude: np.ndarray = np.sqrt(magnitude_sq)
+    magnitude: np.ndarray = np.sqrt(magnitude_sq, out=magnitude_sq)
+    del magnitude_sq
     ends = _end_runs(steady)
     level = modal_level(magnitude[ends], threshold)
     if level < GRAVITY_FREE_LEVEL_M_S2 and acc.ndim == 2 and acc.shape[1] > 1:
@@ -74,7 +82,11 @@ def quiet_mask(
         del magnitude
         magnitude = _distance_from_level(acc, fs, smooth_hz, width, ends)
         level = 0.0
-    return steady & (np.abs(magnitude - level) < opts.rest_level_factor * threshold)
+    magnitude -= level
+    quiet: np.ndarray = steady & (
+        np.abs(magnitude, out=magnitude) < opts.rest_level_factor * threshold
+    )
+    return quiet
 
 
 #: Below this magnitude [m/s²] a still phone's level is an offset, not gravity (half g).
