@@ -21,7 +21,7 @@ import numpy as np
 
 from engine import domain
 from engine.errors import LegpressError
-from engine.fit import FitResult, MeasuredLift, fit_lifts
+from engine.fit import Estimate, FitResult, MeasuredLift, fit_lifts
 from engine.params import Athlete, Lift, Machine
 from engine.profile import load_velocity_profile
 from engine.signal import analyze_bytes
@@ -127,8 +127,12 @@ def summarize(cases: Sequence[CaseResult]) -> Summary:
     if not fitted:
         raise ValueError("no case was fitted")
 
+    def fit_of(c: CaseResult) -> FitResult:
+        assert c.fit is not None  # `fitted` holds fitted cases only
+        return c.fit
+
     def covered(c: CaseResult, which: str, scale: float) -> bool:
-        est = getattr(c.fit, which)
+        est: Estimate = getattr(c.fit, which)
         truth = c.fast_fraction if which == "fast_fraction" else c.one_rm_kg
         low = est.estimate - scale * (est.estimate - est.ci95_low)
         high = est.estimate + scale * (est.ci95_high - est.estimate)
@@ -137,18 +141,18 @@ def summarize(cases: Sequence[CaseResult]) -> Summary:
     lv = [abs(c.lv_one_rm_kg / c.one_rm_at_start_kg - 1) for c in fitted if c.lv_one_rm_kg]
     quality: dict[str, int] = {}
     for c in fitted:
-        quality[c.fit.quality] = quality.get(c.fit.quality, 0) + 1
+        quality[fit_of(c).quality] = quality.get(fit_of(c).quality, 0) + 1
     return Summary(
         n_cases=len(cases),
         n_fitted=len(fitted),
         median_abs_one_rm_error_pct=100
-        * float(np.median([abs(c.fit.one_rm_kg.estimate / c.one_rm_kg - 1) for c in fitted])),
+        * float(np.median([abs(fit_of(c).one_rm_kg.estimate / c.one_rm_kg - 1) for c in fitted])),
         median_abs_r_error=float(
-            np.median([abs(c.fit.fast_fraction.estimate - c.fast_fraction) for c in fitted])
+            np.median([abs(fit_of(c).fast_fraction.estimate - c.fast_fraction) for c in fitted])
         ),
-        median_r_width=float(np.median([c.fit.fast_fraction.width for c in fitted])),
+        median_r_width=float(np.median([fit_of(c).fast_fraction.width for c in fitted])),
         median_one_rm_width_pct=100
-        * float(np.median([c.fit.one_rm_kg.width / c.one_rm_kg for c in fitted])),
+        * float(np.median([fit_of(c).one_rm_kg.width / c.one_rm_kg for c in fitted])),
         coverage_r=float(np.mean([covered(c, "fast_fraction", 1.0) for c in fitted])),
         coverage_one_rm=float(np.mean([covered(c, "one_rm_kg", 1.0) for c in fitted])),
         coverage_r_half_width=float(np.mean([covered(c, "fast_fraction", 0.5) for c in fitted])),

@@ -149,7 +149,9 @@ def crossing_interval(
     return float(min(low, best)), float(max(high, best))
 
 
-def _interpolate_crossing(grid, profile, j: int, level: float) -> float:
+def _interpolate_crossing(
+    grid: NDArray[np.float64], profile: NDArray[np.float64], j: int, level: float
+) -> float:
     """Crossing of ``level`` between grid[j] and grid[j + 1]."""
     p0, p1 = profile[j], profile[j + 1]
     if p1 == p0:

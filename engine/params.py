@@ -359,7 +359,8 @@ class Lift:
     @property
     def start_angle_rad(self) -> float:
         """Start angle of each leg segment to the ramp axis φ₀ = (π − θ₀)/2 [rad]."""
-        return start_angle_rad(self.knee_angle_deg)
+        phi0: float = start_angle_rad(self.knee_angle_deg)  # a number's angle is a number
+        return phi0
 
 
 def start_angle_rad(knee_angle_deg: ArrayLike) -> Any:
@@ -438,7 +439,9 @@ def torso_mass_kg(athlete: Athlete, machine: Machine) -> float:
     return float(machine.mass_split(athlete.body_mass_kg, athlete.limb_mass_fraction)[1])
 
 
-def _mass_split(body_mass_kg: ArrayLike, chair_mass_kg: ArrayLike, limb_mass_fraction: ArrayLike):
+def _mass_split(
+    body_mass_kg: ArrayLike, chair_mass_kg: ArrayLike, limb_mass_fraction: ArrayLike
+) -> tuple[Any, Any]:
     """(M_a, M_T) = (f_a BM, (1 − f_a) BM + M_c) [kg] (:meth:`Machine.mass_split`)."""
     return (
         limb_mass_fraction * body_mass_kg,  # type: ignore[operator]
@@ -516,9 +519,9 @@ def knee_terms(
     return KneeTerms(
         limb_mass_kg=m_a,
         mu_torso=m_t / m_a,
-        mu_load=load_kg / m_a,  # type: ignore[operator]
-        mu_star=one_rm_kg / m_a,  # type: ignore[operator]
-        mu_friction=friction_n / (m_a * GRAVITY_M_S2),  # type: ignore[operator]
+        mu_load=load_kg / m_a,
+        mu_star=one_rm_kg / m_a,
+        mu_friction=friction_n / (m_a * GRAVITY_M_S2),
         gamma_rad=ramp_angle_rad,
     )
 

@@ -184,8 +184,11 @@ def _log_feasible(setup: _Setup, alternative: _Alternative) -> float:
 
 
 def _curves(
-    setup: _Setup, alternatives: Sequence[_Alternative], R: NDArray, M: NDArray
-) -> tuple[NDArray, NDArray]:
+    setup: _Setup,
+    alternatives: Sequence[_Alternative],
+    R: NDArray[np.float64],
+    M: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Model grids (A·K, C, n_t + 1) of K candidates per alternative, and which failed.
 
     ``R`` and ``M`` have shape (A, K): K candidates (R, M*) for each alternative.
@@ -195,7 +198,7 @@ def _curves(
     A, K = R.shape
     C = setup.n_conditions
 
-    def per_lift(values: Sequence[float]) -> NDArray:
+    def per_lift(values: Sequence[float]) -> NDArray[np.float64]:
         return np.repeat(np.asarray(values, float), K * C)
 
     batch = simulate_batch(
@@ -220,7 +223,9 @@ def _curves(
     n_t = batch.t_s.size
     N = A * K
     u = model_grid(batch.v_m_s.reshape(N, C, n_t), batch.duration_s.reshape(N, C), batch.dt_s)
-    return u, batch.failed.reshape(N, C).any(axis=1)
+    failed = batch.failed.reshape(N, C).any(axis=1)
+    assert isinstance(failed, np.ndarray)  # `any` over an axis of a 2-D array is an array
+    return u, failed
 
 
 def _fitted_curves(setup: _Setup, result: FitResult) -> _Setup:
@@ -236,14 +241,18 @@ def _fitted_curves(setup: _Setup, result: FitResult) -> _Setup:
 
 
 def _gauss_newton_step(
-    setup: _Setup, alternatives: Sequence[_Alternative], theta: NDArray, start: NDArray
-) -> NDArray:
+    setup: _Setup,
+    alternatives: Sequence[_Alternative],
+    theta: NDArray[np.float64],
+    start: NDArray[np.float64],
+) -> NDArray[np.float64]:
     """One damped Gauss–Newton step of every alternative's profiled SSE in (R, log M*).
 
     Rows of ``theta`` that are NaN (lost at an earlier step) are simulated at ``start``
     (the estimate) and stay NaN."""
     A = len(alternatives)
     lost = ~np.isfinite(theta).all(axis=1)  # an end whose loads cannot be started stays lost
+    assert isinstance(lost, np.ndarray)  # `all` over an axis of a 2-D array is an array
     theta = np.where(lost[:, None], start, theta)
     step_r = np.where(theta[:, 0] + _STEP_R <= 1.0, _STEP_R, -_STEP_R)
     R = np.stack([theta[:, 0], theta[:, 0] + step_r, theta[:, 0]], axis=1)
