@@ -184,7 +184,8 @@ def is_sensorlogger(table: Table) -> bool:
     row = table.row(0)
     if len(row) != 5 or not all(is_number(f) for f in row):
         return False
-    return to_float([row[0]])[0] > 1e15  # nanoseconds since the epoch
+    first: float = to_float([row[0]])[0]
+    return first > 1e15  # nanoseconds since the epoch
 
 
 def read_sensorlogger(table: Table) -> RawSeries:
@@ -298,12 +299,18 @@ def read_physicstoolbox(table: Table, *, linear: bool | None = None) -> RawSerie
     have_g = time is not None and gforce is not None
     have_lin = time is not None and lin is not None
     if linear is None:
-        linear = have_lin and (not have_g or _updates(table, lin) >= 0.5 * _updates(table, gforce))
+        # spelled out (have_lin, then gforce as have_g given a time) so that mypy narrows lin
+        linear = (
+            time is not None
+            and lin is not None
+            and (gforce is None or _updates(table, lin) >= 0.5 * _updates(table, gforce))
+        )
     if linear and not have_lin:
         raise _not_this_format(table, "Physics Toolbox linear-acceleration")
     if not linear and not have_g:
         raise _not_this_format(table, "Physics Toolbox g-force")
     axes = lin if linear else gforce
+    assert time is not None and axes is not None  # have_lin or have_g held above
     gyro, gyro_unit = _gyroscope(header)
     return RawSeries(
         t=_physicstoolbox_time(table, time),
@@ -406,8 +413,9 @@ def read_generic(table: Table, *, units: str | None = None) -> RawSeries:
         raise RecordingError("the file has no acceleration column with numbers in it")
     if len(acc) not in (1, 3):
         acc = acc[:1]
-    stated = tuple(names[i].unit for i in acc if names[i].unit)
+    stated = tuple(unit for i in acc if (unit := names[i].unit))
     time_values, acc_values, rate = _series(table, time, acc, gyro)
+    time_unit: str | None
     if np.isfinite(time_values).sum() < 0.5 * len(time_values):
         t, time_unit = parse_datetimes(table.column_strings(time)), "s"
     else:

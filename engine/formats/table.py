@@ -263,15 +263,18 @@ def parse_table(data: bytes | str) -> Table:
     decimal = _choose_decimal(sniff_rows, separator)
     if header is None and not sniff_rows:
         raise RecordingError("the file holds no data rows")
-    common = {
-        "header": header,
-        "separator": separator,
-        "decimal": decimal,
-        "quoted_header": header is not None and head_lines[0].lstrip().startswith('"'),
-        "crlf": b"\r\n" in data[:4096],
-    }
     n_fields = len(sniff_rows[0]) if sniff_rows else 0
-    return Table(**common, data=data, body_start=body_start, n_fields=n_fields, n_lines=n_lines)
+    return Table(
+        header=header,
+        separator=separator,
+        decimal=decimal,
+        quoted_header=header is not None and head_lines[0].lstrip().startswith('"'),
+        crlf=b"\r\n" in data[:4096],
+        data=data,
+        body_start=body_start,
+        n_fields=n_fields,
+        n_lines=n_lines,
+    )
 
 
 def too_many_samples(what: str) -> RecordingError:
