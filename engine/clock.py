@@ -310,7 +310,7 @@ def _jittered(t_s: np.ndarray, clock: Clock) -> bool:
     """
     if clock.straying_periods <= HIDDEN_CLOCK_STRAYING:
         return True
-    limit = max(STAMPS_NOT_TIMES_CORRELATION, 4.0 / np.sqrt(t_s.size))
+    limit: float = max(STAMPS_NOT_TIMES_CORRELATION, 4.0 / np.sqrt(t_s.size))
     return abs(interval_correlation(t_s)) > limit
 
 
@@ -581,7 +581,8 @@ def _nearest_ticks(
     one on their ticks.
     """
     dropped = isotonic_regression((t_s - start_s) / period_s - index).x
-    return (np.round(dropped) + index).astype(np.int64)
+    ticks: np.ndarray = (np.round(dropped) + index).astype(np.int64)
+    return ticks
 
 
 def _search_period(t: np.ndarray, guess_s: float) -> tuple[float, float]:
@@ -651,7 +652,7 @@ def _track(t: np.ndarray, guess_s: float, *, search: bool) -> tuple[np.ndarray, 
         overlap = max(0, a - CLOCK_BLOCK_SAMPLES // 2)
         lo, hi = max(0, a - TICK_MARGIN), min(n, b + TICK_MARGIN)
         index = np.arange(lo, hi)
-        k = None
+        k: np.ndarray | None = None
         for _ in range(2):  # predicted from the block before, then refitted with this one
             found = _nearest_ticks(t[lo:hi], index, start, period)
             # continue the count of the ticks already set: a line a little off must not slip
@@ -662,6 +663,7 @@ def _track(t: np.ndarray, guess_s: float, *, search: bool) -> tuple[np.ndarray, 
                 break  # the refitted line keeps the ticks: it is their fit already
             k = found
             period, start = _line(np.concatenate((ticks[overlap:a], k)), t[overlap:b])
+        assert k is not None  # the loop's first pass sets it
         ticks[a:b] = k
         fitted[a:b] = start + period * k
         a = b

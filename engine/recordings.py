@@ -172,6 +172,8 @@ def _read_table(
             "TotalAcceleration.csv (or the whole zip, which reads the gyroscope too)"
         )
     fmt = registry.get(format) if format is not None else _detect(table)
+    # read_recording refuses an unknown format, and a zip export's members name registered ones
+    assert fmt is not None
     raw = fmt.read(table, units)
     name = fmt.name
     if format is None and fmt.refine is not None:
@@ -184,7 +186,9 @@ def _detect(table: Table) -> registry.Format:
     no format reads is refused as one."""
     name = registry.detect(table)
     if name is not None:
-        return registry.get(name)
+        fmt = registry.get(name)
+        assert fmt is not None  # a detector names a registered format
+        return fmt
     header = table.header
     if header is not None:
         if len(header) >= 2 and all(h.lower() == "property" for h in header[:1]):
@@ -421,7 +425,8 @@ def _gyro(raw: readers.RawSeries, rows: np.ndarray, t: np.ndarray) -> np.ndarray
     """The angular rate [rad/s] of the rows used; missing values interpolated in time."""
     if raw.gyro is None:
         return None
-    gyro = np.asarray(raw.gyro, dtype=np.float64)[rows] * units.angular_rate_factor(raw.gyro_unit)
+    factor = units.angular_rate_factor(raw.gyro_unit)
+    gyro: np.ndarray = np.asarray(raw.gyro, dtype=np.float64)[rows] * factor
     ok = np.all(np.isfinite(gyro), axis=1)
     if not ok.any():
         return None
