@@ -73,7 +73,8 @@ class RepData:
 
     @property
     def n_samples(self) -> NDArray[np.intp]:
-        return self.mask.sum(axis=1)
+        n: NDArray[np.intp] = self.mask.sum(axis=1)
+        return n
 
     @classmethod
     def from_series(
@@ -150,7 +151,9 @@ def _half_rise_time(t: NDArray[np.float64], v: NDArray[np.float64]) -> float:
     return float(t[k - 1] + (half - v0) / (v1 - v0) * (t[k] - t[k - 1]))
 
 
-def model_grid(v_m_s: NDArray[np.float64], duration_s: NDArray[np.float64], dt_s: float):
+def model_grid(
+    v_m_s: NDArray[np.float64], duration_s: NDArray[np.float64], dt_s: float
+) -> NDArray[np.float64]:
     """Model velocities on their grid, ready for linear interpolation.
 
     NaN after a lift's end becomes 0, except the first node after the end, which
@@ -185,7 +188,8 @@ def half_rise_times(u: NDArray[np.float64], dt_s: float) -> NDArray[np.float64]:
     half = 0.5 * peak[..., 0]
     with np.errstate(invalid="ignore", divide="ignore"):
         frac = np.where(v1 > v0, (half - v0) / (v1 - v0), 0.0)
-    return (k_prev + np.clip(frac, 0.0, 1.0) * (k > 0)) * dt_s
+    t_half: NDArray[np.float64] = (k_prev + np.clip(frac, 0.0, 1.0) * (k > 0)) * dt_s
+    return t_half
 
 
 def predict(
@@ -193,7 +197,7 @@ def predict(
     t_s: NDArray[np.float64],
     offsets_s: NDArray[np.float64],
     dt_s: float,
-):
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Model velocity and its time derivative at measured times.
 
     Parameters
@@ -215,7 +219,14 @@ def predict(
     return _interpolate(np.ascontiguousarray(u_rep).ravel(), rows, n_nodes, t_s, offsets_s, dt_s)
 
 
-def _interpolate(flat, rows, n_nodes: int, t_s, offsets_s, dt_s: float):
+def _interpolate(
+    flat: NDArray[np.float64],
+    rows: NDArray[np.intp],
+    n_nodes: int,
+    t_s: NDArray[np.float64],
+    offsets_s: NDArray[np.float64],
+    dt_s: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """:func:`predict` on curves stored flat, rep j of candidate n in row ``rows[n, j]`` of
     ``n_nodes`` nodes (one gather per end of the segment; no copy of the curves per rep)."""
     x = t_s[None, :, :] - offsets_s[:, :, None]
@@ -268,13 +279,15 @@ def profile_offsets(
     high = reps.peak_time_s[None, :]
     w = reps.mask[None, :, :]
 
-    def evaluate(trial):
+    def evaluate(
+        trial: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         v, slope = _interpolate(flat, rows, n_nodes, reps.t_s, trial, dt_s)
         r = np.where(w, reps.v_m_s[None] - v, 0.0)
         s = np.where(w, slope, 0.0)
         return np.einsum("nrj,nrj->nr", r, r), r, s
 
-    def gauss_newton_step(r, s):
+    def gauss_newton_step(r: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
         num = np.einsum("nrj,nrj->nr", r, s)
         den = np.einsum("nrj,nrj->nr", s, s)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -286,18 +299,24 @@ def profile_offsets(
     # its peak) enters the fitted window, so no single start suits every candidate.
     half = reps.half_rise_s[None, :] - half_rise_times(u, dt_s)[:, reps.condition]
     peak = reps.peak_time_s[None, :] - np.argmax(u, axis=-1)[:, reps.condition] * dt_s
-    offsets, best_sse, r, s = None, None, None, None
+    offsets: NDArray[np.float64] | None = None
+    best_sse: NDArray[np.float64] | None = None
+    r: NDArray[np.float64] | None = None
+    s: NDArray[np.float64] | None = None
     for start in (half, peak, 0.5 * (half + peak)):
         trial = np.clip(start, low, high)
         sse, r_t, s_t = evaluate(trial)
         if offsets is None:
             offsets, best_sse, r, s = trial, sse, r_t, s_t
             continue
+        assert best_sse is not None and r is not None and s is not None  # set with offsets
         better = sse < best_sse
         offsets = np.where(better, trial, offsets)
         best_sse = np.where(better, sse, best_sse)
         r = np.where(better[..., None], r_t, r)
         s = np.where(better[..., None], s_t, s)
+    # all four are set by the first start
+    assert offsets is not None and best_sse is not None and r is not None and s is not None
     # Gauss-Newton with backtracking: a step is kept only if it lowers the misfit, else halved.
     step = gauss_newton_step(r, s)
     for _ in range(iterations):

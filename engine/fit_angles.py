@@ -198,13 +198,18 @@ def rep_travel_m(t_s: NDArray[np.float64], v_m_s: NDArray[np.float64]) -> float:
     return float(np.trapezoid(v_m_s, t_s))
 
 
-def lock_out_travel_m(knee_angle_deg: NDArray[np.float64] | float, limb_length_m: float):
+def lock_out_travel_m(
+    knee_angle_deg: NDArray[np.float64] | float, limb_length_m: float
+) -> NDArray[np.float64] | float:
     """Travel [m] from the start angle θ₀ [deg] to full extension: 2L(1 − cos φ₀), φ₀ = (π − θ₀)/2
     (MODEL.md, outputs: z̄ = 2(cos φ − cos φ₀) at φ = 0; :meth:`Machine.lock_out_travel_m`)."""
-    return Machine.lock_out_travel_m(knee_angle_deg, limb_length_m)
+    travel: NDArray[np.float64] | float = Machine.lock_out_travel_m(knee_angle_deg, limb_length_m)
+    return travel
 
 
-def ballistic_apex_m(v_m_s: NDArray[np.float64], z_m: NDArray[np.float64], limit_m_s2: float):
+def ballistic_apex_m(
+    v_m_s: NDArray[np.float64], z_m: NDArray[np.float64], limit_m_s2: float
+) -> NDArray[np.float64]:
     """Highest point [m] the stack reaches if it leaves the feet where the model decelerates
     faster than ``limit_m_s2``: max over the model's nodes of z + v²/(2·limit) (last axis;
     NaN nodes after a lift's end ignored)."""
@@ -280,14 +285,16 @@ def estimate_start_angles(
     )
 
 
-def _read_travel(lift, angles_deg, apex_m, limb_length_m: float) -> StartAngle:
+def _read_travel(
+    lift: Any, angles_deg: NDArray[np.float64], apex_m: NDArray[np.float64], limb_length_m: float
+) -> StartAngle:
     """The lift's angle from its travel: the coast reading on the model's A(θ₀), or the
     lock-out reading, whichever lies nearer the protocol's angle."""
     protocol = float(lift.knee_angle_deg)
     travel = rep_travel_m(lift.t_s, lift.v_m_s)
     if not _whole_phase(np.asarray(lift.t_s), np.asarray(lift.v_m_s)):
         return StartAngle(protocol, protocol, math.nan, travel, "protocol")
-    readings = []
+    readings: list[tuple[float, float, str]] = []
     coast = _invert_decreasing(angles_deg, apex_m, travel)
     if coast is not None:
         readings.append((coast[0], coast[1], "coast"))
@@ -309,10 +316,13 @@ def _whole_phase(t: NDArray[np.float64], v: NDArray[np.float64]) -> bool:
     if max(abs(v[0]), abs(v[-1])) > AT_REST_FRACTION * peak:
         return False
     k = int(np.flatnonzero(v >= 0.5 * peak)[-1])
-    return (v[k] - v[-1]) <= END_DECELERATION_LIMIT_M_S2 * (t[-1] - t[k])
+    ends_slowly: bool = (v[k] - v[-1]) <= END_DECELERATION_LIMIT_M_S2 * (t[-1] - t[k])
+    return ends_slowly
 
 
-def _invert_decreasing(angles_deg, travel_m, target_m: float):
+def _invert_decreasing(
+    angles_deg: NDArray[np.float64], travel_m: NDArray[np.float64], target_m: float
+) -> tuple[float, float] | None:
     """(θ, dA/dθ [m/deg]) where the sampled, decreasing A(θ) equals ``target_m``; None outside."""
     ok = np.isfinite(travel_m)
     x, y = angles_deg[ok], travel_m[ok]
@@ -326,7 +336,7 @@ def _invert_decreasing(angles_deg, travel_m, target_m: float):
     return angle, float(slope)
 
 
-def _lock_out_angle(travel_m: float, limb_length_m: float):
+def _lock_out_angle(travel_m: float, limb_length_m: float) -> tuple[float, float] | None:
     """(θ₀, dD/dθ₀ [m/deg]) of a rep stopped at lock-out
     (:meth:`Machine.lock_out_knee_angle_deg`), None where no angle gives its travel."""
     angle = Machine.lock_out_knee_angle_deg(travel_m, limb_length_m)

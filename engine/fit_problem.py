@@ -12,6 +12,7 @@ give the per-rep residuals and profiled derivatives the intervals are built from
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,7 +57,7 @@ class _Setup:
         M: NDArray[np.float64],
         dt_s: float,
         knees_deg: NDArray[np.float64] | None = None,
-    ):
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Model curves (N, C, n_t + 1) for candidates (R, M*) and which candidates fail;
         ``knees_deg`` (N, C), when given, replaces each candidate's start angles [deg]."""
         from engine.simulate import simulate_batch
@@ -80,6 +81,7 @@ class _Setup:
         n_t = batch.t_s.size
         u = model_grid(batch.v_m_s.reshape(N, C, n_t), batch.duration_s.reshape(N, C), batch.dt_s)
         failed = batch.failed.reshape(N, C).any(axis=1)
+        assert isinstance(failed, np.ndarray)  # `any` over an axis of a 2-D array is an array
         return u, failed
 
     def sse(
@@ -88,7 +90,7 @@ class _Setup:
         M: NDArray[np.float64],
         dt_s: float,
         knees_deg: NDArray[np.float64] | None = None,
-    ):
+    ) -> tuple[NDArray[np.float64], Misfit, NDArray[np.float64]]:
         """Profiled SSE of each candidate (inf where a load cannot be started)."""
         R, M = np.broadcast_arrays(np.asarray(R, float).ravel(), np.asarray(M, float).ravel())
         u, failed = self.simulate(R, M, dt_s, knees_deg)
@@ -107,12 +109,19 @@ def minimum_one_rm_kg(
     """Smallest M* [kg] that can start ``load_kg`` from ``knee_angle_deg``: the inverse of
     MODEL.md's 1RM at the start angle, friction included
     (:meth:`engine.params.Machine.minimum_one_rm_kg`)."""
-    return machine.minimum_one_rm_kg(
+    m_min: NDArray[np.float64] = machine.minimum_one_rm_kg(
         load_kg, knee_angle_deg, body_mass_kg=body_mass_kg, limb_mass_fraction=limb_mass_fraction
     )
+    return m_min
 
 
-def _setup(lifts, body_mass_kg, limb_length_m, moment_arm_ratio, machine) -> _Setup:
+def _setup(
+    lifts: Sequence[MeasuredLift],
+    body_mass_kg: float,
+    limb_length_m: float,
+    moment_arm_ratio: float,
+    machine: Machine,
+) -> _Setup:
     if not lifts:
         raise FitError("no lifts to fit: give at least one rep's velocity curve")
     for lift in lifts:
@@ -151,14 +160,18 @@ def _setup(lifts, body_mass_kg, limb_length_m, moment_arm_ratio, machine) -> _Se
     )
 
 
-def _residuals(setup: _Setup, misfit, u, dt_s: float) -> list[NDArray[np.float64]]:
+def _residuals(
+    setup: _Setup, misfit: Misfit, u: NDArray[np.float64], dt_s: float
+) -> list[NDArray[np.float64]]:
     """Residual series per rep of the first candidate."""
     reps = setup.reps
     v, _ = predict(u[:1, reps.condition, :], reps.t_s, misfit.offsets_s[:1], dt_s)
     return [(reps.v_m_s[i] - v[0, i])[reps.mask[i]] for i in range(reps.n_reps)]
 
 
-def _sensitivities(setup: _Setup, misfit: Misfit, u, steps) -> list[NDArray[np.float64]]:
+def _sensitivities(
+    setup: _Setup, misfit: Misfit, u: NDArray[np.float64], steps: tuple[float, float]
+) -> list[NDArray[np.float64]]:
     """Per rep, (n_i, 2) forward differences of the prediction in (R, log M*), offsets
     re-optimised at each perturbed point (profiled sensitivities)."""
     reps = setup.reps
@@ -168,7 +181,9 @@ def _sensitivities(setup: _Setup, misfit: Misfit, u, steps) -> list[NDArray[np.f
     return [np.stack([d_r[i], d_x[i]], axis=1)[reps.mask[i]] for i in range(reps.n_reps)]
 
 
-def _angle_sensitivities(setup: _Setup, misfit: Misfit, u, step_deg: float):
+def _angle_sensitivities(
+    setup: _Setup, misfit: Misfit, u: NDArray[np.float64], step_deg: float
+) -> list[NDArray[np.float64]]:
     """Per rep, the derivative of the model's velocity at its fitted samples with respect to
     the rep's start angle [m/s per deg], offsets re-optimised (profiled).
 
