@@ -213,7 +213,8 @@ class Tilt:
         start, stop = max(start, 0), min(stop, self.n_samples)
         # float sample numbers: the same values as integers, without interp's float copy
         samples = np.arange(start, max(start, stop), dtype=np.float64)
-        return np.interp(samples, self.block_centres, self.block_angle_deg)
+        angle: np.ndarray = np.interp(samples, self.block_centres, self.block_angle_deg)
+        return angle
 
 
 # --- with a gyroscope ------------------------------------------------------------------
@@ -368,7 +369,8 @@ def _line_start(x: np.ndarray) -> np.ndarray:
     """Value at the first row of a straight line fitted to the rows of ``x`` (per column)."""
     i = np.arange(x.shape[0]) - 0.5 * (x.shape[0] - 1)
     slope = (i @ (x - x.mean(axis=0))) / (i @ i)
-    return x.mean(axis=0) - slope * 0.5 * (x.shape[0] - 1)
+    start: np.ndarray = x.mean(axis=0) - slope * 0.5 * (x.shape[0] - 1)
+    return start
 
 
 def _gyro_bias(
@@ -389,6 +391,7 @@ def _gyro_bias(
     s = _rotate(back, up[inner])
     rhs = _rotate(back, np.cross(up[inner], du)).sum(axis=0)
     normal = inner.sum() * np.eye(3) - s.T @ s
+    bias: np.ndarray
     bias, *_ = np.linalg.lstsq(normal, rhs, rcond=BIAS_RCOND)
     return bias
 
@@ -447,7 +450,8 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _conjugate(q: np.ndarray) -> np.ndarray:
-    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+    conjugate: np.ndarray = q * np.array([-1.0, -1.0, -1.0, 1.0])
+    return conjugate
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -497,7 +501,8 @@ def _prefix_product(q: np.ndarray, first: np.ndarray) -> np.ndarray:
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    unit: np.ndarray = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    return unit
 
 
 # --- without a gyroscope ---------------------------------------------------------------
@@ -618,12 +623,14 @@ def tilt_source(acc_m_s2: np.ndarray, quiet: np.ndarray, sample_rate_hz: float) 
 def _row_norms(acc: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """``np.linalg.norm(acc[rows], axis=1)`` to the bit (squares summed in axis order, as
     that reduction does), axis by axis: no (N, 3) copy and square of a long recording."""
-    total = None
+    total: np.ndarray | None = None
     for column in acc.T:
         part = column[rows]
         part *= part
         total = part if total is None else total + part
-    return np.sqrt(total)
+    assert total is not None  # acc has columns
+    norms: np.ndarray = np.sqrt(total)
+    return norms
 
 
 def magnitude_vertical_acceleration(acc_m_s2: np.ndarray, gravity_m_s2: float) -> np.ndarray:
@@ -652,4 +659,5 @@ def magnitude_vertical_acceleration(acc_m_s2: np.ndarray, gravity_m_s2: float) -
     numpy.ndarray, shape (N,)
         Vertical acceleration [m/s²], up positive.
     """
-    return np.linalg.norm(np.asarray(acc_m_s2, dtype=float), axis=1) - gravity_m_s2
+    vertical: np.ndarray = np.linalg.norm(np.asarray(acc_m_s2, dtype=float), axis=1) - gravity_m_s2
+    return vertical
