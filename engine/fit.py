@@ -81,10 +81,11 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
 from engine.alignment import Misfit, predict
@@ -299,7 +300,7 @@ def _fit_with_angles(
     ridge = _ridge(setup)
     point = (ridge.r_best, ridge.x_best)
     search: _Search | None = None
-    angles: tuple = ()
+    angles: tuple[StartAngle, ...] = ()
     used = [lift.knee_angle_deg for lift in lifts]
     own: list[MeasuredLift] | None = None
     shared = False
@@ -363,16 +364,18 @@ class _Ridge:
         """log M* [-] on the ridge at its best R."""
         return float(self.rows.surface.splines()[2](self.r_best))
 
-    def centre_of(self, R: np.ndarray) -> np.ndarray:
-        return np.interp(R, _RIDGE_R, self.rows.c)
+    def centre_of(self, R: NDArray[np.float64]) -> NDArray[np.float64]:
+        centre: NDArray[np.float64] = np.interp(R, _RIDGE_R, self.rows.c)
+        return centre
 
-    def step_of(self, R: np.ndarray) -> np.ndarray:
+    def step_of(self, R: NDArray[np.float64]) -> NDArray[np.float64]:
         """Stage 3's stencil step [log M*] per R: half M*'s conditional uncertainty."""
         half_width = np.sqrt(self.threshold / np.interp(R, _RIDGE_R, self.rows.b))
-        return np.clip(0.5 * half_width, *_PROFILE_STEP_LIMITS)
+        step: NDArray[np.float64] = np.clip(0.5 * half_width, *_PROFILE_STEP_LIMITS)
+        return step
 
 
-def _ridge(setup: _Setup, centre: np.ndarray | None = None) -> _Ridge:
+def _ridge(setup: _Setup, centre: NDArray[np.float64] | None = None) -> _Ridge:
     """Stages 1-2 (module docstring); given the stencils' ``centre`` [log M*] per row of
     :data:`_RIDGE_R` (a previous ridge), stage 2 alone."""
     if centre is None:
@@ -405,7 +408,8 @@ class _Search:
 def _profile(setup: _Setup, ridge: _Ridge, start: _Search | None = None) -> _Search:
     """Stages 3-4 (module docstring): profile rows at the fine step around the ridge, or,
     given the ``start`` of a previous search (reps at nearby angles), around its rows."""
-    r_centre, centre_of = ridge.r_best, ridge.centre_of
+    centre_of: Callable[[NDArray[np.float64]], NDArray[np.float64]] = ridge.centre_of
+    r_centre = ridge.r_best
     if start is not None:
         r_centre, centre_of = start.r_hat, CubicSpline(start.rows.R, start.rows.c)
     rows, r_hat = _profile_rows(
@@ -529,7 +533,9 @@ def _one_rm_at_start(strength: Estimate, knee_deg: float, setup: _Setup) -> Esti
     return Estimate(*(float(v) for v in values))
 
 
-def _rep_fits(lifts, setup: _Setup, u, misfit) -> tuple[RepFit, ...]:
+def _rep_fits(
+    lifts: Sequence[MeasuredLift], setup: _Setup, u: NDArray[np.float64], misfit: Misfit
+) -> tuple[RepFit, ...]:
     reps = setup.reps
     out = []
     for i, lift in enumerate(lifts):

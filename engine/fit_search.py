@@ -52,7 +52,9 @@ BAND_MAX_MOVES = 3
 _MIN_ROW_SPACING_R = 0.005
 
 
-def _row_parabola(x: NDArray[np.float64], y: NDArray[np.float64], reach: float = 0.0):
+def _row_parabola(
+    x: NDArray[np.float64], y: NDArray[np.float64], reach: float = 0.0
+) -> tuple[float, float, float, float, bool, int, bool]:
     """Least-squares parabola y ≈ p₀ + p₁(x − x_k) + p₂(x − x_k)² through one row's finite
     samples (x_k the best one) → (a, b, c, vertex, convex, k, smooth).
 
@@ -82,7 +84,9 @@ def _row_parabola(x: NDArray[np.float64], y: NDArray[np.float64], reach: float =
     return float(yi[k]), b, float(xi[k]), vertex, convex, k, smooth
 
 
-def _parabola_vertex(x: NDArray[np.float64], y: NDArray[np.float64], reach=0.0):
+def _parabola_vertex(
+    x: NDArray[np.float64], y: NDArray[np.float64], reach: float | NDArray[np.float64] = 0.0
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Least-squares parabola y ≈ a + b (x − c)² per row; returns (a, b, c).
 
     Rows whose fit is not convex (b ≤ 0) or whose vertex lies outside the
@@ -117,8 +121,13 @@ def _global_grid(setup: _Setup) -> tuple[NDArray[np.float64], NDArray[np.float64
 
 
 def _stencil(
-    setup: _Setup, R: NDArray[np.float64], centre: NDArray[np.float64], step, points, dt_s
-):
+    setup: _Setup,
+    R: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    step: float | NDArray[np.float64],
+    points: NDArray[np.intp],
+    dt_s: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], Misfit, NDArray[np.float64]]:
     """SSE on per-row stencils log M* = centre + step·points, kept above the feasibility bound."""
     step = np.broadcast_to(np.asarray(step, float), R.shape)
     lowest = centre + step * points.min()
@@ -135,7 +144,7 @@ def _settle(
     X: NDArray[np.float64],
     sse: NDArray[np.float64],
     step: NDArray[np.float64],
-    points: NDArray[np.float64],
+    points: NDArray[np.intp],
     log_m_low: float,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
     """Which stencil rows still need moving, and how far [log M*] they ask to move.
@@ -220,8 +229,8 @@ def _ridge_rows(
     setup: _Setup,
     R: NDArray[np.float64],
     centre: NDArray[np.float64],
-    step,
-    points: NDArray[np.float64],
+    step: float | NDArray[np.float64],
+    points: NDArray[np.intp],
     dt_s: float,
     *,
     max_iterations: int = RECENTRE_MAX_ITERATIONS,
@@ -310,7 +319,9 @@ class _Surface:
     b: NDArray[np.float64]
     c: NDArray[np.float64]
 
-    def splines(self):
+    def splines(
+        self,
+    ) -> tuple[CubicSpline[np.float64], CubicSpline[np.float64], CubicSpline[np.float64]]:
         return (
             CubicSpline(self.R, self.a),
             CubicSpline(self.R, np.log(self.b)),
@@ -325,7 +336,11 @@ def _best_r(surface: _Surface) -> float:
     hi = surface.R[min(k + 1, surface.R.size - 1)]
     if hi <= lo:
         return float(surface.R[k])
-    res = minimize_scalar(a_spline, bounds=(lo, hi), method="bounded", options={"xatol": 1e-4})
+    # scipy-stubs: minimize_scalar's objective must return a float, a spline's value at a float
+    # is a 0-d array (which minimize_scalar takes)
+    res = minimize_scalar(  # type: ignore[call-overload]
+        a_spline, bounds=(lo, hi), method="bounded", options={"xatol": 1e-4}
+    )
     return float(res.x) if res.fun <= surface.a[k] else float(surface.R[k])
 
 
@@ -336,7 +351,8 @@ def _dense_rows(
     :data:`_MIN_ROW_SPACING_R` of a row of ``base``."""
     dense = np.unique(np.clip(r_centre + offsets, 0.0, 1.0))
     gap = np.min(np.abs(dense[:, None] - base[None, :]), axis=1)
-    return dense[gap >= _MIN_ROW_SPACING_R]
+    spaced: NDArray[np.float64] = dense[gap >= _MIN_ROW_SPACING_R]
+    return spaced
 
 
 def _profile_rows(
@@ -346,7 +362,7 @@ def _profile_rows(
     offsets: NDArray[np.float64],
     centre_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     step_of: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-    points: NDArray[np.float64],
+    points: NDArray[np.intp],
     dt_s: float,
 ) -> tuple[_Rows, float]:
     """Stage 3: settled rows at ``R_base`` and densely at ``r_centre + offsets`` → (rows, R̂).
@@ -387,7 +403,9 @@ def _profile_rows(
     return rows, r_hat
 
 
-def _one_rm_profile(surface: _Surface, threshold: float, p_hat: float):
+def _one_rm_profile(
+    surface: _Surface, threshold: float, p_hat: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """min over R of the quadratic surface, on a grid of log M* [-] → (grid, profile)."""
     a_spline, logb_spline, c_spline = surface.splines()
     r_fine = np.linspace(0.0, 1.0, 401)
@@ -400,11 +418,18 @@ def _one_rm_profile(surface: _Surface, threshold: float, p_hat: float):
     lo = float(np.min((c - reach)[relevant]))
     hi = float(np.max((c + reach)[relevant]))
     grid = np.linspace(lo, hi, 801)
-    q = np.min(a[:, None] + b[:, None] * (grid[None, :] - c[:, None]) ** 2, axis=0)
+    q: NDArray[np.float64] = np.min(
+        a[:, None] + b[:, None] * (grid[None, :] - c[:, None]) ** 2, axis=0
+    )
     return grid, q
 
 
-def _correlation(a_spline, logb_spline, c_spline, r_hat: float) -> float:
+def _correlation(
+    a_spline: CubicSpline[np.float64],
+    logb_spline: CubicSpline[np.float64],
+    c_spline: CubicSpline[np.float64],
+    r_hat: float,
+) -> float:
     """corr(R, log M*) from the Hessian of a(R) + b(R)(x − c(R))² at the optimum."""
     b = float(np.exp(logb_spline(r_hat)))
     dc = float(c_spline(r_hat, 1))
