@@ -50,6 +50,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from scipy import signal as sps
@@ -284,7 +285,11 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
         recording.includes_gravity,
     )
     gyro_given = recording.gyro_rad_s is not None
-    values = np.hstack([recording.acc_m_s2, recording.gyro_rad_s]) if gyro_given else None
+    values = (
+        np.hstack([recording.acc_m_s2, recording.gyro_rad_s])
+        if recording.gyro_rad_s is not None  # gyro_given, spelled out for mypy
+        else None
+    )
     times, acc, missing, fs = _clock_grid(recording, opts, values)
     del values
     clipped = clipped_times(recording.t_s, recording.acc_m_s2)
@@ -310,7 +315,7 @@ def _analyze(recording: Recording, options: dict[str, float | bool]) -> Analysis
         vertical_specific_force(
             t, acc, gyro, quiet=quiet if quiet.any() else None
         ).vertical_specific_force_m_s2[:, None]
-        if world
+        if world and gyro is not None  # world holds a gyroscope: spelled out for mypy
         else acc
     )
     # what the steps after the anchoring need of the samples, taken now, so that the samples
@@ -416,7 +421,7 @@ def _irregular(reps: list[Rep]) -> bool:
 
 
 #: How each reason of :func:`implausible` reads in a message, given the segments and options.
-SET_ASIDE_REASONS = {
+SET_ASIDE_REASONS: dict[str, Callable[[list[Rep], SignalOptions], str]] = {
     "travel": lambda aside, opts: (
         f"travelled {_span([rep.displacement_m for rep in aside])} m upwards, further than a "
         f"leg press's stroke of at most {opts.max_displacement_m:.2f} m"
@@ -587,6 +592,7 @@ def _rest_fit(
         moving = ~quiet
         moving[: ends[0][0]] = False
         moving[ends[-1][1] :] = False
+    assert a_up is not None and v_raw is not None and gaps is not None  # each round sets them
     return _RestFit(vertical, a_up, v_raw, gaps, rests)
 
 
@@ -769,7 +775,9 @@ def _options(options: dict[str, float | bool]) -> SignalOptions:
     unknown = set(options) - set(SignalOptions.__dataclass_fields__)
     if unknown:
         raise RecordingError(f"unknown analysis option(s): {', '.join(sorted(unknown))}")
-    return replace(DEFAULT_OPTIONS, **options)
+    # each value's type is the caller's to get right (an option's type is not checked)
+    changes: dict[str, Any] = options
+    return replace(DEFAULT_OPTIONS, **changes)
 
 
 # --- steps -----------------------------------------------------------------------------
@@ -820,7 +828,7 @@ def vertical_acceleration(
 
 def _along(acc: np.ndarray, unit: np.ndarray) -> np.ndarray:
     """``acc @ unit`` column by column: no BLAS threads, no (N, 3) temporary."""
-    out = acc[:, 0] * unit[0]
+    out: np.ndarray = acc[:, 0] * unit[0]
     for k in range(1, acc.shape[1]):
         out += acc[:, k] * unit[k]
     return out
@@ -974,13 +982,13 @@ def find_segments(
     # count over every sample would be 14 MB an hour)
     excursion = np.searchsorted(run_first, peaks, side="right")
     highest: dict[int, int] = {}
-    for peak, run in zip(peaks, excursion.tolist(), strict=True):
-        if run not in highest or v[peak] > v[highest[run]]:
-            highest[run] = int(peak)
+    for found, run in zip(peaks, excursion.tolist(), strict=True):
+        if run not in highest or v[found] > v[highest[run]]:
+            highest[run] = int(found)
     reps = []
     for peak, run in sorted((p, r) for r, p in highest.items()):
         threshold = opts.onset_fraction * v[peak]
-        first, last = run_first[run - 1], run_last[run - 1]
+        first, last = int(run_first[run - 1]), int(run_last[run - 1])  # indices, as ints
         below = np.flatnonzero(v[first:peak] < threshold)
         lo = first + int(below[-1]) + 1 if below.size else first
         above = np.flatnonzero(v[peak : last + 1] < threshold)
