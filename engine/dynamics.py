@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -71,7 +72,7 @@ def coupling_factor(coupling: str) -> float:
         ) from None
 
 
-def relative_shortening_velocity(phidot: ArrayLike, G: ArrayLike, coupling: str = "thesis"):
+def relative_shortening_velocity(phidot: ArrayLike, G: ArrayLike, coupling: str = "thesis") -> Any:
     """ṽ = v/v_max = −k G φ̇ [-] (section 2.2.2; k from :func:`coupling_factor`)."""
     return -coupling_factor(coupling) * np.asarray(G) * np.asarray(phidot)
 
@@ -85,7 +86,7 @@ def knee_acceleration(
     gamma_rad: ArrayLike,
     strength: ArrayLike,
     mu_friction: ArrayLike = 0.0,
-):
+) -> Any:
     """φ̈ from the knee equation (section 2.2.1, with the friction term above) [-];
     broadcasts over arrays.
 
@@ -110,32 +111,41 @@ def knee_acceleration(
     drive = (
         ((1.0 + 2.0 * np.asarray(mu_torso)) * np.sin(gamma_rad) + resist) * s
         - np.cos(gamma_rad) * c
-        - 2.0 * np.asarray(force) * strength
+        - 2.0 * np.asarray(force) * np.asarray(strength)
     )
     return (drive - 4.0 * mu * s * c * np.square(phidot)) / (1.0 + 4.0 * mu * s * s)
 
 
-def kinetics_rates(n: ArrayLike, m: ArrayLike, vt: ArrayLike, tau1: ArrayLike, tau2: ArrayLike):
+def kinetics_rates(
+    n: ArrayLike, m: ArrayLike, vt: ArrayLike, tau1: ArrayLike, tau2: ArrayLike
+) -> tuple[Any, Any]:
     """(dn̄/dt̄, dm̄/dt̄) of Descherevskii's unsteady kinetics (section 2.2.2)."""
     n, m, vt = np.asarray(n), np.asarray(m), np.asarray(vt)
     attach = vt * n / tau2
     return (1.0 - m - n) / tau1 - attach, attach - m / tau2
 
 
-def steady_force(vt: ArrayLike, tau_ratio: ArrayLike = 4.0):
+def steady_force(vt: ArrayLike, tau_ratio: ArrayLike = 4.0) -> Any:
     """Steady Hill-type force F̄(ṽ) = (1 − ṽ)/(1 + (1 + ρ)ṽ) [-], ρ = τ₁/τ₂ (derived above)."""
     vt = np.asarray(vt, dtype=float)
     return (1.0 - vt) / (1.0 + (1.0 + np.asarray(tau_ratio)) * vt)
 
 
-def steady_state(vt: ArrayLike, tau_ratio: ArrayLike = 4.0):
+def steady_state(vt: ArrayLike, tau_ratio: ArrayLike = 4.0) -> tuple[Any, Any]:
     """Fixed point (n̄*, m̄*) of the kinetics at constant ṽ: n̄* = 1/(1 + (1+ρ)ṽ), m̄* = ṽ n̄*."""
     vt = np.asarray(vt, dtype=float)
     n = 1.0 / (1.0 + (1.0 + np.asarray(tau_ratio)) * vt)
     return n, vt * n
 
 
-def kinetics_step(n, m, vt, tau1, tau2, h):
+def kinetics_step(
+    n: NDArray[np.float64],
+    m: NDArray[np.float64],
+    vt: NDArray[np.float64] | float,
+    tau1: NDArray[np.float64] | float,
+    tau2: NDArray[np.float64] | float,
+    h: NDArray[np.float64] | float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Advance the kinetics exactly over a step h at frozen ṽ (batched).
 
     With x = (n̄, m̄) the kinetics read ẋ = A x + b with
@@ -171,7 +181,9 @@ def kinetics_step(n, m, vt, tau1, tau2, h):
     return n_new, m_new
 
 
-def rhs(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "thesis"):
+def rhs(
+    t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "thesis"
+) -> NDArray[np.float64]:
     """Right-hand side dy/dt̄ of the non-dimensional system, y = (φ, φ̇, n̄, m̄).
 
     Works on a state of shape (4,) or (4, N) (then the fields of ``p`` may be
@@ -186,7 +198,9 @@ def rhs(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "t
     return np.array([phidot, acc, dn, dm])
 
 
-def jacobian(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "thesis"):
+def jacobian(
+    t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str = "thesis"
+) -> NDArray[np.float64]:
     """Analytic Jacobian ∂(dy/dt̄)/∂y of :func:`rhs` for one state y (4,) (for Radau/BDF)."""
     phi, phidot, n, m = y
     k = coupling_factor(coupling)
@@ -215,7 +229,7 @@ def jacobian(t: float, y: NDArray[np.float64], p: ModelParameters, coupling: str
     return J
 
 
-def mechanical_energy(phi: ArrayLike, phidot: ArrayLike, p: ModelParameters):
+def mechanical_energy(phi: ArrayLike, phidot: ArrayLike, p: ModelParameters) -> Any:
     """Kinetic plus potential energy of limbs, torso/chair and stack, in units of M_a g L.
 
     Knee (mass 1) at (sin φ, cos φ), hip and stack at z_M = 2 cos φ moving with
@@ -233,7 +247,7 @@ def mechanical_energy(phi: ArrayLike, phidot: ArrayLike, p: ModelParameters):
     return kinetic + potential
 
 
-def muscle_power(force: ArrayLike, vt: ArrayLike, p: ModelParameters):
+def muscle_power(force: ArrayLike, vt: ArrayLike, p: ModelParameters) -> Any:
     """Power the muscle delivers, F·v = F̄ F_o ṽ v_max, in units of M_a g √(gL).
 
     Since F_o = g M_a (L/r) S and v_max = r √(g/L)/G, this is F̄ S ṽ / G. With the
@@ -250,7 +264,7 @@ def rhs_dimensional(
     machine: Machine,
     lift: Lift,
     coupling: str = "thesis",
-):
+) -> NDArray[np.float64]:
     """Right-hand side in SI units, y = (φ [rad], dφ/dt [rad/s], n̄, m̄), t in s.
 
     An independent, dimensional statement of the same model (used to check the
@@ -334,9 +348,7 @@ class BatchConstants:
 
     def take(self, idx: NDArray[np.intp]) -> BatchConstants:
         """The constants of a subset of lifts."""
-        return BatchConstants(
-            **{k: getattr(self, k)[idx] for k in self.__dataclass_fields__}  # type: ignore[arg-type]
-        )
+        return BatchConstants(**{k: getattr(self, k)[idx] for k in self.__dataclass_fields__})
 
     def freeze(self, idx: NDArray[np.intp]) -> None:
         """Stop lifts ``idx`` (step 0: their state no longer changes)."""
@@ -344,12 +356,24 @@ class BatchConstants:
         self.half_h[idx] = 0.0
 
 
-def knee_acceleration_sc(s, c, w, force, k: BatchConstants):
+def knee_acceleration_sc(
+    s: NDArray[np.float64],
+    c: NDArray[np.float64],
+    w: NDArray[np.float64] | float,
+    force: NDArray[np.float64] | float,
+    k: BatchConstants,
+) -> NDArray[np.float64]:
     """φ̈ of the knee equation from sin φ, cos φ (batched; see :func:`knee_acceleration`)."""
     return (k.B * s - k.cg * c - k.S2 * force - k.mu4 * (s * c) * (w * w)) / (1.0 + k.mu4 * (s * s))
 
 
-def _knee_acceleration_2f(s, c, w, two_f_s, k: BatchConstants):
+def _knee_acceleration_2f(
+    s: NDArray[np.float64],
+    c: NDArray[np.float64],
+    w: NDArray[np.float64],
+    two_f_s: NDArray[np.float64],
+    k: BatchConstants,
+) -> NDArray[np.float64]:
     """:func:`knee_acceleration_sc` with 2F̄S given (shared by the step's two stages)."""
     num = k.B * s
     num -= k.cg * c
@@ -361,7 +385,9 @@ def _knee_acceleration_2f(s, c, w, two_f_s, k: BatchConstants):
     return num
 
 
-def kinetics_step_batch(n, m, vt, k: BatchConstants):
+def kinetics_step_batch(
+    n: NDArray[np.float64], m: NDArray[np.float64], vt: NDArray[np.float64], k: BatchConstants
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """:func:`kinetics_step` over each lift's step ``k.h`` at frozen ṽ, on prepared constants.
 
     With d = (a₁₁ − a₂₂)/2 = ½(1/τ̄₂ − 1/τ̄₁ − ṽ/τ̄₂) and q = d² − ṽ/(τ̄₁τ̄₂) (the
@@ -399,7 +425,22 @@ def kinetics_step_batch(n, m, vt, k: BatchConstants):
     return n_new, m_new
 
 
-def split_step(phi, s, c, w, n, m, k: BatchConstants):
+def split_step(
+    phi: NDArray[np.float64],
+    s: NDArray[np.float64],
+    c: NDArray[np.float64],
+    w: NDArray[np.float64],
+    n: NDArray[np.float64],
+    m: NDArray[np.float64],
+    k: BatchConstants,
+) -> tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]:
     """One batched step of the split scheme (state φ, sin φ, cos φ, φ̇, n̄, m̄).
 
     A Strang splitting: kinetics over h/2 exactly at frozen φ̇ · mechanics

@@ -190,7 +190,8 @@ def initial_acceleration(p: ModelParameters) -> float:
 
 
 def _stack_velocity(y: NDArray[np.float64]) -> NDArray[np.float64]:
-    return -2.0 * np.sin(y[0]) * y[1]
+    v: NDArray[np.float64] = -2.0 * np.sin(y[0]) * y[1]
+    return v
 
 
 def simulate_nondimensional(
@@ -235,22 +236,28 @@ def simulate_nondimensional(
             f"angle ({limit:.3g} M_a); use a lighter load or a stronger athlete"
         )
 
-    def lockout(t, y, *_):
-        return y[0]
+    def lockout(t: float, y: NDArray[np.float64], *_: object) -> float:
+        phi: float = y[0]
+        return phi
 
-    def stall(t, y, *_):
-        return -y[1]
+    def stall(t: float, y: NDArray[np.float64], *_: object) -> float:
+        minus_phidot: float = -y[1]
+        return minus_phidot
 
-    def peak(t, y, *_):
+    def peak(t: float, y: NDArray[np.float64], *_: object) -> float:
         d = rhs(t, y, p, coupling)
-        return -2.0 * (math.cos(y[0]) * y[1] ** 2 + math.sin(y[0]) * d[1])
+        minus_dv: float = -2.0 * (math.cos(y[0]) * y[1] ** 2 + math.sin(y[0]) * d[1])
+        return minus_dv
 
-    lockout.terminal, lockout.direction = True, -1
-    stall.terminal, stall.direction = True, -1
-    peak.terminal, peak.direction = False, -1
+    # solve_ivp reads an event's options off the function's attributes, which mypy does
+    # not let a function have
+    lockout.terminal, lockout.direction = True, -1  # type: ignore[attr-defined]
+    stall.terminal, stall.direction = True, -1  # type: ignore[attr-defined]
+    peak.terminal, peak.direction = False, -1  # type: ignore[attr-defined]
 
     y0 = np.array([p.phi0_rad, 0.0, 1.0, 0.0])
-    sol = solve_ivp(
+    # scipy-stubs: solve_ivp's jac takes (t, y) only, but scipy passes it the args too
+    sol = solve_ivp(  # type: ignore[call-overload]
         rhs,
         (0.0, max_duration),
         y0,
@@ -410,7 +417,8 @@ def stack_acceleration_m_s2(trajectory: Trajectory) -> NDArray[np.float64]:
     if not ok.all():
         fd = np.gradient(trajectory.v_m_s, trajectory.t_s)
         a = np.where(ok, a, fd)
-    return a
+    acceleration: NDArray[np.float64] = a
+    return acceleration
 
 
 def decoupling_time_s(
@@ -669,7 +677,20 @@ def simulate_batch(
     return _integrate_batch(consts, phi0, V, L, failed, one_rm_start, dt_s, max_duration_s)
 
 
-def _validate_batch(R, m_star, m_w, theta0, bm, L, r_l, gam, m_c, f_a, dt_s, max_duration_s):
+def _validate_batch(
+    R: NDArray[np.float64],
+    m_star: NDArray[np.float64],
+    m_w: NDArray[np.float64],
+    theta0: NDArray[np.float64],
+    bm: NDArray[np.float64],
+    L: NDArray[np.float64],
+    r_l: NDArray[np.float64],
+    gam: NDArray[np.float64],
+    m_c: NDArray[np.float64],
+    f_a: NDArray[np.float64],
+    dt_s: float,
+    max_duration_s: float,
+) -> None:
     checks = [
         (np.all((R >= 0) & (R <= 1)), "fast_fraction must lie in [0, 1]"),
         (np.all(m_star > 0), "one_rm_kg must be positive"),
@@ -768,7 +789,8 @@ def _integrate_batch(
             frozen, n_frozen = [], 0
 
     n_t = step + 1
-    t_s = np.arange(n_t) * dt_s
+    # numpy's stubs: an integer array times a float is floating[Any]; numpy makes it float64
+    t_s: NDArray[np.float64] = np.arange(n_t) * dt_s  # type: ignore[assignment]
     v = np.ascontiguousarray(v_buf[:n_t].T)
     z = np.ascontiguousarray(z_buf[:n_t].T)
     peak_v, t_peak = _peaks(v, t_s, duration, failed)
@@ -797,7 +819,12 @@ def _grow(buf: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def _peaks(v, t_s, duration, failed):
+def _peaks(
+    v: NDArray[np.float64],
+    t_s: NDArray[np.float64],
+    duration: NDArray[np.float64],
+    failed: NDArray[np.bool_],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Peak velocity and its time: the parabola through the largest node and its neighbours.
 
     The right neighbour of a peak on the last node before the end is the end
