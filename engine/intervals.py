@@ -227,4 +227,5 @@ def cluster_robust_thresholds(
     model_variance = noise.sigma_m_s**2 * noise.long_run_factor * np.diag(H_inv)
     thresholds = tuple(max(base, q * V[j, j] / H_inv[j, j]) for j in range(2))
     ratios = tuple(float(V[j, j] / model_variance[j]) for j in range(2))
+    # both tuples have one entry per parameter (R, log M*), which mypy cannot count
     return RobustAdjustment(thresholds, ratios, G)  # type: ignore[arg-type]

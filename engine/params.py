@@ -443,6 +443,7 @@ def _mass_split(
     body_mass_kg: ArrayLike, chair_mass_kg: ArrayLike, limb_mass_fraction: ArrayLike
 ) -> tuple[Any, Any]:
     """(M_a, M_T) = (f_a BM, (1 − f_a) BM + M_c) [kg] (:meth:`Machine.mass_split`)."""
+    # ArrayLike admits strings, which have no arithmetic; these are numbers or arrays
     return (
         limb_mass_fraction * body_mass_kg,  # type: ignore[operator]
         (1.0 - limb_mass_fraction) * body_mass_kg + chair_mass_kg,  # type: ignore[operator]
