@@ -7,22 +7,6 @@ import tomllib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
-#: Engine modules that pass strict: none may be silenced by an ``ignore_errors`` override.
-STRICT_MODULES = (
-    "engine",
-    "engine.errors",
-    "engine.fibres",
-    "engine.filters",
-    "engine.profile",
-    "engine.rep_quality",
-    "engine.rests",
-    "engine.signal_options",
-    "engine.synthetic",
-    "engine.synthetic_kinematic",
-    "engine.synthetic_writers",
-    "engine.turnarounds",
-)
-
 
 def _mypy(*args: str) -> subprocess.CompletedProcess[str]:
     mypy = pathlib.Path(sys.executable).with_name("mypy")
@@ -46,14 +30,11 @@ def test_the_project_settings_are_strict(tmp_path: pathlib.Path) -> None:
     assert "Function is missing a type annotation" in result.stdout
 
 
-def test_strict_modules_are_not_overridden() -> None:
+def test_no_engine_module_is_silenced() -> None:
+    # every engine module passes strict: none may be switched off by an override
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mypy"]
     assert config["strict"] is True
     assert config["files"] == ["engine"]
-    silenced = set()
     for override in config.get("overrides", []):
-        if override.get("ignore_errors"):
-            modules = override["module"]
-            silenced |= {modules} if isinstance(modules, str) else set(modules)
-    assert silenced.isdisjoint(STRICT_MODULES)
-    assert "engine.*" not in silenced and "engine" not in silenced
+        assert not override.get("ignore_errors"), override
+        assert not override.get("disable_error_code"), override
