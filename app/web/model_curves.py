@@ -1,9 +1,9 @@
-"""The forward model's (time to peak, peak velocity) curves for the team map.
+"""The team map's model curves: the engine's reference curves, mapped to charts.
 
-The thesis' figures 14-15: for R = 0, 1/2 and 1, one lift per load from 10 %
-to 95 % of the reference athlete's model 1RM M*, simulated in one batch. The
-reference athlete is the team's median (body mass, M*), so the curves sit
-where the team's points are; the result is cached per rounded reference.
+The thesis' figures 14-15 (:func:`engine.curves.peak_curves`) for the reference
+athlete: the team's median (body mass, M*), so the curves sit where the team's
+points are. The pages do not run the model themselves; they ask the engine and
+cache the result per rounded reference.
 """
 
 from __future__ import annotations
@@ -13,13 +13,11 @@ import math
 import statistics
 from collections.abc import Sequence
 
-import numpy as np
-
 from app.charts import ModelCurve
 from engine import domain
+from engine.curves import peak_curves
+from engine.params import Machine
 
-FAST_FRACTIONS = (0.0, 0.5, 1.0)
-LOAD_FRACTIONS = tuple(np.linspace(0.10, 0.95, 18))
 DEFAULT_BODY_MASS_KG = 80.0
 DEFAULT_ONE_RM_KG = 200.0
 
@@ -39,29 +37,15 @@ def curves(
     ramp_angle_deg: float = domain.RAMP_ANGLE_DEG,
     chair_mass_kg: float = 0.0,
 ) -> tuple[ModelCurve, ...]:
-    """One :class:`ModelCurve` per R of :data:`FAST_FRACTIONS` (failed lifts dropped)."""
-    from engine.simulate import simulate_batch
-
-    r = np.repeat(FAST_FRACTIONS, len(LOAD_FRACTIONS))
-    loads = np.tile(np.asarray(LOAD_FRACTIONS) * one_rm_kg, len(FAST_FRACTIONS))
-    batch = simulate_batch(
-        fast_fraction=r,
-        one_rm_kg=one_rm_kg,
-        load_kg=loads,
-        knee_angle_deg=knee_angle_deg,
-        body_mass_kg=body_mass_kg,
-        ramp_angle_rad=math.radians(ramp_angle_deg),
-        chair_mass_kg=chair_mass_kg,
-    )
-    out = []
-    for value in FAST_FRACTIONS:
-        keep = (r == value) & ~batch.failed & np.isfinite(batch.peak_velocity_m_s)
-        out.append(
-            ModelCurve(
-                fast_fraction=value,
-                time_to_peak_s=tuple(float(x) for x in batch.time_to_peak_s[keep]),
-                peak_velocity_m_s=tuple(float(x) for x in batch.peak_velocity_m_s[keep]),
-                loads_kg=tuple(float(x) for x in loads[keep]),
-            )
+    """One :class:`ModelCurve` per R of :data:`engine.curves.FAST_FRACTIONS`."""
+    machine = Machine(ramp_angle_rad=math.radians(ramp_angle_deg), chair_mass_kg=chair_mass_kg)
+    found = peak_curves(body_mass_kg, one_rm_kg, knee_angle_deg=knee_angle_deg, machine=machine)
+    return tuple(
+        ModelCurve(
+            fast_fraction=c.fast_fraction,
+            time_to_peak_s=c.time_to_peak_s,
+            peak_velocity_m_s=c.peak_velocity_m_s,
+            loads_kg=c.loads_kg,
         )
-    return tuple(out)
+        for c in found
+    )

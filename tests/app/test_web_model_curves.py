@@ -1,23 +1,28 @@
-"""The team map's model curves: the thesis' figures 14-15 ordering, for a real athlete."""
+"""The team map's model curves: the engine's curves for the team's reference and machine."""
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
 from app.web import model_curves
+from engine.curves import peak_curves
+from engine.params import Machine
 
 
-def test_higher_r_lies_higher_and_to_the_left_at_every_load():
-    curves = {c.fast_fraction: c for c in model_curves.curves(80.0, 200.0)}
-    assert sorted(curves) == [0.0, 0.5, 1.0]
-    slow, mid, fast = (curves[r] for r in (0.0, 0.5, 1.0))
-    assert slow.loads_kg == mid.loads_kg == fast.loads_kg  # no load failed
-    for lo, hi in ((slow, mid), (mid, fast)):
-        assert np.all(np.asarray(hi.peak_velocity_m_s) > np.asarray(lo.peak_velocity_m_s))
-        assert np.all(np.asarray(hi.time_to_peak_s) < np.asarray(lo.time_to_peak_s))
-    # heavier loads: slower peak, later peak (thesis figure 5)
-    assert np.all(np.diff(slow.peak_velocity_m_s) < 0)
-    assert np.all(np.diff(slow.time_to_peak_s) > 0)
+def test_the_pages_draw_the_engines_curves_for_the_teams_machine():
+    drawn = model_curves.curves(
+        80.0, 200.0, knee_angle_deg=80.0, ramp_angle_deg=45.0, chair_mass_kg=10.0
+    )
+    machine = Machine(ramp_angle_rad=math.radians(45.0), chair_mass_kg=10.0)
+    engine = peak_curves(80.0, 200.0, knee_angle_deg=80.0, machine=machine)
+    assert [c.fast_fraction for c in drawn] == [0.0, 0.5, 1.0]
+    for chart, model in zip(drawn, engine, strict=True):
+        assert chart.fast_fraction == model.fast_fraction
+        assert tuple(chart.time_to_peak_s) == model.time_to_peak_s
+        assert tuple(chart.peak_velocity_m_s) == model.peak_velocity_m_s
+        assert tuple(chart.loads_kg) == model.loads_kg
+    # the machine matters: a steeper ramp moves the curves
+    assert drawn != model_curves.curves(80.0, 200.0, knee_angle_deg=80.0)
 
 
 def test_reference_is_the_rounded_team_median_and_curves_are_cached():
