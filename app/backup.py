@@ -11,7 +11,7 @@ import sqlite3
 from sqlalchemy.engine import make_url
 
 from app.config import Settings
-from engine.errors import LegpressError
+from app.services.errors import AppError
 
 PG_HINT = (
     "backup and restore here are for the embedded SQLite database; for PostgreSQL use "
@@ -19,7 +19,7 @@ PG_HINT = (
 )
 
 
-class BackupError(LegpressError):
+class BackupError(AppError):
     """A backup or restore that cannot be done (the message says why)."""
 
 

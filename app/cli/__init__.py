@@ -14,6 +14,7 @@ import sys
 
 import click
 
+from app.services.errors import AppError
 from engine.errors import LegpressError
 
 # name -> "module:function"; a module that does not exist yet is not listed.
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> None:
         fail(_one_line(exc.format_message()))
     except click.ClickException as exc:
         fail(_one_line(exc.format_message()))
-    except LegpressError as exc:
+    except (LegpressError, AppError) as exc:
         fail(_one_line(str(exc)))
     except KeyboardInterrupt:
         fail("interrupted")

@@ -12,10 +12,10 @@ import time
 
 import click
 
-from engine.errors import LegpressError
+from app.services.errors import AppError
 
 
-class ServiceError(LegpressError):
+class CommandError(AppError):
     """A service command that cannot do what was asked (the message says why)."""
 
 
@@ -27,7 +27,7 @@ def _settings():
     try:
         return Settings()
     except ValidationError as exc:
-        raise ServiceError(
+        raise CommandError(
             "; ".join(str(e["msg"]).removeprefix("Value error, ") for e in exc.errors())
         ) from None
 
@@ -40,7 +40,7 @@ def _migrate(settings) -> None:
     try:
         upgrade(settings.effective_database_url)
     except OperationalError as exc:
-        raise ServiceError(
+        raise CommandError(
             f"cannot reach the database ({exc.orig}); check LEGPRESS_DATABASE_URL"
         ) from None
 
@@ -115,7 +115,7 @@ def _check_port_free(host: str, port: int) -> None:
         try:
             probe.bind((host, port))
         except OSError as exc:
-            raise ServiceError(
+            raise CommandError(
                 f"cannot listen on {host}:{port} ({exc.strerror}); is legpress already running? "
                 "Choose another port with --port"
             ) from None
@@ -279,7 +279,7 @@ def create_coach(
             )
             summary = f"coach {coach.email} ({coach.role}) in team {team.name!r}"
     except UseCaseError as exc:
-        raise ServiceError(exc.message) from None
+        raise CommandError(exc.message) from None
     finally:
         database.dispose()
     click.echo(f"legpress: created {summary}")
@@ -303,10 +303,10 @@ def create_token(team_name: str, name: str) -> None:
         with database.write() as db:
             team = db.scalar(select(Team).where(Team.name == team_name))
             if team is None:
-                raise ServiceError(f"no team named {team_name!r}; create a coach in it first")
+                raise CommandError(f"no team named {team_name!r}; create a coach in it first")
             _row, raw = auth.create_api_token(db, settings, team_id=team.id, name=name)
     except UseCaseError as exc:
-        raise ServiceError(exc.message) from None
+        raise CommandError(exc.message) from None
     finally:
         database.dispose()
     click.echo(raw)
@@ -359,7 +359,7 @@ def reprocess(team_name: str | None) -> None:
             with database.read() as db:
                 team_id = db.scalar(select(Team.id).where(Team.name == team_name))
             if team_id is None:
-                raise ServiceError(f"no team named {team_name!r}")
+                raise CommandError(f"no team named {team_name!r}")
         report = reprocess_recordings(database, team_id=team_id)
     finally:
         database.dispose()
@@ -367,7 +367,7 @@ def reprocess(team_name: str | None) -> None:
         click.echo(f"legpress: {problem}", err=True)
     click.echo(f"legpress: {report}")
     if report.problems:
-        raise ServiceError(
+        raise CommandError(
             f"{len(report.problems)} sessions could not be re-analysed (listed above); "
             "their stored reps and fits are unchanged"
         )

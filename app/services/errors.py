@@ -1,13 +1,24 @@
-"""Errors of the use cases, each with the HTTP status it maps to and a message a person can act on.
+"""The app's errors: the use cases', each with the HTTP status it maps to, and the others'.
 
-The API turns them into ``{"error": {"code", "message", "field"}}``; the web
-pages show the message next to the form field it names.
+Every error the app raises derives from :class:`AppError`, never from the engine's
+``LegpressError``: an engine error says the science refused an input, an app error
+that the service did. The API turns a :class:`ServiceError` into
+``{"error": {"code", "message", "field"}}``; the web pages show the message next
+to the form field it names.
 """
 
 from __future__ import annotations
 
 
-class ServiceError(Exception):
+class AppError(Exception):
+    """Base class of the app's errors: the message is for a person, and says why."""
+
+
+class UnfittableSessionError(AppError):
+    """A session the worker cannot fit: an input is missing (the message says which)."""
+
+
+class ServiceError(AppError):
     """Base class: ``message`` is for the user; ``field`` names the input at fault, if any."""
 
     status_code = 400

@@ -29,6 +29,7 @@ from app.config import Settings
 from app.db import PENDING_FIT_JOBS, Database
 from app.models import FitJob, FitResult, Recording, Rep, TestSession, utcnow
 from app.services import summaries
+from app.services.errors import UnfittableSessionError
 from engine.day import Body, DayLift, DayResult, assess
 from engine.errors import LegpressError
 from engine.params import Machine as EngineMachine
@@ -138,7 +139,7 @@ def run_fit_job(database: Database, settings: Settings, job_id: int) -> str:
             inputs = _gather_inputs(db, job_id)
         with _heartbeat(database, settings, job_id, token):
             outcome = _compute(inputs)
-    except LegpressError as exc:
+    except (LegpressError, UnfittableSessionError) as exc:  # the inputs' fault: no retry
         _finish_failed(database, job_id, token, str(exc))
         return "failed"
     except Exception as exc:
@@ -235,11 +236,13 @@ def _gather_inputs(db: Session, job_id: int) -> JobInputs:
     athlete = session_row.athlete
     measures = queries.anthropometrics_on(athlete, session_row.test_date)
     if measures is None:
-        raise _fit_error("the athlete has no body measures: add body mass, then re-fit")
+        raise UnfittableSessionError("the athlete has no body measures: add body mass, then re-fit")
     machine = session_row.machine
     reps = queries.reps_for_fit(db, session_row.id)
     if not reps:
-        raise _fit_error("no reps to fit: upload a recording, or include an excluded rep")
+        raise UnfittableSessionError(
+            "no reps to fit: upload a recording, or include an excluded rep"
+        )
     lifts = [
         DayLift(
             MeasuredLift(
@@ -292,12 +295,6 @@ def _gather_inputs(db: Session, job_id: int) -> JobInputs:
         ),
         record=record,
     )
-
-
-def _fit_error(message: str) -> LegpressError:
-    from engine.errors import FitError
-
-    return FitError(message)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ import time
 import httpx
 import pytest
 
-from app.cli.service import ServiceError, _check_port_free
+from app.cli.service import CommandError, _check_port_free
 from app.migrate import upgrade
 from tests.hardening.conftest import (
     make_settings,
@@ -71,7 +71,7 @@ def time_wait_port() -> int:
 
 
 def test_port_probe_accepts_a_port_in_time_wait(time_wait_port: int) -> None:
-    _check_port_free(HOST, time_wait_port)  # raised ServiceError before the fix
+    _check_port_free(HOST, time_wait_port)  # raised CommandError before the fix
 
 
 def test_port_probe_still_refuses_a_port_that_is_listened_on() -> None:
@@ -79,7 +79,7 @@ def test_port_probe_still_refuses_a_port_that_is_listened_on() -> None:
         other.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         other.bind((HOST, 0))
         other.listen()
-        with pytest.raises(ServiceError, match="is legpress already running"):
+        with pytest.raises(CommandError, match="is legpress already running"):
             _check_port_free(HOST, other.getsockname()[1])
 
 
