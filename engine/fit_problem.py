@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from engine import domain
 from engine.alignment import OFFSET_MARGIN_S, Misfit, RepData, model_grid, predict, profile_offsets
 from engine.errors import FitError
 from engine.fit_results import MeasuredLift
@@ -127,8 +128,10 @@ def _setup(
     for lift in lifts:
         if not isinstance(lift, MeasuredLift):
             raise FitError("each lift must be a MeasuredLift(load_kg, knee_angle_deg, t_s, v_m_s)")
-    if not (math.isfinite(body_mass_kg) and 20.0 <= body_mass_kg <= 300.0):
-        raise FitError(f"body mass must lie in 20-300 kg, got {body_mass_kg!r}")
+    if not (math.isfinite(body_mass_kg) and body_mass_kg in domain.BODY_MASS_KG):
+        raise FitError(
+            f"body mass must lie in {domain.BODY_MASS_KG.describe()}, got {body_mass_kg!r}"
+        )
     if not (math.isfinite(limb_length_m) and 0.1 <= limb_length_m <= 1.0):
         raise FitError(f"limb length must lie in 0.1-1.0 m, got {limb_length_m!r}")
     if not (math.isfinite(moment_arm_ratio) and 0.0 < moment_arm_ratio < 0.5):

@@ -55,6 +55,7 @@ from typing import Any
 import numpy as np
 from scipy import signal as sps
 
+from engine import domain
 from engine.clock import regular_times, sample_grid
 from engine.errors import RecordingError
 from engine.filters import lowpass, noise_level
@@ -101,8 +102,8 @@ __all__ = [
     "vertical_acceleration",
 ]
 
-#: Gravity [m/s²] used for the propulsive phase (MODEL.md).
-G_M_S2 = 9.81
+#: Gravity [m/s²] used for the propulsive phase (MODEL.md; engine.domain).
+G_M_S2 = domain.GRAVITY_M_S2
 
 
 @dataclass(frozen=True)

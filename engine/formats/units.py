@@ -33,10 +33,11 @@ import math
 import re
 from dataclasses import dataclass
 
+from engine import domain
 from engine.errors import RecordingError
 
-#: Standard gravity [m/s²], the factor of exports in units of g (ISO 80000-3).
-STANDARD_GRAVITY = 9.80665
+#: Standard gravity [m/s²], the factor of exports in units of g (engine.domain).
+STANDARD_GRAVITY = domain.STANDARD_GRAVITY_M_S2
 
 #: Factor to m/s² of each canonical acceleration unit.
 ACCELERATION_UNITS: dict[str, float] = {
