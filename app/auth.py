@@ -22,9 +22,8 @@ import functools
 import hashlib
 import hmac
 import secrets
-from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass
-from typing import Annotated, Any, TypeVar
+from typing import Annotated
 
 from fastapi import Depends, Request, Response
 from limits import RateLimitItem, RateLimitItemPerDay, parse
@@ -34,13 +33,12 @@ from pwdlib import PasswordHash
 from pwdlib.hashers.argon2 import Argon2Hasher
 from sqlalchemy import select
 from sqlalchemy.orm import Session
-from starlette.concurrency import run_in_threadpool
 
 from app import queries
 from app.common_passwords import common_passwords
-from app.config import Settings
-from app.models import ApiToken, Coach, LoginSession, Team, utcnow
-from app.services.errors import (
+from app.core.config import Settings
+from app.core.deps import SAFE_METHODS, DbSession, run_db
+from app.core.errors import (
     ConflictError,
     ForbiddenError,
     InvalidError,
@@ -48,6 +46,7 @@ from app.services.errors import (
     NotFoundError,
     TooManyRequestsError,
 )
+from app.models import ApiToken, Coach, LoginSession, Team, utcnow
 
 CSRF_HEADER = "X-CSRF-Token"
 #: The pre-login cookie whose HMAC the login form carries (SameSite=Strict, login page only).
@@ -55,8 +54,6 @@ LOGIN_CSRF_COOKIE = "legpress_login_csrf"
 LOGIN_CSRF_MAX_AGE_S = 24 * 3600
 CSRF_FORM_FIELD = "csrf_token"
 TOKEN_PREFIX = "lp_"
-SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
-T = TypeVar("T")
 
 password_hasher = PasswordHash((Argon2Hasher(),))
 
@@ -480,48 +477,6 @@ def require_token_manager(actor: CurrentActor) -> Actor:
     if not actor.manages_tokens:
         raise ForbiddenError(TOKEN_MANAGEMENT_MESSAGE)
     return actor
-
-
-def reads_inline(request: Request) -> bool:
-    """Whether this request's database work may run on the event loop itself.
-
-    A read (safe method) of the embedded SQLite database never waits on a lock (WAL) and
-    answers from the page cache in well under a millisecond, so handing it to a worker
-    thread costs more than it saves: every row SQLite steps releases and retakes the GIL,
-    and under concurrent load those handoffs halved the throughput
-    (``benchmarks/api_load.py``). Writes (``BEGIN IMMEDIATE`` may wait for the lock) and
-    PostgreSQL (a network round trip) go to a thread.
-    """
-    return request.app.state.db.is_sqlite and request.method in SAFE_METHODS
-
-
-async def run_db(request: Request, function: Callable[..., T], *args: Any) -> T:
-    """Call ``function(*args)`` (database work) inline or in a worker thread, as fits."""
-    if reads_inline(request):
-        return function(*args)
-    return await run_in_threadpool(function, *args)
-
-
-async def get_db(request: Request) -> AsyncIterator[Session]:
-    """One transaction per request: reads for safe methods, an immediate write otherwise.
-
-    Opening a session does no I/O, so it happens here on the event loop; ending it does,
-    so it goes through :func:`run_db`.
-    """
-    write = request.method not in SAFE_METHODS
-    session = request.app.state.db.session(write=write)
-    try:
-        yield session
-        if write:
-            await run_in_threadpool(session.commit)
-    except BaseException:
-        await run_db(request, session.rollback)
-        raise
-    finally:
-        await run_db(request, session.close)
-
-
-DbSession = Annotated[Session, Depends(get_db, scope="function")]
 
 
 def current_coach(request: Request, db: DbSession) -> Coach | None:

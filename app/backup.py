@@ -10,8 +10,8 @@ import sqlite3
 
 from sqlalchemy.engine import make_url
 
-from app.config import Settings
-from app.services.errors import AppError
+from app.core.config import Settings
+from app.core.errors import AppError
 
 PG_HINT = (
     "backup and restore here are for the embedded SQLite database; for PostgreSQL use "

@@ -22,12 +22,12 @@ import numpy as np
 from sqlalchemy import select
 
 from app import auth, queries
-from app.config import Settings
-from app.db import Database
+from app.core.config import Settings
+from app.core.db import Database
+from app.core.errors import ConflictError
 from app.models import Athlete, FitJob, Machine, TestSession, TrainingPlan
 from app.schemas import AnthropometricsIn, AthleteCreate, MachineCreate, PhaseIn, PlanCreate
 from app.services import athletes, fitting, ingest, machines, plans, summaries
-from app.services.errors import ConflictError
 from engine import domain
 
 DEMO_TEAM = "Demo team"

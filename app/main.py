@@ -26,11 +26,12 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from app.api import build_router
 from app.api_docs import OFFLINE_ASSETS
 from app.api_docs import router as docs_router
-from app.auth import LoginRateLimiter, run_db
-from app.config import Settings, get_settings
-from app.db import Database
+from app.auth import LoginRateLimiter
+from app.core.config import Settings, get_settings
+from app.core.db import Database
+from app.core.deps import run_db
+from app.core.errors import ServiceError
 from app.middleware import BodySizeLimit, SecurityHeaders, UnexpectedErrors
-from app.services.errors import ServiceError
 from app.services.ingest import describe_size
 from app.worker import fit_enqueuer
 

@@ -12,6 +12,7 @@ from typing import Any, TypeVar
 from sqlalchemy import Row, Select, bindparam, func, select
 from sqlalchemy.orm import Session, aliased, selectinload, undefer
 
+from app.core.errors import NotFoundError
 from app.models import (
     Anthropometrics,
     Athlete,
@@ -25,7 +26,6 @@ from app.models import (
     TestSession,
     TrainingPlan,
 )
-from app.services.errors import NotFoundError
 
 M = TypeVar("M", bound=Base)
 

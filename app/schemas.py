@@ -623,7 +623,7 @@ class OverviewOut(BaseModel):
 
 def load_in_kg(load_kg: float | None, load_lb: float | None) -> float:
     """The load in kg from exactly one of ``load_kg`` and ``load_lb``."""
-    from app.services.errors import InvalidError
+    from app.core.errors import InvalidError
 
     if (load_kg is None) == (load_lb is None):
         raise InvalidError("give the load as exactly one of load_kg or load_lb", field="load_kg")

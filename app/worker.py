@@ -23,8 +23,8 @@ from typing import Any
 from huey import Huey, RedisHuey, SqliteHuey
 from huey.consumer import Consumer, ProcessEnvironment
 
-from app.config import Settings
-from app.db import Database
+from app.core.config import Settings
+from app.core.db import Database
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +64,7 @@ def make_huey(settings: Settings) -> Huey:
 
 
 def fit_enqueuer(settings: Settings) -> Callable[[list[int]], None]:
-    """What a :class:`~app.db.Database` calls with the fit jobs a transaction committed."""
+    """What a :class:`~app.core.db.Database` calls with the fit jobs a transaction committed."""
 
     def enqueue(job_ids: list[int]) -> None:
         get_queue(settings).enqueue_fits(job_ids)

@@ -48,7 +48,7 @@ def seed(settings, athletes: int, weeks: int) -> str:
     from sqlalchemy import insert
 
     from app import auth
-    from app.db import Database
+    from app.core.db import Database
     from app.migrate import upgrade
     from app.models import (
         Anthropometrics,
@@ -481,7 +481,7 @@ def main() -> None:
         args.athletes, args.weeks, args.duration, args.uploads = 200, 52, 20.0, 20
         args.repeat = max(args.repeat, 3)
 
-    from app.config import Settings
+    from app.core.config import Settings
 
     with tempfile.TemporaryDirectory(prefix="legpress-bench-") as tmp:
         env = {k: v for k, v in os.environ.items() if not k.startswith("LEGPRESS_")} | {

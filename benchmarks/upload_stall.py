@@ -146,7 +146,7 @@ def postgres_database(server_url: str) -> Iterator[str]:
 def seed_tokens(settings) -> tuple[str, str]:
     """API tokens of the uploading team and of the other team."""
     from app import auth
-    from app.db import Database
+    from app.core.db import Database
     from app.migrate import upgrade
 
     upgrade(settings.effective_database_url)
@@ -299,7 +299,7 @@ def load_lines(load: Load) -> list[str]:
 
 def run_backend(name: str, env_extra: dict[str, str], files: list[Upload]) -> list[str]:
     """Upload each file under the other team's load; the verdict lines."""
-    from app.config import Settings
+    from app.core.config import Settings
 
     verdicts = []
     with tempfile.TemporaryDirectory(prefix="legpress-stall-") as tmp:

@@ -6,7 +6,8 @@ from fastapi import APIRouter, Query, Request, Response
 
 from app import queries
 from app.api.responses import json_response
-from app.auth import CurrentActor, DbSession, OwnerActor, run_db
+from app.auth import CurrentActor, OwnerActor
+from app.core.deps import DbSession, run_db
 from app.schemas import (
     AnthropometricsIn,
     AnthropometricsOut,
@@ -86,6 +87,6 @@ async def get_progress(
     athlete_id: PathId, request: Request, actor: CurrentActor, db: DbSession
 ) -> Response:
     """R and M* with their intervals per test day, the e1RM and mean velocity per load."""
-    # async, so a bounded read of the embedded database runs inline (app.auth.run_db).
+    # async, so a bounded read of the embedded database runs inline (app.core.deps.run_db).
     found = await run_db(request, progress.athlete_progress, db, actor.team_id, athlete_id)
     return json_response(found, request)

@@ -5,7 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, Request, Response
 
 from app import auth, queries
-from app.auth import CurrentActor, DbSession
+from app.auth import CurrentActor
+from app.core.deps import DbSession
 from app.models import Coach
 from app.schemas import CoachOut, ErrorResponse, LoginIn, LoginOut, MeOut
 

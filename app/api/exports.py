@@ -5,7 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.responses import Response
 
-from app.auth import CurrentActor, DbSession
+from app.auth import CurrentActor
+from app.core.deps import DbSession
 from app.schemas import QueryId
 from app.services import export
 

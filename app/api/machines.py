@@ -5,7 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, Query
 
 from app import queries
-from app.auth import CurrentActor, DbSession, OwnerActor
+from app.auth import CurrentActor, OwnerActor
+from app.core.deps import DbSession
 from app.schemas import MachineCreate, MachineOut, MachineUpdate, Offset, Page, PathId
 from app.services import machines
 

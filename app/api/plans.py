@@ -5,7 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, Query
 
 from app import queries
-from app.auth import CurrentActor, DbSession, OwnerActor
+from app.auth import CurrentActor, OwnerActor
+from app.core.deps import DbSession
 from app.schemas import Offset, Page, PathId, PlanCreate, PlanOut, PlanUpdate
 from app.services import plans
 

@@ -7,7 +7,8 @@ from typing import Annotated
 from fastapi import APIRouter, File, Form, Request, UploadFile
 
 from app import queries
-from app.auth import CurrentActor, DbSession
+from app.auth import CurrentActor
+from app.core.deps import DbSession
 from app.schemas import (
     AccelerationUnit,
     ErrorResponse,

@@ -7,7 +7,8 @@ import math
 from fastapi import APIRouter, Query
 
 from app import queries
-from app.auth import CurrentActor, DbSession, OwnerActor
+from app.auth import CurrentActor, OwnerActor
+from app.core.deps import DbSession
 from app.day_result_schema import DayResultOut
 from app.schemas import (
     FitJobOut,

@@ -5,7 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, Request, Response
 
 from app.api.responses import json_response
-from app.auth import CurrentActor, DbSession, run_db
+from app.auth import CurrentActor
+from app.core.deps import DbSession, run_db
 from app.schemas import OverviewOut
 from app.services import progress
 
@@ -17,5 +18,5 @@ async def overview(request: Request, actor: CurrentActor, db: DbSession) -> Resp
     """Every athlete's latest R and M* (with intervals) and that fit's quality, the verdict on
     the change since their previous good fit, and the team's smallest worthwhile changes (from
     good fits only)."""
-    # async, so a bounded read of the embedded database runs inline (app.auth.run_db).
+    # async, so a bounded read of the embedded database runs inline (app.core.deps.run_db).
     return json_response(await run_db(request, progress.team_overview, db, actor.team_id), request)

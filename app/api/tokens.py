@@ -5,7 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, Request
 
 from app import auth
-from app.auth import CurrentActor, DbSession, TokenManager
+from app.auth import CurrentActor, TokenManager
+from app.core.deps import DbSession
 from app.schemas import PathId, TokenCreated, TokenIn, TokenOut
 
 router = APIRouter(prefix="/tokens", tags=["tokens"])

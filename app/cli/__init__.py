@@ -14,7 +14,7 @@ import sys
 
 import click
 
-from app.services.errors import AppError
+from app.core.errors import AppError
 from engine.errors import LegpressError
 
 # name -> "module:function"; a module that does not exist yet is not listed.

@@ -12,7 +12,7 @@ import time
 
 import click
 
-from app.services.errors import AppError
+from app.core.errors import AppError
 
 
 class CommandError(AppError):
@@ -22,7 +22,7 @@ class CommandError(AppError):
 def _settings():
     from pydantic import ValidationError
 
-    from app.config import Settings
+    from app.core.config import Settings
 
     try:
         return Settings()
@@ -262,8 +262,8 @@ def create_coach(
 ) -> None:
     """Create a coach account in a team."""
     from app import auth
-    from app.db import Database
-    from app.services.errors import ServiceError as UseCaseError
+    from app.core.db import Database
+    from app.core.errors import ServiceError as UseCaseError
 
     settings = _settings()
     if password_stdin:
@@ -293,9 +293,9 @@ def create_token(team_name: str, name: str) -> None:
     from sqlalchemy import select
 
     from app import auth
-    from app.db import Database
+    from app.core.db import Database
+    from app.core.errors import ServiceError as UseCaseError
     from app.models import Team
-    from app.services.errors import ServiceError as UseCaseError
 
     settings = _settings()
     database = Database.from_settings(settings)
@@ -345,7 +345,7 @@ def reprocess(team_name: str | None) -> None:
     """
     from sqlalchemy import select
 
-    from app.db import Database
+    from app.core.db import Database
     from app.models import Team
     from app.services.reprocessing import reprocess_recordings
     from app.worker import fit_enqueuer

@@ -2,5 +2,5 @@
 
 Each function takes a database session (the caller's one transaction), the
 caller's team id and plain values or the schemas of ``app.schemas``; it raises
-:mod:`app.services.errors` for anything the user can fix.
+:mod:`app.core.errors` for anything the user can fix.
 """

@@ -6,10 +6,10 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app import queries
+from app.core.errors import ConflictError, NotFoundError
 from app.models import Anthropometrics, Athlete
 from app.schemas import AnthropometricsIn, AthleteCreate, AthleteUpdate
 from app.services import invalidation
-from app.services.errors import ConflictError, NotFoundError
 
 #: The measures a fit reads from the ones valid on its test date.
 MEASURES = ("body_mass_kg", "limb_length_m", "moment_arm_ratio")

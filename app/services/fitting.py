@@ -25,11 +25,11 @@ from sqlalchemy import or_, select, update
 from sqlalchemy.orm import Session
 
 from app import queries
-from app.config import Settings
-from app.db import PENDING_FIT_JOBS, Database
+from app.core.config import Settings
+from app.core.db import PENDING_FIT_JOBS, Database
+from app.core.errors import UnfittableSessionError
 from app.models import FitJob, FitResult, Recording, Rep, TestSession, utcnow
 from app.services import summaries
-from app.services.errors import UnfittableSessionError
 from engine.day import Body, DayLift, DayResult, assess
 from engine.errors import LegpressError
 from engine.params import Machine as EngineMachine
@@ -74,7 +74,7 @@ FIT_SUMMARY_COLUMNS = (
 
 def refit(db: Session, team_id: int, session_id: int) -> FitJob:
     """Re-fit a session on its coach's word ("Fit again"; a changed input re-fits by itself)."""
-    from app.services.errors import ConflictError
+    from app.core.errors import ConflictError
 
     row = queries.session(db, team_id, session_id)
     if row.rep_count == 0:

@@ -20,10 +20,10 @@ import numpy as np
 from sqlalchemy.orm import Session
 
 from app import queries
-from app.config import Settings
+from app.core.config import Settings
+from app.core.errors import ConflictError, InvalidError, PayloadTooLargeError
 from app.models import ACCELERATION_UNITS, FitJob, Recording, Rep, TestSession
 from app.services import invalidation, plausibility
-from app.services.errors import ConflictError, InvalidError, PayloadTooLargeError
 from engine.errors import RecordingError
 
 ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")

@@ -6,10 +6,10 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app import queries
+from app.core.errors import ConflictError
 from app.models import Machine, TestSession
 from app.schemas import MachineCreate, MachineUpdate
 from app.services import invalidation
-from app.services.errors import ConflictError
 
 #: The machine's columns a fit reads.
 FIT_INPUTS = ("ramp_angle_deg", "chair_mass_kg", "friction_n")

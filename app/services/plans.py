@@ -7,9 +7,9 @@ import datetime as dt
 from sqlalchemy.orm import Session
 
 from app import queries
+from app.core.errors import InvalidError
 from app.models import PlanPhase, TrainingPlan
 from app.schemas import PhaseIn, PlanCreate, PlanUpdate
-from app.services.errors import InvalidError
 
 
 def _phases(plan_start: dt.date, plan_end: dt.date, phases: list[PhaseIn]) -> list[PlanPhase]:

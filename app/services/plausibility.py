@@ -18,8 +18,8 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app import queries
+from app.core.errors import InvalidError
 from app.models import Recording, TestSession
-from app.services.errors import InvalidError
 from engine import domain
 
 

@@ -13,9 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from app import queries
-from app.db import Database
+from app.core.db import Database
+from app.core.errors import InvalidError
 from app.services import ingest
-from app.services.errors import InvalidError
 
 
 @dataclass

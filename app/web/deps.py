@@ -9,9 +9,10 @@ from fastapi import Depends, HTTPException, Request
 from fastapi.responses import HTMLResponse
 from starlette.datastructures import FormData
 
-from app.auth import DbSession, csrf_token, current_coach, verify_csrf
+from app.auth import csrf_token, current_coach, verify_csrf
+from app.core.deps import DbSession
+from app.core.errors import ForbiddenError
 from app.models import Coach
-from app.services.errors import ForbiddenError
 from app.web.templating import render
 
 

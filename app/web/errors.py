@@ -1,7 +1,7 @@
 """Errors on pages: a service error becomes a page in words, never a traceback or JSON.
 
 The pages' routes use :class:`PageRoute`, which renders a
-:class:`~app.services.errors.ServiceError` (e.g. an id of another team: 404)
+:class:`~app.core.errors.ServiceError` (e.g. an id of another team: 404)
 as the ``error.html`` page with the error's status and message. Redirects
 (``HTTPException`` with a ``Location``) pass through untouched.
 """
@@ -14,7 +14,7 @@ from typing import Any
 from fastapi import Request, Response
 from fastapi.routing import APIRoute
 
-from app.services.errors import ServiceError
+from app.core.errors import ServiceError
 from app.web.templating import render
 
 TITLES = {

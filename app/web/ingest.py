@@ -13,13 +13,13 @@ from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
 from app import queries as service_queries
-from app.config import Settings
+from app.core.config import Settings
+from app.core.errors import InvalidError, NotFoundError
 from app.models import Recording, TestSession
 from app.schemas import SessionCreate
 from app.services import fitting
 from app.services import ingest as ingest_service
 from app.services import sessions as session_service
-from app.services.errors import InvalidError, NotFoundError
 from engine import domain
 
 FIELD_LABELS = {

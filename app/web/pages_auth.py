@@ -8,9 +8,9 @@ from fastapi import APIRouter, Form, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app import auth
-from app.auth import DbSession
+from app.core.deps import DbSession
+from app.core.errors import ForbiddenError, NotAuthenticatedError, TooManyRequestsError
 from app.schemas import check_line
-from app.services.errors import ForbiddenError, NotAuthenticatedError, TooManyRequestsError
 from app.web.deps import CheckedForm, page, safe_next
 from app.web.errors import PageRoute
 

@@ -9,7 +9,7 @@ from fastapi import APIRouter
 from fastapi.responses import Response
 
 from app import queries as service_queries
-from app.auth import DbSession
+from app.core.deps import DbSession
 from app.services import export
 from app.web.deps import PageCoach
 from app.web.errors import PageRoute

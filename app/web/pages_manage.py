@@ -14,7 +14,8 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from pydantic import BaseModel, ValidationError
 
 from app import auth
-from app.auth import DbSession
+from app.core.deps import DbSession
+from app.core.errors import NotFoundError, ServiceError
 from app.schemas import (
     AnthropometricsIn,
     AthleteCreate,
@@ -29,7 +30,6 @@ from app.schemas import (
 from app.services import athletes as athlete_service
 from app.services import machines as machine_service
 from app.services import plans as plan_service
-from app.services.errors import NotFoundError, ServiceError
 from app.web import queries
 from app.web.deps import CheckedForm, OwnerCoach, PageCoach, page
 from app.web.errors import PageRoute

@@ -9,10 +9,10 @@ from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 from starlette.datastructures import UploadFile
 
-from app.auth import DbSession
+from app.core.deps import DbSession
+from app.core.errors import NotFoundError, ServiceError
 from app.models import ACCELERATION_UNITS
 from app.schemas import LB_TO_KG
-from app.services.errors import NotFoundError, ServiceError
 from app.services.ingest import describe_size
 from app.web import ingest, queries, views
 from app.web.deps import CheckedForm, PageCoach, page

@@ -9,7 +9,7 @@ from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse
 
 from app import charts
-from app.auth import DbSession
+from app.core.deps import DbSession
 from app.team import read_model
 from app.web import model_curves, queries, team_views
 from app.web.deps import PageCoach, page

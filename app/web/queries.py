@@ -4,7 +4,7 @@ The service's queries (:mod:`app.queries`) as the pages use them; the team pages
 is :mod:`app.team.read_model`. Each takes an open SQLAlchemy session and a
 ``team_id`` and returns model rows or small dataclasses. An id of another
 team is treated exactly like a missing id
-(:class:`app.services.errors.NotFoundError`), so a page never shows whether
+(:class:`app.core.errors.NotFoundError`), so a page never shows whether
 it exists.
 """
 

@@ -74,7 +74,7 @@ def _rebuild_sqlite(rewrite, token_creator: tuple[str, str]) -> None:
     indexes again, every foreign key checked before the commit."""
     bind = op.get_bind()
     # The PRAGMA is a no-op inside a transaction, and SQLAlchemy's autocommit mode still
-    # begins one here (app.db emits BEGIN itself): end and restart the migration's
+    # begins one here (app.core.db emits BEGIN itself): end and restart the migration's
     # transaction on the driver's connection, around the rebuild.
     raw = bind.connection.dbapi_connection
     raw.execute('COMMIT')

@@ -14,7 +14,7 @@ import pkgutil
 import app
 from app.backup import BackupError
 from app.cli.service import CommandError
-from app.services.errors import AppError, ServiceError, UnfittableSessionError
+from app.core.errors import AppError, ServiceError, UnfittableSessionError
 from engine.errors import LegpressError
 
 

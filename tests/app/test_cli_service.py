@@ -240,7 +240,7 @@ def test_reprocess_reanalyses_the_stored_files_and_names_what_it_cannot(
 ) -> None:
     import sqlite3
 
-    from app.config import Settings
+    from app.core.config import Settings
     from app.main import create_app
     from tests.app.conftest import make_team, seed_session, upload
 

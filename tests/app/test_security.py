@@ -11,7 +11,7 @@ from fastapi.testclient import TestClient
 from pydantic import ValidationError
 from sqlalchemy import func, select
 
-from app.config import Settings
+from app.core.config import Settings
 from app.main import create_app
 from app.models import Recording
 from tests.app.conftest import PASSWORD, make_settings, make_team, seed_session, upload

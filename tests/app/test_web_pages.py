@@ -7,7 +7,7 @@ import re
 import pytest
 from fastapi.testclient import TestClient
 
-from app.config import Settings
+from app.core.config import Settings
 from tests.app.web_fixtures import PASSWORD, login, login_form_token, make_app, seed
 
 

@@ -7,7 +7,7 @@ import re
 import pytest
 from fastapi.testclient import TestClient
 
-from app.config import Settings
+from app.core.config import Settings
 from app.models import Recording, TestSession
 from tests.app.web_fixtures import login, make_app, seed, signed_in
 

@@ -12,7 +12,7 @@ import numpy as np
 from fastapi.testclient import TestClient
 
 from app import auth
-from app.config import Settings
+from app.core.config import Settings
 from app.models import (
     Anthropometrics,
     Athlete,

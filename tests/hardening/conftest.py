@@ -23,7 +23,7 @@ import pytest
 from hypothesis import HealthCheck, settings
 from sqlalchemy import text
 
-from app.config import Settings
+from app.core.config import Settings
 from app.main import create_app
 from app.services.fitting import run_fit_job
 from tests.app.conftest import (  # noqa: F401 - fixtures re-exported for this package

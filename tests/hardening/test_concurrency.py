@@ -12,7 +12,7 @@ import pytest
 from sqlalchemy import text
 
 from app import auth
-from app.db import Database
+from app.core.db import Database
 from app.migrate import upgrade
 from tests.hardening.conftest import (
     FIGURES,
@@ -138,7 +138,7 @@ def test_twenty_concurrent_uploads_and_fits_on_embedded_sqlite(tmp_path, recordi
 
 
 def test_a_write_waiting_for_the_sqlite_lock_holds_up_no_read(tmp_path) -> None:
-    """Reads of the embedded database run on the event loop (app.auth.run_db); a write must
+    """Reads of the embedded database run on the event loop (app.core.deps.run_db); a write must
     not: while one waits for the write lock, every read still answers at once."""
     import sqlite3
 

@@ -16,9 +16,9 @@ import pytest
 from pydantic import ValidationError
 
 from app import auth
-from app.config import Settings
+from app.core.config import Settings
+from app.core.errors import InvalidError
 from app.main import create_app
-from app.services.errors import InvalidError
 from app.services.ingest import describe_size
 from tests.hardening.conftest import LEGPRESS, make_settings, make_team, seed_team, service_env
 

@@ -11,7 +11,7 @@ import subprocess
 import pytest
 from pydantic import ValidationError
 
-from app.config import DEFAULT_SECRET_KEY, Settings
+from app.core.config import DEFAULT_SECRET_KEY, Settings
 from app.main import create_app
 from tests.app.conftest import PASSWORD
 from tests.hardening.conftest import (

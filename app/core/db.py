@@ -20,7 +20,7 @@ from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session, sessionmaker
 
-from app.config import Settings
+from app.core.config import Settings
 
 IMMEDIATE = "legpress_immediate"
 # A request holds its connection from its first query to its end, across thread hops, so the
