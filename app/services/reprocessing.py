@@ -38,21 +38,32 @@ class ReprocessReport:
 def reprocess_recordings(database: Database, *, team_id: int | None = None) -> ReprocessReport:
     """Re-analyse every recording (of one team, or of all) session by session.
 
-    One transaction per session: a recording that cannot be read any more leaves its
-    session exactly as it was and is reported; the other sessions go on.
+    One short writing transaction per session, after its files are analysed outside any: a
+    recording that cannot be read any more leaves its session exactly as it was and is
+    reported; the other sessions go on.
     """
     report = ReprocessReport()
     with database.read() as db:
         sessions = queries.sessions_with_recordings(db, team_id)
     for session_id, session_team in sessions:
+        # the files are read, then analysed with no transaction open (on SQLite, no write
+        # lock: the teams' own writes go on meanwhile), then the reps written in a short one
+        db = database.session(write=True)
         try:
-            with database.write() as db:
-                before = queries.stored_rep_count(db, session_id)
-                recordings = ingest.reprocess_session(db, session_team, session_id)
-                report.reps_after += queries.stored_rep_count(db, session_id)
+            before = queries.stored_rep_count(db, session_id)
+            recordings = ingest.reprocess_session(db, session_team, session_id, release_lock=True)
+            after = queries.stored_rep_count(db, session_id)
+            db.commit()
         except InvalidError as exc:
+            db.rollback()
             report.problems.append(f"test session {session_id}: {exc.message}")
             continue
+        except BaseException:
+            db.rollback()
+            raise
+        finally:
+            db.close()
+        report.reps_after += after
         report.sessions += 1
         report.recordings += len(recordings)
         report.reps_before += before

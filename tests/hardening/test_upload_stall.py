@@ -28,6 +28,7 @@ import pytest
 import engine.signal
 from app.main import create_app
 from app.models import Recording
+from app.services import reprocessing
 from engine.errors import RecordingError
 from engine.recordings import MAX_SAMPLES, read_recording
 from tests.app.conftest import database_url, seed_session  # noqa: F401 - a fixture
@@ -233,3 +234,22 @@ def test_another_teams_write_goes_on_while_a_session_is_read_again(world, record
         thread.join(60)
     assert reread and reread[0].status_code == 200, reread[0].text
     assert reread[0].json()[0]["reps"], reread[0].text
+
+
+def test_another_teams_write_goes_on_while_the_cli_re_analyses_every_recording(world, recordings):
+    # `legpress reprocess` analysed each session's files inside its writing transaction: on
+    # SQLite every other write waited for the analysis, and failed after the busy timeout
+    app, uploader, other, ids, gate = world
+    gate.opened.set()
+    assert _api_upload(uploader, ids["session_id"], recordings[110.0]).status_code == 201
+    gate.arm()
+    thread, report = _in_thread(lambda: reprocessing.reprocess_recordings(app.state.db))
+    try:
+        assert gate.started.wait(30), "the analysis did not start"
+        made, elapsed = _timed(lambda: other.api.post("/api/v1/machines", json={"name": "Sled"}))
+        assert made.status_code == 201, made.text
+        assert elapsed < BUSY_TIMEOUT_MS / 1000, f"the write waited {elapsed:.1f} s"
+    finally:
+        gate.opened.set()
+        thread.join(60)
+    assert report and report[0].sessions == 1 and report[0].reps_after > 0, report
