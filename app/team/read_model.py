@@ -110,23 +110,14 @@ class LoadVelocity:
         return len(self.velocities_m_s)
 
 
-@dataclass(frozen=True)
-class Day:
-    """One test day of an athlete: its latest fit, its verdict, velocity per load, changes."""
+class _Estimate:
+    """What a day's fitted estimate says of its trust, for :class:`Day` and
+    :class:`AthleteOverview` (both carry ``r``, ``m_star_kg``, ``quality`` and ``fit_status``)."""
 
-    session_id: int
-    test_date: dt.date
-    fit_status: str | None
-    quality: str | None
-    quality_message: str | None
     r: Interval
     m_star_kg: Interval
-    e1rm_kg: float | None
-    body_mass_kg: float | None
-    mean_velocity_by_load: tuple[LoadVelocity, ...]
-    #: Since the previous day with a good fit; None unless this fit and an earlier one are good.
-    r_change: Change | None = None
-    m_star_change: Change | None = None
+    quality: str | None
+    fit_status: str | None
 
     @property
     def fitted(self) -> bool:
@@ -144,6 +135,25 @@ class Day:
     @property
     def quality_label(self) -> str:
         return quality_label(self.quality)
+
+
+@dataclass(frozen=True)
+class Day(_Estimate):
+    """One test day of an athlete: its latest fit, its verdict, velocity per load, changes."""
+
+    session_id: int
+    test_date: dt.date
+    fit_status: str | None
+    quality: str | None
+    quality_message: str | None
+    r: Interval
+    m_star_kg: Interval
+    e1rm_kg: float | None
+    body_mass_kg: float | None
+    mean_velocity_by_load: tuple[LoadVelocity, ...]
+    #: Since the previous day with a good fit; None unless this fit and an earlier one are good.
+    r_change: Change | None = None
+    m_star_change: Change | None = None
 
 
 @dataclass(frozen=True)
@@ -169,7 +179,7 @@ class Progress:
 
 
 @dataclass(frozen=True)
-class AthleteOverview:
+class AthleteOverview(_Estimate):
     """An athlete with their latest fitted test and the verdict on the change since the one
     before (the fields the API lists, plus the latest fit's setup for the team map)."""
 
@@ -194,23 +204,6 @@ class AthleteOverview:
     mean_time_to_peak_s: float | None
     machine_id: int | None
     start_knee_angle_deg: float | None
-
-    @property
-    def fitted(self) -> bool:
-        return self.r.value is not None and self.m_star_kg.value is not None
-
-    @property
-    def good(self) -> bool:
-        return self.fitted and self.quality == GOOD
-
-    @property
-    def fit_stale(self) -> bool:
-        """The estimate shown is of inputs that changed since (TestSession.fit_stale)."""
-        return self.fitted and self.fit_status != "done"
-
-    @property
-    def quality_label(self) -> str:
-        return quality_label(self.quality)
 
     @property
     def m_star_per_kg(self) -> float | None:
