@@ -113,18 +113,24 @@ def modal_level(values: np.ndarray, width: float) -> float:
     return float(np.median(ordered[best : ends[best]]))
 
 
-#: A steady run this fraction of the longest one's length or longer is a long one.
-LONG_STEADY_FRACTION = 0.5
+#: A quiet run at least this fraction of the longest one's length is one of the set's long
+#: runs, where its real rests are: a slow push at a near-steady speed is quiet for 0.5-1 s,
+#: and its acceleration of ~0.1 m/s² in a median over every quiet run biased gravity (and
+#: the still phone's level) enough to turn rests into movements and steady pushes into rests.
+LONG_RUN_FRACTION = 0.5
+
+
+def longest_runs(runs: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """The runs at least :data:`LONG_RUN_FRACTION` of the longest one's length."""
+    longest = max(b - a for a, b in runs)
+    return [(a, b) for a, b in runs if b - a >= LONG_RUN_FRACTION * longest]
 
 
 def _end_runs(steady: np.ndarray) -> np.ndarray:
-    """The samples of the first and the last long steady run (at least
-    :data:`LONG_STEADY_FRACTION` of the longest one): a set begins and ends with the
-    stack still, on the pile or held at lock-out, and a phone handled before or after it
-    is steady at other levels in between its moves."""
-    runs = quiet_runs(steady, 1)
-    longest = max(b - a for a, b in runs)
-    long = [(a, b) for a, b in runs if b - a >= LONG_STEADY_FRACTION * longest]
+    """The samples of the first and the last long steady run (:func:`longest_runs`): a set
+    begins and ends with the stack still, on the pile or held at lock-out, and a phone
+    handled before or after it is steady at other levels in between its moves."""
+    long = longest_runs(quiet_runs(steady, 1))
     ends = np.zeros_like(steady)
     for a, b in {long[0], long[-1]}:
         ends[a:b] = True

@@ -66,6 +66,7 @@ from engine.rep_quality import assess, clipped_times
 from engine.rests import (
     confirm_rests,
     gap_uncertainty,
+    longest_runs,
     off_stroke_ends,
     quiet_mask,
     quiet_runs,
@@ -557,7 +558,7 @@ def _rest_fit(
     walk = 3.0 * sigma / fs  # 3-sigma velocity step of the noise per sample
     anchor = round(opts.anchor_rest_s * fs)
     rise = round(0.4 * fs)  # the last 0.4 s of a push, where a hidden lock-out would end it
-    samples = _mask(_longest_runs(runs), t.size)
+    samples = _mask(longest_runs(runs), t.size)
     robust = True
     moving = ~quiet
     a_up = v_raw = gaps = None
@@ -642,11 +643,6 @@ GRAVITY_REST_S = 0.5
 #: (0.02-0.03 m/s² over seconds) tilts a long rest's velocity past the tolerance and cut
 #: it short; quiet stretches of steady pushes last up to about a second.
 DETREND_REST_S = 1.5
-#: A first estimate of gravity uses the quiet runs at least this fraction of the longest:
-#: a slow push at a near-steady speed is quiet for 0.5-1 s, and its acceleration of
-#: ~0.1 m/s² in a median over every quiet run biased gravity enough to turn rests into
-#: movements and steady pushes into rests; the set's real rests are the long runs.
-LONG_RUN_FRACTION = 0.5
 
 
 def _mask(runs: list[tuple[int, int]], n: int) -> np.ndarray:
@@ -658,25 +654,23 @@ def _mask(runs: list[tuple[int, int]], n: int) -> np.ndarray:
     return mask
 
 
-def _longest_runs(runs: list[tuple[int, int]]) -> list[tuple[int, int]]:
-    """The quiet runs at least :data:`LONG_RUN_FRACTION` of the longest one's length."""
-    longest = max(b - a for a, b in runs)
-    return [(a, b) for a, b in runs if b - a >= LONG_RUN_FRACTION * longest]
+def _long_rests(rests: list[tuple[int, int]], fs: float) -> list[int]:
+    """Indices of the rests at least :data:`GRAVITY_REST_S` long."""
+    return [i for i, (a, b) in enumerate(rests) if b - a >= GRAVITY_REST_S * fs]
 
 
 def _set_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, int]]:
-    """The rests from the set's first to its last long one (:data:`GRAVITY_REST_S`) where
-    there are two, else all: a short rest before or after them is the phone lying elsewhere,
-    before it was put on the stack or after it was picked up (its handling is no rep)."""
-    long = [i for i, (a, b) in enumerate(rests) if b - a >= GRAVITY_REST_S * fs]
+    """The rests from the set's first to its last long one where there are two, else all:
+    a short rest before or after them is the phone lying elsewhere, before it was put on
+    the stack or after it was picked up (its handling is no rep)."""
+    long = _long_rests(rests, fs)
     return rests[long[0] : long[-1] + 1] if len(long) >= 2 else rests
 
 
 def _gravity_rests(rests: list[tuple[int, int]], fs: float) -> list[tuple[int, int]]:
-    """The rests that measure gravity and the offset: the long ones where there are any
-    (:data:`GRAVITY_REST_S`), else all."""
-    long = [(a, b) for a, b in rests if b - a >= GRAVITY_REST_S * fs]
-    return long or rests
+    """The rests that measure gravity and the offset: the long ones where there are any,
+    else all."""
+    return [rests[i] for i in _long_rests(rests, fs)] or rests
 
 
 #: How much of the acceleration beyond the rail a clipped sample may hide [g]: touchdown
