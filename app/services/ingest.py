@@ -279,8 +279,7 @@ def store_upload(
     recording.reps = list(upload.reps)
     db.add(recording)
     db.flush()
-    refresh_summaries(db, session_row)
-    job = invalidation.inputs_changed(db, [session_row.id], "recording added")[session_row.id]
+    job = reps_changed(db, session_row, "recording added")
     return Ingested(recording=recording, job=job)
 
 
@@ -386,6 +385,15 @@ def not_fittable_reason(rep: Rep) -> str:
     return f"rep {number} cannot be included ({REP_FLAGS.get(flag, flag)}): it is never fitted"
 
 
+def reps_changed(
+    db: Session, session_row: TestSession, reason: str, *, refit: bool = True
+) -> FitJob | None:
+    """The session's reps changed: its rep summaries first (the invalidation reads its rep
+    count), then :func:`app.services.invalidation.inputs_changed`; the fit job asked for."""
+    refresh_summaries(db, session_row)
+    return invalidation.inputs_changed(db, [session_row.id], reason, refit=refit)[session_row.id]
+
+
 def refresh_summaries(db: Session, session_row: TestSession) -> None:
     """Recompute the session's and its recordings' rep summaries (included reps only)."""
     peaks: list[float] = []
@@ -420,9 +428,7 @@ def set_rep_excluded(
         rep.excluded = excluded
         db.flush()
         session_row = rep.recording.session
-        refresh_summaries(db, session_row)
-        reason = "rep excluded" if excluded else "rep included"
-        invalidation.inputs_changed(db, [session_row.id], reason, refit=refit)
+        reps_changed(db, session_row, "rep excluded" if excluded else "rep included", refit=refit)
     return rep
 
 
@@ -432,8 +438,7 @@ def delete_recording(db: Session, team_id: int, recording_id: int) -> None:
     session_row = rec.session
     db.delete(rec)
     db.flush()
-    refresh_summaries(db, session_row)
-    invalidation.inputs_changed(db, [session_row.id], "recording deleted")
+    reps_changed(db, session_row, "recording deleted")
 
 
 def reprocess_session(
@@ -482,8 +487,7 @@ def reprocess_session(
                 row.excluded, row.coach_decided = chosen[row.index], True
         rec.reps.extend(rows)
     db.flush()
-    refresh_summaries(db, session_row)
-    invalidation.inputs_changed(db, [session_row.id], "recordings re-analysed")
+    reps_changed(db, session_row, "recordings re-analysed")
     return recordings
 
 
