@@ -341,7 +341,7 @@ def body_masses(db: Session, team_id: int, athlete_id: int | None = None) -> lis
 
 
 def latest_verdicts(db: Session, session_ids: list[int]) -> dict[int, tuple[Any, Any]]:
-    """(quality, message) of each session's latest stored fit (app.services.verdict's).
+    """(quality, message) of each session's latest stored fit (engine.day's verdict, as stored).
 
     The database parses each result's whole JSON (its curves too) to read them.
     """
