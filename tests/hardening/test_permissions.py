@@ -207,3 +207,17 @@ def test_a_leaked_token_cannot_outlive_its_revocation(app, team) -> None:
     assert leaked.post("/api/v1/tokens", json={"name": "successor"}).status_code == 403
     assert leaked.delete(f"/api/v1/tokens/{seeded.ids['token_id']}").status_code == 403
     assert len(leaked.get("/api/v1/tokens").json()) == 3  # the list is still readable
+
+
+def test_pages_offer_a_coach_no_button_the_model_refuses(team) -> None:
+    """A coach sees no delete-athlete or token form that would answer 403; the owner does."""
+    seeded, callers = team
+    athlete_page = f"/manage/athletes/{seeded.ids['athlete_id']}"
+    for kind, owner in (("owner", True), ("coach", False)):
+        client = callers[kind].client
+        page, tokens = client.get(athlete_page), client.get("/manage/tokens")
+        assert page.status_code == tokens.status_code == 200
+        assert (f'{seeded.ids["athlete_id"]}/delete"' in page.text) is owner, kind
+        assert ('action="/manage/tokens"' in tokens.text) is owner, kind
+        assert ('/revoke"' in tokens.text) is owner, kind
+        assert ("Only your team's owner" in page.text + tokens.text) is not owner, kind
