@@ -112,6 +112,19 @@ class MapPoint:
 
 
 @dataclass(frozen=True)
+class ScatterPoint:
+    """An athlete on the team scatter: R against M* per kg of body mass, both with their
+    95 % intervals."""
+
+    athlete_id: int
+    name: str
+    r: Estimate
+    m_star_per_kg: Estimate
+    #: False for a latest fit whose quality is not good: an open marker, "(not a good fit)".
+    good: bool = True
+
+
+@dataclass(frozen=True)
 class ModelCurve:
     """The forward model's (time to peak [s], peak velocity [m/s]) curve for one R over loads."""
 
@@ -624,6 +637,74 @@ def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure
             xaxis=_axis("mean time to peak [s]", **_zoom([p.time_to_peak_s for p in points])),
             yaxis=_axis("mean peak velocity [m/s]", **_zoom([p.peak_velocity_m_s for p in points])),
             height=480,
+        )
+    )
+    return _finish(fig)
+
+
+def team_scatter(points: Sequence[ScatterPoint]) -> Figure:
+    """R against M* per kg of body mass, one trace per athlete with both 95 % intervals as
+    error bars: power types lie high, endurance types low, the strong for their size right.
+
+    No label is drawn on the plot (they pile up where athletes are alike): each athlete is
+    named on hover and in the legend, in the order of ``points``. Each trace's ``meta``
+    holds the athlete's id, so a page or a test finds an athlete's dot.
+    """
+    fig = go.Figure()
+    for i, p in enumerate(points):
+        name = p.name if p.good else f"{p.name} (not a good fit)"
+        fig.add_trace(
+            go.Scatter(
+                x=[p.m_star_per_kg.value],
+                y=[p.r.value],
+                mode="markers",
+                name=name,
+                meta={"athlete_id": p.athlete_id},
+                marker={
+                    "size": 11,
+                    "color": _colour(i),
+                    "symbol": MARKERS[i % len(MARKERS)] + ("" if p.good else "-open"),
+                    "line": {"width": 1, "color": "#1a1a1a"},
+                },
+                error_x={
+                    "type": "data",
+                    "symmetric": False,
+                    "array": [p.m_star_per_kg.high - p.m_star_per_kg.value],
+                    "arrayminus": [p.m_star_per_kg.value - p.m_star_per_kg.low],
+                    "color": _colour(i),
+                    "thickness": 1.2,
+                },
+                error_y={
+                    "type": "data",
+                    "symmetric": False,
+                    "array": [p.r.high - p.r.value],
+                    "arrayminus": [p.r.value - p.r.low],
+                    "color": _colour(i),
+                    "thickness": 1.2,
+                },
+                hovertemplate=f"%{{fullData.name}}<br>R %{{y:.2f}} ({p.r.low:.2f}–{p.r.high:.2f})"
+                f"<br>M* per kg %{{x:.2f}} ({p.m_star_per_kg.low:.2f}–"
+                f"{p.m_star_per_kg.high:.2f})<extra></extra>",
+            )
+        )
+    xs = [v for p in points for v in (p.m_star_per_kg.low, p.m_star_per_kg.high)]
+    fig.update_layout(
+        _layout(
+            xaxis=_axis("M* per kg of body mass [kg/kg]", **_zoom(xs)),
+            yaxis=_axis("fast-twitch fraction R", range=[-0.03, 1.03]),
+            height=480,
+            legend={"orientation": "v", "x": 1.02, "y": 1, "font": {"size": 12}},
+            shapes=[
+                {
+                    "type": "line",
+                    "xref": "paper",
+                    "x0": 0,
+                    "x1": 1,
+                    "y0": 0.5,
+                    "y1": 0.5,
+                    "line": {"color": "#999999", "dash": "dot", "width": 1},
+                }
+            ],
         )
     )
     return _finish(fig)

@@ -14,6 +14,7 @@ import statistics
 from collections.abc import Sequence
 
 from app.charts import ModelCurve
+from app.core import cpu
 from engine import domain
 from engine.curves import peak_curves
 from engine.params import Machine
@@ -48,4 +49,25 @@ def curves(
             loads_kg=c.loads_kg,
         )
         for c in found
+    )
+
+
+@functools.lru_cache(maxsize=256)
+def athlete_curves(
+    body_mass_kg: float,
+    one_rm_kg: float,
+    knee_angle_deg: float,
+    ramp_angle_deg: float,
+    chair_mass_kg: float,
+) -> tuple[ModelCurve, ...]:
+    """An athlete's own curves (their body mass, M*, machine and start angle), run in the CPU
+    pool (:mod:`app.core.cpu`: the model never runs in the web process), kept per input."""
+    return cpu.run(
+        "the model curves",
+        curves,
+        body_mass_kg,
+        one_rm_kg,
+        knee_angle_deg,
+        ramp_angle_deg,
+        chair_mass_kg,
     )

@@ -30,6 +30,8 @@ _PROGRESS_ROWS = (
         TestSession.e1rm_kg,
         TestSession.body_mass_kg,
         TestSession.fitted_at,
+        TestSession.mean_peak_velocity_m_s,
+        TestSession.mean_time_to_peak_s,
     )
     # By athlete only, so SQLite walks the (athlete_id, test_date) index; the caller has
     # checked the athlete is in the team (athlete_header).
@@ -75,8 +77,13 @@ def body_masses(db: Session, team_id: int, athlete_id: int | None = None) -> lis
     return db.connection().execute(_ATHLETE_BODY_MASSES, params).all()
 
 
-def latest_verdicts(db: Session, session_ids: list[int]) -> dict[int, tuple[Any, Any]]:
-    """(quality, message) of each session's latest stored fit (engine.day's verdict, as stored).
+_AT_START = "one_rm_at_start_angle_kg"
+
+
+def latest_verdicts(db: Session, session_ids: list[int]) -> dict[int, tuple[Any, ...]]:
+    """(quality, message, 1RM at the start angle, its 95 % low, its high) of each session's
+    latest stored fit (engine.day's verdict and strength at the fit's start angle, as stored;
+    None where the stored form has none).
 
     The database parses each result's whole JSON (its curves too) to read them.
     """
@@ -92,9 +99,12 @@ def latest_verdicts(db: Session, session_ids: list[int]) -> dict[int, tuple[Any,
             FitResult.session_id,
             FitResult.result["quality"].as_string(),
             FitResult.result["message"].as_string(),
+            FitResult.result[(_AT_START, "estimate")].as_float(),
+            FitResult.result[(_AT_START, "ci95", 0)].as_float(),
+            FitResult.result[(_AT_START, "ci95", 1)].as_float(),
         ).where(FitResult.job_id.in_(latest))
     )
-    return {session_id: (quality, message) for session_id, quality, message in rows}
+    return {session_id: tuple(rest) for session_id, *rest in rows}
 
 
 def _overview_statement() -> Select[Any]:
@@ -104,6 +114,7 @@ def _overview_statement() -> Select[Any]:
             Athlete.id.label("athlete_id"),
             Athlete.name,
             Athlete.test_count,
+            Athlete.plan_id,
             latest.id.label("session_id"),
             latest.fitted_at.label("fitted_at"),
             latest.fit_status.label("fit_status"),
@@ -143,3 +154,33 @@ _OVERVIEW = _overview_statement()
 def overview_rows(db: Session, team_id: int) -> list[Row[Any]]:
     """Each athlete with their latest and previous fitted sessions' summaries (one query)."""
     return db.connection().execute(_OVERVIEW, {"team_id": team_id}).all()
+
+
+_SEASON = (
+    select(
+        TestSession.athlete_id,
+        TestSession.id.label("session_id"),
+        TestSession.test_date,
+        TestSession.fitted_at,
+        TestSession.fit_r.label("r"),
+        TestSession.fit_r_low.label("r_low"),
+        TestSession.fit_r_high.label("r_high"),
+        TestSession.fit_m_star_kg.label("m_star_kg"),
+        TestSession.fit_m_star_low_kg.label("m_star_low_kg"),
+        TestSession.fit_m_star_high_kg.label("m_star_high_kg"),
+    )
+    .join(Athlete, Athlete.id == TestSession.athlete_id)
+    .where(
+        Athlete.team_id == bindparam("team_id"),
+        TestSession.test_date >= bindparam("since"),
+        TestSession.fit_r.is_not(None),
+        TestSession.fit_m_star_kg.is_not(None),
+    )
+    .order_by(TestSession.athlete_id, TestSession.test_date, TestSession.id)
+)
+
+
+def fitted_days(db: Session, team_id: int, since: Any) -> list[Row[Any]]:
+    """Every fitted test day of the team on or after ``since``, per athlete oldest first:
+    the summary columns only (the team home's seasons)."""
+    return db.connection().execute(_SEASON, {"team_id": team_id, "since": since}).all()

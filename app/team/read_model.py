@@ -160,6 +160,11 @@ class Day(_Estimate):
     #: Since the previous day with a good fit; None unless this fit and an earlier one are good.
     r_change: Change | None = None
     m_star_change: Change | None = None
+    #: The 1RM from the day's start knee angle (the training number); value None if not stored.
+    one_rm_at_start_kg: Interval = Interval(None, None, None)
+    #: The included reps' mean peak velocity [m/s] and time to peak [s] (figures 14/15).
+    mean_peak_velocity_m_s: float | None = None
+    mean_time_to_peak_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -219,6 +224,13 @@ def pooled_r(state: pooling.PooledState) -> PooledR:
     )
 
 
+def _at_start(stored: Sequence[Any]) -> Interval:
+    """The stored 1RM at the start angle (estimate, low, high) as an Interval (all None when
+    the stored fit has none)."""
+    value, low, high = [*stored, None, None, None][:3]
+    return Interval(value, low, high) if value is not None else Interval(None, None, None)
+
+
 def _interval(estimate: Any) -> Interval:
     """An engine IntervalEstimate as an Interval (nan bounds missing)."""
     low, high = estimate.ci95
@@ -247,6 +259,17 @@ class Progress:
     fits_left_out: int
     #: The pooled R over the athlete's plan window; None without a plan or a pooled run.
     pooled: PooledR | None = None
+
+
+@dataclass(frozen=True)
+class SeasonPoint:
+    """One fitted test day of an athlete's season (the team home's sparklines)."""
+
+    test_date: dt.date
+    r: float
+    m_star_kg: float
+    one_rm_at_start_kg: float | None
+    good: bool
 
 
 @dataclass(frozen=True)
@@ -280,6 +303,28 @@ class AthleteOverview(_Estimate):
     #: Where ``r`` comes from: "pooled" (the plan window's pooled fit) or "day".
     r_source: str = "day"
     pooled: PooledR | None = None
+    #: The 1RM from the latest fit's start knee angle, the training number (value None when the
+    #: stored fit has none); M* is the model's strength at the fully bent knee.
+    one_rm_at_start_kg: Interval = Interval(None, None, None)
+    plan_id: int | None = None
+    plan_name: str | None = None
+    #: The plan's phase the latest test fell in.
+    phase: str | None = None
+    #: The fitted test days of the plan's window (without a plan: the year to the last test).
+    season: tuple[SeasonPoint, ...] = ()
+    #: The first good fit of the plan's window, the baseline of the changes since the start.
+    plan_start_test_date: dt.date | None = None
+    r_since_plan_start: Change | None = None
+    m_star_since_plan_start: Change | None = None
+
+    @property
+    def m_star_per_kg_interval(self) -> Interval:
+        """M* per kg of body mass with its 95 % interval [kg/kg] (value None without either)."""
+        m, bm = self.m_star_kg, self.body_mass_kg
+        if m.value is None or not bm:
+            return Interval(None, None, None)
+        low, high = m.bounds()
+        return Interval(m.value / bm, low / bm, high / bm)
 
     @property
     def m_star_per_kg(self) -> float | None:
@@ -470,7 +515,7 @@ def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
     days: list[Day] = []
     before: Day | None = None  # the latest good day so far
     for row in rows:
-        quality, message = verdicts.get(row.id, (None, None))
+        quality, message, *at_start = verdicts.get(row.id, (None, None))
         r = Interval(row.fit_r, row.fit_r_low, row.fit_r_high)
         m = Interval(row.fit_m_star_kg, row.fit_m_star_low_kg, row.fit_m_star_high_kg)
         good = r.value is not None and m.value is not None and quality == GOOD
@@ -489,6 +534,9 @@ def athlete_progress(db: Session, team_id: int, athlete_id: int) -> Progress:
             mean_velocity_by_load=loads.get(row.id, ()),
             r_change=r_change,
             m_star_change=m_change,
+            one_rm_at_start_kg=_at_start(at_start),
+            mean_peak_velocity_m_s=row.mean_peak_velocity_m_s,
+            mean_time_to_peak_s=row.mean_time_to_peak_s,
         )
         days.append(day)
         before = day if day.good else before
@@ -571,19 +619,92 @@ def _trend(
     )
 
 
+#: The season of an athlete without a plan: the year up to their last test.
+SEASON_WITHOUT_PLAN = dt.timedelta(days=365)
+
+
+def _season_window(plan: TrainingPlan | None, last_test: dt.date | None) -> tuple[dt.date, dt.date]:
+    if plan is not None:
+        return plan.start_date, plan.end_date
+    end = last_test or dt.date.today()
+    return end - SEASON_WITHOUT_PLAN, end
+
+
+def _phase_on(plan: TrainingPlan | None, day: dt.date | None) -> str | None:
+    if plan is None or day is None:
+        return None
+    return next((p.name for p in plan.phases if p.start_date <= day <= p.end_date), None)
+
+
+def _seasons(
+    db: Session, team_id: int, rows: Sequence[Any], plans: dict[int, TrainingPlan]
+) -> dict[int, list[tuple[Any, Any]]]:
+    """Each athlete's fitted days in their season window, oldest first, with their stored
+    verdicts: (summary row, verdict) pairs."""
+    windows = {
+        row.athlete_id: _season_window(plans.get(row.plan_id), row.last_test_date) for row in rows
+    }
+    if not windows:
+        return {}
+    days = queries.fitted_days(db, team_id, min(start for start, _end in windows.values()))
+    verdicts = fit_verdicts(db, [(d.session_id, d.fitted_at) for d in days])
+    out: dict[int, list[tuple[Any, Any]]] = defaultdict(list)
+    for d in days:
+        start, end = windows.get(d.athlete_id, (dt.date.max, dt.date.min))
+        if start <= d.test_date <= end:
+            out[d.athlete_id].append((d, verdicts.get(d.session_id, (None, None))))
+    return out
+
+
+def _season_points(days: Sequence[tuple[Any, Any]]) -> tuple[SeasonPoint, ...]:
+    return tuple(
+        SeasonPoint(d.test_date, d.r, d.m_star_kg, _at_start(v[2:]).value, v[0] == GOOD)
+        for d, v in days
+    )
+
+
+def _since_plan_start(
+    days: Sequence[tuple[Any, Any]], row: Any, quality: Any, t: Thresholds
+) -> tuple[dt.date | None, Change | None, Change | None]:
+    """(baseline date, R verdict, M* verdict) of the latest fit, when good, against the first
+    good fit of the plan's window; Nones without a plan, a good latest fit or an earlier one."""
+    if row.plan_id is None or quality != GOOD or row.r is None or row.m_star_kg is None:
+        return None, None, None
+    first = next(
+        (
+            d
+            for d, v in days
+            if v[0] == GOOD and (d.test_date, d.session_id) < (row.last_test_date, row.session_id)
+        ),
+        None,
+    )
+    if first is None:
+        return None, None, None
+    before_r = Interval(first.r, first.r_low, first.r_high)
+    before_m = Interval(first.m_star_kg, first.m_star_low_kg, first.m_star_high_kg)
+    return (
+        first.test_date,
+        _r_change(before_r, Interval(row.r, row.r_low, row.r_high), t),
+        _m_star_change(before_m, Interval(row.m_star_kg, row.m_star_low_kg, row.m_star_high_kg), t),
+    )
+
+
 def team_overview(db: Session, team_id: int) -> Overview:
     """Every athlete with their latest fitted test, its quality and the verdict on the change
-    since the one before."""
+    since the one before and since the plan's start, their plan, phase and season."""
     team_name = account_queries.team_name(db, team_id)
     rows, verdicts = _team_rows(db, team_id)
     thresholds = _thresholds(rows, verdicts)
     masses = _masses_by_athlete(db, team_id)
     pools = {a: pooled_r(state) for a, state in pooling.plan_states(db, team_id).items()}
+    plans = {p.id: p for p in plan_queries.all_plans(db, team_id)}
+    seasons = _seasons(db, team_id, rows, plans)
     athletes = []
     for row in rows:
-        quality, message = verdicts.get(row.session_id, (None, None))
+        quality, message, *at_start = verdicts.get(row.session_id, (None, None))
         previous_quality = verdicts.get(row.previous_session_id, (None, None))[0]
         r_verdict, m_verdict, note = _trend(db, row, quality, previous_quality, thresholds)
+        since = _since_plan_start(seasons.get(row.athlete_id, []), row, quality, thresholds)
         measured = masses.get(row.athlete_id, [])
         if row.last_test_date is not None:
             body_mass = row.body_mass_kg or measures_on(measured, row.last_test_date)
@@ -625,6 +746,14 @@ def team_overview(db: Session, team_id: int) -> Overview:
                 day_r=day_r,
                 r_source="pooled" if pooled is not None else "day",
                 pooled=pool,
+                one_rm_at_start_kg=_at_start(at_start),
+                plan_id=row.plan_id,
+                plan_name=plan.name if (plan := plans.get(row.plan_id)) else None,
+                phase=_phase_on(plan, row.last_test_date),
+                season=_season_points(seasons.get(row.athlete_id, [])),
+                plan_start_test_date=since[0],
+                r_since_plan_start=since[1],
+                m_star_since_plan_start=since[2],
             )
         )
     return Overview(team_id, team_name, thresholds, tuple(athletes))

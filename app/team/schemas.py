@@ -87,6 +87,22 @@ class PooledFitOut(BaseModel):
     message: str | None
 
 
+_AT_START = (
+    "the 1RM from the fit's start knee angle [kg] with its 95 % interval: the load to train "
+    "from (M* is the model's strength at the fully bent knee); null where the stored fit has none"
+)
+
+
+class SeasonPointOut(BaseModel):
+    """One fitted test day of the athlete's season (the team home's sparklines)."""
+
+    test_date: dt.date
+    r: float
+    m_star_kg: float
+    one_rm_at_start_kg: float | None
+    good: bool = Field(description="the fit is good: only good fits enter the changes")
+
+
 class ProgressPoint(BaseModel):
     session_id: int
     test_date: dt.date
@@ -105,6 +121,7 @@ class ProgressPoint(BaseModel):
     mean_velocity_by_load: list[LoadVelocity]
     r_change: ChangeOut | None = Field(description="since the previous good fit; null if none")
     m_star_change: ChangeOut | None
+    one_rm_at_start_kg: Interval = Field(description=_AT_START)
 
 
 class ProgressOut(BaseModel):
@@ -145,7 +162,27 @@ class OverviewAthlete(BaseModel):
     day_r: Interval | None = Field(description="the latest day's own R, whatever r shows")
     m_star_kg: Interval
     m_star_per_kg: float | None
+    m_star_per_kg_interval: Interval = Field(
+        description="M* per kg of body mass with its 95 % interval (the team map's x)"
+    )
+    one_rm_at_start_kg: Interval = Field(description=_AT_START)
     e1rm_kg: float | None
+    plan_id: int | None
+    plan_name: str | None
+    phase: str | None = Field(description="the plan's phase the latest test fell in")
+    season: list[SeasonPointOut] = Field(
+        description="the fitted test days of the plan's window (without a plan: the year up "
+        "to the last test), oldest first"
+    )
+    plan_start_test_date: dt.date | None = Field(
+        description="the first good fit of the plan's window: the baseline of the changes "
+        "since the plan's start"
+    )
+    r_since_plan_start: ChangeOut | None = Field(
+        description="the latest fit, when good, against the plan's first good fit; null "
+        "without a plan or either fit"
+    )
+    m_star_since_plan_start: ChangeOut | None = Field(description="as r_since_plan_start")
     previous_test_date: dt.date | None
     previous_quality: str | None
     r_change: float | None = Field(

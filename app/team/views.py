@@ -8,11 +8,13 @@ from __future__ import annotations
 import datetime as dt
 import statistics
 from collections import Counter, defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 from app import charts
 from app.charts import Estimate
 from app.models import TrainingPlan
-from app.team.read_model import Entry, Interval, Overview, Progress
+from app.team.read_model import AthleteOverview, Entry, Interval, Overview, Progress
 from engine import domain
 
 DEFAULT_KNEE_ANGLE_DEG = domain.KNEE_ANGLE_DEG
@@ -82,3 +84,88 @@ def team_map_points(overview: Overview) -> list[charts.MapPoint]:
 
 def board_rows(entries: tuple[Entry, ...]) -> list[tuple[str, Estimate]]:
     return [(e.name, Estimate(e.value, e.low, e.high)) for e in entries]
+
+
+def scatter_points(overview: Overview) -> list[charts.ScatterPoint]:
+    """Each fitted athlete with a body mass on the team scatter (R, M* per kg), in the
+    overview's order; a latest fit that is not good is marked so."""
+    out = []
+    for a in overview.athletes:
+        r, per_kg = estimate(a.r), estimate(a.m_star_per_kg_interval)
+        if a.fitted and r is not None and per_kg is not None:
+            out.append(charts.ScatterPoint(a.athlete_id, a.name, r, per_kg, good=a.good))
+    return out
+
+
+@dataclass(frozen=True)
+class Sparkline:
+    """A season's values as an inline SVG polyline (no script, no library)."""
+
+    points: str
+    #: (x, y) of the latest value, marked with a dot.
+    last: tuple[float, float]
+    label: str
+    width: int
+    height: int
+
+
+SPARK_WIDTH, SPARK_HEIGHT, SPARK_PAD = 96, 24, 3
+
+
+def sparkline(
+    series: Sequence[tuple[dt.date, float]], what: str, digits: int, unit: str = ""
+) -> Sparkline | None:
+    """The season of one number, oldest first, scaled into a small box (None under 2 days):
+    time runs left to right by date, the lowest value at the bottom."""
+    if len(series) < 2:
+        return None
+    first, last = series[0][0], series[-1][0]
+    span_days = max((last - first).days, 1)
+    values = [v for _d, v in series]
+    low, high = min(values), max(values)
+    spread = (high - low) or 1.0
+    inner_w, inner_h = SPARK_WIDTH - 2 * SPARK_PAD, SPARK_HEIGHT - 2 * SPARK_PAD
+
+    def xy(day: dt.date, value: float) -> tuple[float, float]:
+        x = SPARK_PAD + inner_w * (day - first).days / span_days
+        y = SPARK_PAD + inner_h * (1 - (value - low) / spread)
+        return round(x, 1), round(y, 1)
+
+    coords = [xy(d, v) for d, v in series]
+    suffix = f" {unit}" if unit else ""
+    label = (
+        f"{what} over the season: {len(series)} tests from {first.isoformat()} to "
+        f"{last.isoformat()}, from {values[0]:.{digits}f}{suffix} to {values[-1]:.{digits}f}"
+        f"{suffix} (lowest {low:.{digits}f}, highest {high:.{digits}f})"
+    )
+    return Sparkline(
+        " ".join(f"{x},{y}" for x, y in coords), coords[-1], label, SPARK_WIDTH, SPARK_HEIGHT
+    )
+
+
+def season_sparklines(a: AthleteOverview) -> dict[str, Sparkline | None]:
+    """The R and training-number sparklines of an athlete's season (the 1RM from the start
+    angle where every day has one stored, else M*)."""
+    days = a.season
+    r = sparkline([(d.test_date, d.r) for d in days], "R", 2)
+    if days and all(d.one_rm_at_start_kg is not None for d in days):
+        series = [(d.test_date, d.one_rm_at_start_kg) for d in days]
+        strength = sparkline(series, "1RM from the start angle", 0, "kg")  # type: ignore[arg-type]
+    else:
+        strength = sparkline([(d.test_date, d.m_star_kg) for d in days], "M*", 0, "kg")
+    return {"r": r, "strength": strength}
+
+
+def athlete_map_points(progress: Progress) -> list[charts.MapPoint]:
+    """Each fitted test day of an athlete on their own figure 14/15, named by its date."""
+    return [
+        charts.MapPoint(
+            d.test_date.isoformat(),
+            d.mean_time_to_peak_s,
+            d.mean_peak_velocity_m_s,
+            d.r.value,
+            good=d.good,
+        )
+        for d in progress.points
+        if d.fitted and d.mean_time_to_peak_s is not None and d.mean_peak_velocity_m_s is not None
+    ]

@@ -20,9 +20,11 @@ from app.models import (
     FitJob,
     FitResult,
     Machine,
+    PlanPhase,
     Recording,
     Rep,
     TestSession,
+    TrainingPlan,
 )
 from app.sessions.summaries import refresh_athletes
 
@@ -95,13 +97,25 @@ def _day(db, athlete, machine, week, *, fit=None, velocities=(), body_mass=None,
                 job_id=job.id,
                 session_id=s.id,
                 model_version="test",
-                result={"quality": fit[2], "message": MESSAGES[fit[2]]},
+                result={
+                    "quality": fit[2],
+                    "message": MESSAGES[fit[2]],
+                    # the 1RM from the start angle, as engine.day stores it
+                    "one_rm_at_start_angle_kg": {
+                        "estimate": AT_START * fit[1],
+                        "ci95": [AT_START * (fit[1] - 6), AT_START * (fit[1] + 6)],
+                    },
+                },
                 inputs={},
                 r=fit[0],
                 m_star_kg=fit[1],
             )
         )
     return s
+
+
+#: The seeded fits' 1RM from the start angle per kg of M* (a stand-in for the engine's ratio).
+AT_START = 1.4
 
 
 def _athlete(db, team_id, name, mass=80.0, measured_on=START):
@@ -265,11 +279,10 @@ def test_a_poor_fit_is_flagged_everywhere_and_ranks_nowhere(app, team_a) -> None
         assert "Cat" not in json.dumps(_figure(board, f"board-{key}"))
     assert "1 athlete left out: their latest fit is not good." in _text(board)
     assert "Cat : ⚠ not a good fit: poor fit" in _block(board, "ul", "id", "left-out")
-    points = next(t for t in _figure(board, "map")["data"] if t.get("mode") == "markers+text")
-    assert "Cat (not a good fit)" in points["text"]
-    assert points["marker"]["symbol"][points["text"].index("Cat (not a good fit)")] == (
-        "circle-open"
-    )
+    # on the team map, an open marker named so
+    (cat_dot,) = [t for t in _figure(board, "map")["data"] if t["meta"]["athlete_id"] == ids["cat"]]
+    assert cat_dot["name"] == "Cat (not a good fit)"
+    assert cat_dot["marker"]["symbol"].endswith("-open")
 
     for path in (f"/athletes/{ids['cat']}", f"/athletes/{ids['cat']}/report"):
         page = team_a.browser.get(path).text
@@ -394,3 +407,52 @@ def test_a_fit_awaiting_its_refit_reads_stale_in_the_api_and_the_pages(app, team
     others = [a for a in team_a.api.get("/api/v1/team/overview").json()["athletes"]
               if a["athlete_id"] != ids["bob"]]  # fmt: skip
     assert not any(a["stale"] for a in others)
+
+
+def test_the_training_1rm_plan_phase_season_and_change_since_the_plans_start(app, team_a) -> None:
+    """The overview reads each latest fit's stored 1RM from the start angle, the plan and the
+    phase of the last test, the season of the plan's window, and judges the latest good fit
+    against the plan's first good one; the progress carries each day's 1RM too."""
+    ids = _seed(app, team_a.team_id)
+    with app.state.db.write() as db:
+        plan = TrainingPlan(
+            team_id=team_a.team_id,
+            name="Block A",
+            start_date=START + dt.timedelta(weeks=1),
+            end_date=START + dt.timedelta(weeks=10),
+        )
+        middle = START + dt.timedelta(weeks=5)
+        plan.phases = [
+            PlanPhase(name="Base", start_date=plan.start_date, end_date=middle),
+            PlanPhase(name="Peak", start_date=middle + dt.timedelta(1), end_date=plan.end_date),
+        ]
+        db.add(plan)
+        db.flush()
+        db.get(Athlete, ids["ann"]).plan_id = plan.id
+    athletes = {a["name"]: a for a in team_a.api.get("/api/v1/team/overview").json()["athletes"]}
+    ann, bob = athletes["Ann"], athletes["Bob"]
+    assert ann["one_rm_at_start_kg"] == {
+        "value": pytest.approx(AT_START * 210.0),
+        "low": pytest.approx(AT_START * 204.0),
+        "high": pytest.approx(AT_START * 216.0),
+    }
+    assert (ann["plan_name"], ann["phase"]) == ("Block A", "Peak")
+    # the plan's window holds weeks 1, 4 and 8 (week 0 is before it and not fitted)
+    assert [(p["m_star_kg"], p["good"]) for p in ann["season"]] == [
+        (150.0, True), (160.0, False), (210.0, True)
+    ]  # fmt: skip
+    assert ann["season"][-1]["one_rm_at_start_kg"] == pytest.approx(AT_START * 210.0)
+    assert ann["plan_start_test_date"] == (START + dt.timedelta(weeks=1)).isoformat()
+    since = ann["m_star_since_plan_start"]
+    assert since["delta"] == pytest.approx(60.0) and since["kind"] == "increase"
+    assert ann["r_since_plan_start"]["delta"] == pytest.approx(0.20)
+    # without a plan: no change since its start, the season is the year to the last test
+    assert bob["plan_name"] is None and bob["m_star_since_plan_start"] is None
+    assert [p["m_star_kg"] for p in bob["season"]] == [200.0, 205.0]
+    points = team_a.api.get(f"/api/v1/athletes/{ids['ann']}/progress").json()["points"]
+    assert [p["one_rm_at_start_kg"]["value"] for p in points] == [
+        None, pytest.approx(AT_START * 150.0), pytest.approx(AT_START * 160.0),
+        pytest.approx(AT_START * 210.0),
+    ]  # fmt: skip
+    home = _block(team_a.browser.get("/").text, "tr", "data-athlete", ids["ann"])
+    assert f"{AT_START * 210.0:.0f}" in home and "Block A" in home and "+60.0 kg" in home

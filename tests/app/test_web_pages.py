@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 
 import pytest
@@ -87,11 +88,73 @@ def test_progress_and_report_show_bands_phases_and_velocity_changes(world, clien
     assert "Athlete report: Falcons Ann" in report and "/static/css/print.css" in report
 
 
-def test_team_map_draws_model_curves_and_leaderboards(client):
+def _figure(html: str, name: str) -> dict:
+    found = re.search(rf'<script type="application/json" id="fig-{name}">(.*?)</script>', html)
+    assert found, name
+    return json.loads(found.group(1))
+
+
+def test_team_map_is_r_against_m_star_per_kg_with_both_intervals(world, client):
+    _, ours, _ = world
     html = client.get("/team/map").text
-    assert '"model R = 0"' in html and '"model R = 1"' in html
-    assert "M* per kg of body mass" in html
-    assert "3.86" in html  # 270 kg / 70 kg
+    (ann,) = client.get("/api/v1/team/overview").json()["athletes"]
+    (dot,) = _figure(html, "map")["data"]
+    assert dot["meta"] == {"athlete_id": ours["athlete"]} and dot["name"] == "Falcons Ann"
+    per_kg = ann["m_star_per_kg_interval"]
+    assert dot["x"] == [pytest.approx(per_kg["value"])] and dot["y"] == [ann["r"]["value"]]
+    assert per_kg["value"] == pytest.approx(270 / 70)  # M* 270 kg, body mass 70 kg
+    assert dot["error_x"]["arrayminus"] == [pytest.approx(per_kg["value"] - per_kg["low"])]
+    assert dot["error_y"]["array"] == [pytest.approx(ann["r"]["high"] - ann["r"]["value"])]
+    assert "text" not in dot or not dot.get("text")  # no label drawn on the plot
+    legend = re.search(r'<ol class="map-legend" id="map-legend">(.*?)</ol>', html, re.S).group(1)
+    assert "Falcons Ann" in legend and f"{per_kg['value']:.2f}" in legend
+    assert "M* per kg of body mass" in html and "3.86" in html  # the leaderboard
+
+
+def test_the_athlete_page_draws_their_own_model_curves(world, client):
+    _, ours, _ = world
+    html = client.get(f"/athletes/{ours['athlete']}").text
+    traces = _figure(html, "model-map")["data"]
+    assert [t["name"] for t in traces[:3]] == ["model R = 0", "model R = 0.5", "model R = 1"]
+    days = traces[3]
+    assert days["text"] == ["2026-01-05", "2026-02-16"]  # each test day, named by its date
+    # the athlete's own: their body mass and latest M*, on their machine from 70 degrees
+    assert "body mass (70 kg) and latest M* (270 kg)" in html and "Sled 30" in html
+
+
+def test_team_home_is_a_table_of_training_numbers_changes_and_seasons(world, client):
+    _, ours, _ = world
+    (ann,) = client.get("/api/v1/team/overview").json()["athletes"]
+    assert ann["plan_name"] == "Winter block" and ann["phase"] == "Strength"
+    assert ann["plan_start_test_date"] == "2026-01-05"
+    assert ann["m_star_since_plan_start"]["delta"] == pytest.approx(120.0)
+    assert [p["test_date"] for p in ann["season"]] == ["2026-01-05", "2026-02-16"]
+    at_start = ann["one_rm_at_start_kg"]
+    assert at_start["value"] == pytest.approx(1.3 * 270) and at_start["low"] is None
+    html = client.get("/").text
+    row = re.search(rf'<tr data-athlete="{ours["athlete"]}".*?</tr>', html, re.S).group(0)
+    assert f"{at_start['value']:.0f}" in row and "95 % interval not determined" in row
+    assert "Winter block" in row and "Strength" in row
+    assert row.count('<svg class="spark"') == 2  # R and the training number over the season
+    assert 'data-kind="increase"' in row and "+120.0 kg" in row
+    assert "since 2026-01-05" in row
+    assert 'href="/help/estimates#m-star"' in html
+
+
+def test_team_home_filters_without_javascript(client):
+    shown = client.get("/", params={"plan": "Winter block", "phase": "Strength"}).text
+    assert "Falcons Ann" in shown and "1 of 1 athletes shown" in shown
+    none = client.get("/", params={"plan": "-"}).text
+    assert "Falcons Ann</a>" not in none and "0 of 1 athletes shown" in none
+    assert "No athlete matches these filters." in none
+
+
+def test_the_help_page_explains_r_and_the_three_1rms_with_sources(client):
+    html = client.get("/help/estimates").text
+    for anchor in ("r", "m-star", "training-1rm", "e1rm", "sources", "intervals"):
+        assert f'id="{anchor}"' in html, anchor
+    assert "the number to train from" in html and "not determined" in html
+    assert "Treers" in html and "Pareja-Blanco" in html
 
 
 def test_another_teams_ids_answer_404_on_every_page(world, client):
