@@ -127,6 +127,8 @@ def test_progress_report_and_team_map_are_drawn(page, server):
     assert charts_drawn(page) and all(n >= 2 for n in charts_drawn(page))
     assert "Changes between test days" in page.content()
     assert page.locator("#plot-progress .main-svg").count() >= 1
+    # the thesis' figures 14/15 with the athlete's own curves: three R curves and their days
+    assert page.locator("#plot-model-map").evaluate("el => el.data.length") == 4
     shoot(page, "athlete-progress")
 
     page.get_by_role("link", name="Printable report").click()
@@ -138,9 +140,7 @@ def test_progress_report_and_team_map_are_drawn(page, server):
 
     page.goto("/team/map")
     counts = charts_drawn(page)
-    assert counts[0] == 4  # three model curves and the athletes
-    athletes = page.locator("#plot-map").evaluate("el => el.data[3].x.length")
-    assert athletes == server.athletes  # each on their latest fitted test
+    assert counts[0] == server.athletes  # one dot each, on their latest fitted test
     shoot(page, "team-map")
 
 
