@@ -581,15 +581,23 @@ def velocity_per_load(
 # --- team -------------------------------------------------------------------
 
 
-def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure:
-    """Mean peak velocity against mean time to peak per athlete over the model's R curves.
+def team_map(
+    points: Sequence[MapPoint],
+    curves: Sequence[ModelCurve],
+    *,
+    fitted_r: float | None = None,
+    points_name: str = "athletes (latest test)",
+) -> Figure:
+    """Mean peak velocity against mean time to peak over the model's R curves.
 
     The thesis' figures 14-15 as a live chart: each model curve is the
     forward model's (time to peak, peak velocity) over a range of loads for one
-    R; higher R lies higher and to the left.
+    R; higher R lies higher and to the left. The curve of ``fitted_r`` (an athlete's own
+    fitted R) is drawn apart, in colour.
     """
     fig = go.Figure()
-    for i, curve in enumerate(sorted(curves, key=lambda c: c.fast_fraction)):
+    others = [c for c in curves if c.fast_fraction != fitted_r]
+    for i, curve in enumerate(sorted(others, key=lambda c: c.fast_fraction)):
         text = [f"{w:.0f} kg" for w in curve.loads_kg] if len(curve.loads_kg) else None
         fig.add_trace(
             go.Scatter(
@@ -601,6 +609,22 @@ def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure
                 text=text,
                 hovertemplate="model R = "
                 + f"{curve.fast_fraction:g}"
+                + "<br>%{x:.3f} s, %{y:.3f} m/s"
+                + ("<br>%{text}" if text else "")
+                + "<extra></extra>",
+            )
+        )
+    for curve in (c for c in curves if c.fast_fraction == fitted_r):
+        text = [f"{w:.0f} kg" for w in curve.loads_kg] if len(curve.loads_kg) else None
+        fig.add_trace(
+            go.Scatter(
+                x=list(curve.time_to_peak_s),
+                y=list(curve.peak_velocity_m_s),
+                mode="lines",
+                line={"color": PALETTE[1], "width": 2.5},
+                name=f"model at the fitted R = {curve.fast_fraction:.2f}",
+                text=text,
+                hovertemplate=f"model at the fitted R = {curve.fast_fraction:.2f}"
                 + "<br>%{x:.3f} s, %{y:.3f} m/s"
                 + ("<br>%{text}" if text else "")
                 + "<extra></extra>",
@@ -628,7 +652,7 @@ def team_map(points: Sequence[MapPoint], curves: Sequence[ModelCurve]) -> Figure
                 "symbol": ["circle" if p.good else "circle-open" for p in points],
                 "colorbar": {"title": {"text": "R"}, "thickness": 12},
             },
-            name="athletes (latest test)",
+            name=points_name,
             hovertemplate="%{text}<br>time to peak %{x:.3f} s<br>peak %{y:.3f} m/s<extra></extra>",
         )
     )

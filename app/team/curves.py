@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from app.charts import ModelCurve
 from app.core import cpu
 from engine import domain
-from engine.curves import peak_curves
+from engine.curves import FAST_FRACTIONS, peak_curves
 from engine.params import Machine
 
 DEFAULT_BODY_MASS_KG = 80.0
@@ -37,10 +37,18 @@ def curves(
     knee_angle_deg: float = domain.KNEE_ANGLE_DEG,
     ramp_angle_deg: float = domain.RAMP_ANGLE_DEG,
     chair_mass_kg: float = 0.0,
+    fast_fractions: tuple[float, ...] = FAST_FRACTIONS,
 ) -> tuple[ModelCurve, ...]:
-    """One :class:`ModelCurve` per R of :data:`engine.curves.FAST_FRACTIONS`."""
+    """One :class:`ModelCurve` per R of ``fast_fractions`` (:data:`engine.curves.FAST_FRACTIONS`
+    by default)."""
     machine = Machine(ramp_angle_rad=math.radians(ramp_angle_deg), chair_mass_kg=chair_mass_kg)
-    found = peak_curves(body_mass_kg, one_rm_kg, knee_angle_deg=knee_angle_deg, machine=machine)
+    found = peak_curves(
+        body_mass_kg,
+        one_rm_kg,
+        knee_angle_deg=knee_angle_deg,
+        machine=machine,
+        fast_fractions=fast_fractions,
+    )
     return tuple(
         ModelCurve(
             fast_fraction=c.fast_fraction,
@@ -59,9 +67,12 @@ def athlete_curves(
     knee_angle_deg: float,
     ramp_angle_deg: float,
     chair_mass_kg: float,
+    fast_fraction: float,
 ) -> tuple[ModelCurve, ...]:
-    """An athlete's own curves (their body mass, M*, machine and start angle), run in the CPU
-    pool (:mod:`app.core.cpu`: the model never runs in the web process), kept per input."""
+    """An athlete's own curves (their body mass, M*, machine and start angle) for R = 0, ½, 1
+    and their fitted R, run in the CPU pool (:mod:`app.core.cpu`: the model never runs in the
+    web process), kept per input."""
+    fractions = tuple(sorted({*FAST_FRACTIONS, fast_fraction}))
     return cpu.run(
         "the model curves",
         curves,
@@ -70,4 +81,5 @@ def athlete_curves(
         knee_angle_deg,
         ramp_angle_deg,
         chair_mass_kg,
+        fractions,
     )

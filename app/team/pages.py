@@ -80,28 +80,33 @@ def _progress_context(db, coach, athlete_id: int) -> dict:
 
 
 def _athlete_model_map(progress: read_model.Progress, sessions: dict) -> dict | None:
-    """The thesis' figures 14/15 for the athlete: their test days over their own model
-    curves (body mass and M* of their latest fitted day, on its machine from its start angle)."""
+    """The thesis' figures 14/15 for the athlete: the loads of their latest fitted day over
+    their own model curves (that day's body mass and M*, on its machine from its start angle)
+    for R = 0, ½, 1 and their fitted R."""
     fitted = [d for d in progress.points if d.fitted and d.body_mass_kg]
-    points = team_views.athlete_map_points(progress)
-    if not fitted or not points:
+    latest = fitted[-1] if fitted else None
+    points = team_views.athlete_map_points(latest) if latest else []
+    if latest is None or not points:
         return None
-    latest = fitted[-1]
     session = sessions.get(latest.session_id)
     machine = session.machine if session is not None else None
     knee = (session.start_knee_angle_deg if session else None) or team_views.DEFAULT_KNEE_ANGLE_DEG
     assert latest.body_mass_kg is not None and latest.m_star_kg.value is not None
+    assert latest.r.value is not None
+    fitted_r = round(latest.r.value, 2)
     found = model_curves.athlete_curves(
         round(latest.body_mass_kg, 1),
         round(latest.m_star_kg.value, 1),
         float(knee),
         machine.ramp_angle_deg if machine else 30.0,
         machine.chair_mass_kg if machine else 0.0,
+        fitted_r,
     )
     return {
-        "figure": charts.team_map(points, found),
-        "body_mass_kg": latest.body_mass_kg,
-        "m_star_kg": latest.m_star_kg.value,
+        "figure": charts.team_map(
+            points, found, fitted_r=fitted_r, points_name=f"test of {latest.test_date:%Y-%m-%d}"
+        ),
+        "day": latest,
         "knee_angle_deg": knee,
         "machine": machine,
     }

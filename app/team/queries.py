@@ -46,7 +46,13 @@ def progress_rows(db: Session, athlete_id: int) -> list[Row[Any]]:
 
 
 _INCLUDED_VELOCITIES = (
-    select(Recording.session_id, Recording.load_kg, Rep.mean_velocity_m_s)
+    select(
+        Recording.session_id,
+        Recording.load_kg,
+        Rep.mean_velocity_m_s,
+        Rep.peak_velocity_m_s,
+        Rep.time_to_peak_s,
+    )
     .join(Rep, Rep.recording_id == Recording.id)
     .join(TestSession, TestSession.id == Recording.session_id)
     .where(TestSession.athlete_id == bindparam("athlete_id"), Rep.excluded.is_(False))
@@ -55,7 +61,8 @@ _INCLUDED_VELOCITIES = (
 
 
 def included_velocities(db: Session, athlete_id: int) -> list[Row[Any]]:
-    """(session id, load, mean concentric velocity) of each included rep of the athlete."""
+    """(session id, load, mean concentric velocity, peak velocity, time to peak) of each
+    included rep of the athlete."""
     return db.connection().execute(_INCLUDED_VELOCITIES, {"athlete_id": athlete_id}).all()
 
 

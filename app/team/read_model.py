@@ -106,10 +106,21 @@ class LoadVelocity:
 
     load_kg: float
     velocities_m_s: tuple[float, ...]
+    #: Each rep's peak velocity [m/s] and time to peak [s] (the thesis' figures 14/15).
+    peak_velocities_m_s: tuple[float, ...] = ()
+    times_to_peak_s: tuple[float, ...] = ()
 
     @functools.cached_property
     def mean_velocity_m_s(self) -> float:
         return statistics.fmean(self.velocities_m_s)
+
+    @property
+    def mean_peak_velocity_m_s(self) -> float | None:
+        return statistics.fmean(self.peak_velocities_m_s) if self.peak_velocities_m_s else None
+
+    @property
+    def mean_time_to_peak_s(self) -> float | None:
+        return statistics.fmean(self.times_to_peak_s) if self.times_to_peak_s else None
 
     @property
     def reps(self) -> int:
@@ -456,11 +467,17 @@ def _team_rows(db: Session, team_id: int) -> tuple[list[Any], dict[int, tuple[An
 
 def _load_days(rows: Iterable[Any]) -> dict[int, tuple[LoadVelocity, ...]]:
     """Included reps per session and load rounded to 0.5 kg."""
-    groups: dict[int, dict[float, list[float]]] = defaultdict(lambda: defaultdict(list))
-    for session_id, load, velocity in rows:
-        groups[session_id][round(load / LOAD_STEP_KG) * LOAD_STEP_KG].append(velocity)
+    groups: dict[int, dict[float, list[tuple[float, float, float]]]] = defaultdict(
+        lambda: defaultdict(list)
+    )
+    for session_id, load, velocity, peak, time_to_peak in rows:
+        load_kg = round(load / LOAD_STEP_KG) * LOAD_STEP_KG
+        groups[session_id][load_kg].append((velocity, peak, time_to_peak))
     return {
-        session_id: tuple(LoadVelocity(load, tuple(v)) for load, v in sorted(by_load.items()))
+        session_id: tuple(
+            LoadVelocity(load, *(tuple(column) for column in zip(*reps, strict=True)))
+            for load, reps in sorted(by_load.items())
+        )
         for session_id, by_load in groups.items()
     }
 

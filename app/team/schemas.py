@@ -20,6 +20,8 @@ from app.sessions.schemas import Interval, JobStatus
 class LoadVelocity(BaseModel):
     load_kg: float = Field(description="the load, rounded to 0.5 kg (app.team.read_model)")
     mean_velocity_m_s: float
+    mean_peak_velocity_m_s: float | None = Field(description="the included reps' mean [m/s]")
+    mean_time_to_peak_s: float | None = Field(description="the included reps' mean [s]")
     reps: int
 
 

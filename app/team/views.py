@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from app import charts
 from app.charts import Estimate
 from app.models import TrainingPlan
-from app.team.read_model import AthleteOverview, Entry, Interval, Overview, Progress
+from app.team.read_model import AthleteOverview, Day, Entry, Interval, Overview, Progress
 from engine import domain
 
 DEFAULT_KNEE_ANGLE_DEG = domain.KNEE_ANGLE_DEG
@@ -156,16 +156,17 @@ def season_sparklines(a: AthleteOverview) -> dict[str, Sparkline | None]:
     return {"r": r, "strength": strength}
 
 
-def athlete_map_points(progress: Progress) -> list[charts.MapPoint]:
-    """Each fitted test day of an athlete on their own figure 14/15, named by its date."""
+def athlete_map_points(day: Day) -> list[charts.MapPoint]:
+    """One test day on the athlete's own figure 14/15: a dot per load, the mean time to peak
+    and peak velocity of its included reps, named by the load."""
     return [
         charts.MapPoint(
-            d.test_date.isoformat(),
-            d.mean_time_to_peak_s,
-            d.mean_peak_velocity_m_s,
-            d.r.value,
-            good=d.good,
+            f"{lv.load_kg:g} kg",
+            lv.mean_time_to_peak_s,
+            lv.mean_peak_velocity_m_s,
+            day.r.value,
+            good=day.good,
         )
-        for d in progress.points
-        if d.fitted and d.mean_time_to_peak_s is not None and d.mean_peak_velocity_m_s is not None
+        for lv in day.mean_velocity_by_load
+        if lv.mean_time_to_peak_s is not None and lv.mean_peak_velocity_m_s is not None
     ]

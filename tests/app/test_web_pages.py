@@ -114,12 +114,23 @@ def test_team_map_is_r_against_m_star_per_kg_with_both_intervals(world, client):
 def test_the_athlete_page_draws_their_own_model_curves(world, client):
     _, ours, _ = world
     html = client.get(f"/athletes/{ours['athlete']}").text
+    points = client.get(f"/api/v1/athletes/{ours['athlete']}/progress").json()["points"]
+    latest = points[-1]
     traces = _figure(html, "model-map")["data"]
-    assert [t["name"] for t in traces[:3]] == ["model R = 0", "model R = 0.5", "model R = 1"]
-    days = traces[3]
-    assert days["text"] == ["2026-01-05", "2026-02-16"]  # each test day, named by its date
-    # the athlete's own: their body mass and latest M*, on their machine from 70 degrees
-    assert "body mass (70 kg) and latest M* (270 kg)" in html and "Sled 30" in html
+    assert [t["name"] for t in traces[:4]] == [
+        "model R = 0",
+        "model R = 0.5",
+        "model R = 1",
+        f"model at the fitted R = {latest['r']['value']:.2f}",
+    ]
+    days = traces[4]
+    assert days["name"] == f"test of {latest['test_date']}"
+    loads = latest["mean_velocity_by_load"]
+    assert days["text"] == [f"{lv['load_kg']:g} kg" for lv in loads]  # a dot per load
+    assert days["y"] == [pytest.approx(lv["mean_peak_velocity_m_s"]) for lv in loads]
+    assert days["x"] == [pytest.approx(lv["mean_time_to_peak_s"]) for lv in loads]
+    # the athlete's own curves: their body mass and latest M*, on their machine
+    assert "body mass (70 kg)" in html and "M* (270 kg)" in html and "Sled 30" in html
 
 
 def test_team_home_is_a_table_of_training_numbers_changes_and_seasons(world, client):

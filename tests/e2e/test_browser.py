@@ -127,8 +127,15 @@ def test_progress_report_and_team_map_are_drawn(page, server):
     assert charts_drawn(page) and all(n >= 2 for n in charts_drawn(page))
     assert "Changes between test days" in page.content()
     assert page.locator("#plot-progress .main-svg").count() >= 1
-    # the thesis' figures 14/15 with the athlete's own curves: three R curves and their days
-    assert page.locator("#plot-model-map").evaluate("el => el.data.length") == 4
+    # the thesis' figures 14/15 with the athlete's own curves: R = 0, 1/2, 1, their fitted R
+    # (unless it is one of those) and the loads of their latest test
+    names = page.locator("#plot-model-map").evaluate("el => el.data.map(t => t.name)")
+    fitted = [n for n in names if n.startswith("model at the fitted R = ")]
+    assert len(fitted) == 1 and names[-1].startswith("test of ")
+    grey = {"model R = 0", "model R = 0.5", "model R = 1"} - {
+        fitted[0].replace("at the fitted ", "")
+    }
+    assert set(names[:-2]) <= grey and len(names) - 2 >= 2
     shoot(page, "athlete-progress")
 
     page.get_by_role("link", name="Printable report").click()
