@@ -760,7 +760,11 @@ def _drift_through(
     """The drift [m/s] through ``values`` at the sample indices ``at``: x(1 - x) times a
     polynomial of ``terms`` terms in x = (i - lo) / (hi - lo), zero at the rests ``lo`` and
     ``hi``; least squares (a linear solve: no iteration that could fail to converge), then
-    once more without the values further than :data:`OUTLIER_MADS` from the first fit."""
+    once more without the values further than :data:`OUTLIER_MADS` from the first fit.
+    Between a rest and the turnaround nearest it the drift is the line from zero to the
+    curve's value there: the polynomial holds only over the span its turnarounds cover (a
+    stretch of quiet minutes around a short set, its rests unconfirmed, took a cubic fitted
+    to the set's 20 s out to 1-150 m/s over the quiet ones)."""
 
     def drift(i: np.ndarray, coef: np.ndarray) -> np.ndarray:
         x = (i - lo) / (hi - lo)
@@ -776,7 +780,19 @@ def _drift_through(
     keep = residual <= OUTLIER_MADS * max(float(np.median(residual)), MIN_SPREAD_M_S)
     if terms <= keep.sum() < at.size:
         coef = np.linalg.lstsq(basis(at[keep]), values[keep], rcond=None)[0]
-    return lambda i: drift(i, coef)
+    first, last = int(at.min()), int(at.max())
+    ends = drift(np.array([first, last]), coef)
+
+    def measured(i: np.ndarray) -> np.ndarray:
+        # beyond the outer turnarounds nothing measures the drift: a straight line to zero at
+        # the rest (the zero-velocity update's own model), not the polynomial's extrapolation
+        out = drift(np.clip(i, first, last), coef)
+        before, after = i < first, i > last
+        out[before] = ends[0] * (i[before] - lo) / (first - lo)
+        out[after] = ends[1] * (hi - i[after]) / (hi - last)
+        return out
+
+    return measured
 
 
 def _turnaround_velocity(
@@ -1028,23 +1044,13 @@ def find_segments(
     one starts. Not checked here: whether a leg press could have made them
     (:func:`implausible`).
     """
-    height = opts.min_peak_velocity_m_s
-    peaks, _ = sps.find_peaks(v, height=height, prominence=height)
     edges = np.diff((v > 0).astype(np.int8), prepend=0, append=0)
     # each excursion's first and last index: the onset searches stay inside (linear time)
     run_first, run_last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     del edges
-    # each peak's excursion, counted from 1: the excursions begun at or before it (a running
-    # count over every sample would be 14 MB an hour)
-    excursion = np.searchsorted(run_first, peaks, side="right")
-    highest: dict[int, int] = {}
-    for found, run in zip(peaks, excursion.tolist(), strict=True):
-        if run not in highest or v[found] > v[highest[run]]:
-            highest[run] = int(found)
     reps = []
-    for peak, run in sorted((p, r) for r, p in highest.items()):
+    for peak, first, last in _excursion_peaks(v, run_first, run_last, opts.min_peak_velocity_m_s):
         threshold = opts.onset_fraction * v[peak]
-        first, last = int(run_first[run - 1]), int(run_last[run - 1])  # indices, as ints
         below = np.flatnonzero(v[first:peak] < threshold)
         lo = first + int(below[-1]) + 1 if below.size else first
         above = np.flatnonzero(v[peak : last + 1] < threshold)
@@ -1057,6 +1063,38 @@ def find_segments(
         ):
             reps.append(rep)
     return reps
+
+
+def _excursion_peaks(
+    v: np.ndarray, run_first: np.ndarray, run_last: np.ndarray, height: float
+) -> list[tuple[int, int, int]]:
+    """Each upward excursion's highest peak, where it reaches ``height`` [m/s], with the
+    excursion's first and last index: (peak, first, last), in time order.
+
+    The peaks of ``scipy.signal.find_peaks(v, height=height, prominence=height)``, the
+    highest of each excursion: bounded by v <= 0 on both sides, an excursion's highest
+    peak is at least its own height prominent, so only an excursion at either end of the
+    trace needs the prominence test. The maximum of each excursion (``reduceat``) is linear
+    in the samples; find_peaks' prominences were not (each peak's search runs to the next
+    higher sample: 0.9-1.3 s CPU over an hour whose velocity wavers above ``height`` for
+    minutes, against 0.04 s where it does not).
+    """
+    if run_first.size == 0:
+        return []
+    tops = np.maximum.reduceat(v, run_first)  # each run up to the next one's start: v <= 0
+    found = []
+    for run in np.flatnonzero(tops >= height).tolist():
+        first, last = int(run_first[run]), int(run_last[run])
+        if first == 0 or last == v.size - 1:  # at an end of the trace: find_peaks' own test
+            lo, hi = max(first - 1, 0), min(last + 2, v.size)
+            peaks, _ = sps.find_peaks(v[lo:hi], height=height, prominence=height)
+            if peaks.size:
+                found.append((lo + int(peaks[np.argmax(v[lo:hi][peaks])]), first, last))
+            continue
+        top = first + int(np.argmax(v[first : last + 1]))
+        flat = top + int(np.argmin(v[top : last + 2] == v[top])) - 1  # a plateau's last sample
+        found.append(((top + flat) // 2, first, last))  # its middle, as find_peaks takes it
+    return found
 
 
 def implausible(
