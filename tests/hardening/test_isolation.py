@@ -61,6 +61,7 @@ OWN_TEAM = {
     ("POST", "/logout"),
     ("GET", "/"),
     ("GET", "/team/map"),
+    ("GET", "/help/estimates"),
     ("GET", "/upload"),
     ("POST", "/upload"),
     ("GET", "/manage/athletes"),
