@@ -12,8 +12,10 @@ it, so they cannot disagree.
 in degrees, as the coach enters them). Its stored form (:meth:`DayResult.to_json`,
 the ``fit_results.result`` column and the API's ``result``) carries
 :data:`SCHEMA_VERSION`; :meth:`DayResult.from_json` reads it back and upgrades
-results stored before the version existed (version 1), so no reader needs a
-fallback of its own.
+older versions (what an older version did not store reads None), so no reader needs a
+fallback of its own. Since version 3 it keeps what the fit read R's interval from
+(:class:`RProfile`), so that a pooled fit of several days (:mod:`engine.pooled`) starts
+from the stored days instead of fitting each again.
 """
 
 from __future__ import annotations
@@ -35,8 +37,8 @@ from engine.params import Machine
 from engine.profile import LoadVelocityProfile, load_velocity_profile
 
 #: Version of :class:`DayResult`'s stored form. 1: the engine's ``FitResult.to_dict()``
-#: with the app's verdict, unversioned; 2: this module's form.
-SCHEMA_VERSION = 2
+#: with the app's verdict, unversioned; 2: this module's form; 3: with ``r_profile``.
+SCHEMA_VERSION = 3
 
 #: Quality code of an otherwise good fit that used a flagged rep.
 FLAGGED_QUALITY = "flagged_reps"
@@ -247,6 +249,50 @@ class RepCurve:
     model_curve_v_m_s: tuple[float, ...]
 
 
+@dataclass(frozen=True)
+class RProfile:
+    """What the fit read R's interval from: the profile of R and the noise scale of its
+    thresholds (:class:`engine.fit.FitResult`'s ``profile_fast_fraction``, ``noise``,
+    ``robust`` and ``correlation``). A pooled fit (:mod:`engine.pooled`) sums the days'
+    profiles, each on its own noise scale; the reps, their start angles and the estimates
+    it also reads are the day result's own (``reps``, ``fast_fraction``, ``one_rm_kg``).
+
+    Attributes
+    ----------
+    fast_fraction : tuple of float
+        R [-] at which ``rise`` is given (steps of 0.01).
+    rise : tuple of float
+        The profiled SSE's rise over its minimum in units of R's threshold
+        ``thresholds_m2_s2[0]`` [-]: ≤ 1 inside R's 95 % interval.
+    correlation : float
+        corr(R, log M*) of the estimates, from the local curvature of the SSE [-].
+    sigma_m_s : float
+        Residual standard deviation σ̂ [m/s].
+    long_run_factor : float
+        f ≥ 1, the variance inflation for autocorrelated residuals [-].
+    n_samples : int
+        Residuals n (the fit's parameters: R, M* and one start offset per fitted rep).
+    threshold_m2_s2 : float
+        The model-based threshold Δ [m²/s²] (:class:`engine.intervals.NoiseModel`).
+    thresholds_m2_s2 : (float, float)
+        The thresholds of R and log M* the intervals used [m²/s²]: Δ widened for
+        rep-to-rep variation and the start angles (:class:`engine.intervals.RobustAdjustment`).
+    variance_ratios : (float, float)
+        Cluster-robust over model-based variance of R and log M* [-] (the fitted reps as
+        clusters).
+    """
+
+    fast_fraction: tuple[float, ...]
+    rise: tuple[float, ...]
+    correlation: float
+    sigma_m_s: float
+    long_run_factor: float
+    n_samples: int
+    threshold_m2_s2: float
+    thresholds_m2_s2: tuple[float, float]
+    variance_ratios: tuple[float, float]
+
+
 @dataclass(frozen=True, eq=False)
 class DayResult:
     """One test day's result, as stored and shown.
@@ -290,6 +336,8 @@ class DayResult:
         The verdict's figures (None for results stored before they existed).
     reps : tuple of RepCurve
         The fitted reps' curves (empty when the stored form was written without them).
+    r_profile : RProfile or None
+        What R's interval was read from (None for results stored before version 3).
     """
 
     schema_version: int
@@ -311,6 +359,7 @@ class DayResult:
     sensitivity: SystematicBand | None
     goodness_of_fit: Goodness | None
     reps: tuple[RepCurve, ...]
+    r_profile: RProfile | None
 
     @property
     def e1rm_kg(self) -> float | None:
@@ -342,6 +391,9 @@ class DayResult:
         version = data.get("schema_version", 1)
         if version == 1:
             data = _upgrade_v1(data)
+            version = 2
+        if version == 2:
+            data = _upgrade_v2(data)
         elif version != SCHEMA_VERSION:
             raise ValueError(f"unknown day result schema version {version!r}")
         try:
@@ -424,6 +476,7 @@ def assess(
             _from_json(Goodness, fit.goodness.to_dict()) if fit.goodness is not None else None
         ),
         reps=tuple(_rep_curve(rep, rep_id) for rep, rep_id in zip(fit.reps, ids, strict=True)),
+        r_profile=_r_profile(fit),
     )
 
 
@@ -508,6 +561,21 @@ def _band(fit: FitResult) -> SystematicBand | None:
     )
 
 
+def _r_profile(fit: FitResult) -> RProfile:
+    noise, robust, profile = fit.noise, fit.robust, fit.profile_fast_fraction
+    return RProfile(
+        fast_fraction=tuple(float(r) for r in profile.values),
+        rise=tuple(float(q) for q in profile.relative_rise),
+        correlation=float(fit.correlation),
+        sigma_m_s=float(noise.sigma_m_s),
+        long_run_factor=float(noise.long_run_factor),
+        n_samples=int(noise.n_samples),
+        threshold_m2_s2=float(noise.threshold),
+        thresholds_m2_s2=_pair(robust.thresholds),
+        variance_ratios=_pair(robust.variance_ratios),
+    )
+
+
 def _pair(values: Sequence[float]) -> tuple[float, float]:
     low, high = values
     return float(low), float(high)
@@ -534,6 +602,11 @@ def _curve(values: Any) -> tuple[float, ...]:
 # --- the stored form -------------------------------------------------------------------------
 
 
+def _upgrade_v2(data: Mapping[str, Any]) -> dict[str, Any]:
+    """Version 2 → 3: no ``r_profile`` (a pooled fit fits such a day again)."""
+    return {**data, "schema_version": SCHEMA_VERSION, "r_profile": None}
+
+
 def _upgrade_v1(data: Mapping[str, Any]) -> dict[str, Any]:
     """Version 1 (the engine's ``FitResult.to_dict()`` and the app's verdict) → version 2.
 
@@ -542,7 +615,7 @@ def _upgrade_v1(data: Mapping[str, Any]) -> dict[str, Any]:
     and no friction, band, goodness or angles in the results made before they existed.
     """
     out = dict(data)
-    out["schema_version"] = SCHEMA_VERSION
+    out["schema_version"] = 2
     out.setdefault(
         "engine_verdict", {"quality": data.get("quality"), "message": data.get("message")}
     )

@@ -18,10 +18,12 @@ averaged away.
 Method (MODEL.md, "The inverse problem"; the single-day machinery of
 :mod:`engine.fit` reused, nothing re-derived):
 
-1. *Each day's fit* (:func:`engine.fit.fit_lifts`, or the caller's stored fit
-   of the day): its profile p_d(R) = min over M*_d and offsets of SSE_d, and its
-   95 % threshold Δ_R,d (residual noise inflated for autocorrelation, widened for
-   rep-to-rep variation and start-angle uncertainty; :mod:`engine.intervals`,
+1. *Each day's fit* (:func:`engine.fit.fit_lifts`, or the caller's fit of the day:
+   a :class:`~engine.fit.FitResult`, or the stored :class:`~engine.day.DayResult`,
+   whose :class:`~engine.day.RProfile` keeps what this step reads): its profile
+   p_d(R) = min over M*_d and offsets of SSE_d, and its 95 % threshold Δ_R,d
+   (residual noise inflated for autocorrelation, widened for rep-to-rep
+   variation and start-angle uncertainty; :mod:`engine.intervals`,
    :func:`engine.fit_angles.widen_for_angles`). The fit stores the noise-scaled
    profile q_d(R) = (p_d(R) − p̂_d)/Δ_R,d (:attr:`engine.fit.FitResult.profile_fast_fraction`),
    a day's 95 % interval being {q_d ≤ 1}.
@@ -51,9 +53,12 @@ Method (MODEL.md, "The inverse problem"; the single-day machinery of
    reported; below :data:`CONSISTENCY_LEVEL` the message says that the days disagree
    and which day sits furthest from the pooled R.
 
-Tolerances: the stencils' SSE, re-evaluated here, must reproduce each day's stored
-profile between the rows within :data:`ROW_AGREEMENT` threshold units (else the
-day's fit and its reps disagree: :class:`~engine.errors.SolverError`); a row that
+Tolerances: a fit given for a day must be of the day's body mass and each of its
+fitted reps one of the day's lifts, sample for sample within the stored curves'
+rounding (:data:`SAMPLE_AGREEMENT`; else :class:`~engine.errors.FitError`); the
+stencils' SSE, re-evaluated here, must reproduce each day's stored profile between
+the rows within :data:`ROW_AGREEMENT` threshold units (else the day's fit and its
+reps, machine or body disagree: :class:`~engine.errors.SolverError`); a row that
 does not settle raises the same (:func:`engine.fit_search._ridge_rows`).
 
 :class:`PooledResult` is the result, typed like :class:`engine.day.DayResult`:
@@ -75,18 +80,25 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
 
 from engine import domain
-from engine.day import IntervalEstimate, _from_json, _to_json
+from engine.day import DayResult, IntervalEstimate, _from_json, _to_json
 from engine.errors import FitError, LegpressError, SolverError
-from engine.fit import DEFAULT_MACHINE, FitResult, MeasuredLift, fit_lifts
+from engine.fit import DEFAULT_MACHINE, Estimate, FitResult, MeasuredLift, Profile, fit_lifts
 from engine.fit_problem import _FINE_DT_S, _Setup, _setup
 from engine.fit_search import _ridge_rows
-from engine.intervals import CONFIDENCE, MIN_CLUSTERS, crossing_interval
+from engine.intervals import (
+    CONFIDENCE,
+    MIN_CLUSTERS,
+    NoiseModel,
+    RobustAdjustment,
+    crossing_interval,
+)
 from engine.params import Machine
 
 __all__ = [
     "CONSISTENCY_LEVEL",
     "METHOD",
     "ROW_AGREEMENT",
+    "SAMPLE_AGREEMENT",
     "SCHEMA_VERSION",
     "PooledDay",
     "PooledDayResult",
@@ -103,6 +115,9 @@ CONSISTENCY_LEVEL = 0.05
 #: Largest disagreement [threshold units Δ_R,d] between a day's stored profile and the
 #: SSE re-evaluated at the M* stencils' rows (module docstring, tolerances).
 ROW_AGREEMENT = 0.5
+#: Largest difference [s], [m/s] between a fitted rep's samples and the day's lift they
+#: must be: the stored curves' rounding (:data:`engine.day._CURVE_DECIMALS`, 6 decimals).
+SAMPLE_AGREEMENT = 1e-6
 #: Fine grid of R [-] on which the pooled profile is read.
 _R_FINE = np.linspace(0.0, 1.0, 1001)
 #: Stencil rows in R per day, and the region they span: where the day's criterion J_d
@@ -287,16 +302,22 @@ class PooledResult:
 # --- the entry point -------------------------------------------------------------------------
 
 
-def fit_pooled(days: Sequence[PooledDay], fits: Sequence[FitResult] | None = None) -> PooledResult:
+def fit_pooled(
+    days: Sequence[PooledDay], fits: Sequence[FitResult | DayResult | None] | None = None
+) -> PooledResult:
     """Fit one R to an athlete's test days, M* free per day (module docstring).
 
     Parameters
     ----------
     days : sequence of PooledDay
         The test days of the window, each with its own inputs, in the order to report.
-    fits : sequence of FitResult, optional
-        Each day's own fit (:meth:`PooledDay.fit`), when the caller keeps them (a
-        day's fit changes only when that day does); fitted here when not given.
+    fits : sequence of FitResult, DayResult or None, optional
+        Each day's own fit, when the caller keeps them (a day's fit changes only when
+        that day does): :meth:`PooledDay.fit`'s result, or the day's stored result
+        (:func:`engine.day.assess`, read back with :meth:`engine.day.DayResult.from_json`).
+        A day given None, or a stored result without what pooling reads (stored before
+        :class:`engine.day.RProfile` existed, or without its curves), is fitted here, as
+        is every day when ``fits`` is not given.
 
     Returns
     -------
@@ -305,7 +326,8 @@ def fit_pooled(days: Sequence[PooledDay], fits: Sequence[FitResult] | None = Non
     Raises
     ------
     FitError
-        No day, a day that cannot be fitted, or ``fits`` that are not the days' fits.
+        No day, a day that cannot be fitted, or ``fits`` that are not the days' fits
+        (another body mass, or a fitted rep that is not one of the day's lifts).
     SolverError
         A day's M* stencils do not settle, or do not reproduce its fit's profile
         within :data:`ROW_AGREEMENT`.
@@ -313,11 +335,10 @@ def fit_pooled(days: Sequence[PooledDay], fits: Sequence[FitResult] | None = Non
     days = list(days)
     if not days:
         raise FitError("no test day to pool: give at least one day's lifts")
-    day_fits = [_fit_day(day) for day in days] if fits is None else list(fits)
-    if len(day_fits) != len(days):
-        raise FitError(f"{len(days)} days but {len(day_fits)} fits: give one fit per day")
-    for day, fit in zip(days, day_fits, strict=True):
-        _check_fit_of_day(day, fit)
+    given = [None] * len(days) if fits is None else list(fits)
+    if len(given) != len(days):
+        raise FitError(f"{len(days)} days but {len(given)} fits: give one fit per day")
+    day_fits = [_fit_of_day(day, fit) for day, fit in zip(days, given, strict=True)]
 
     own = np.array([_own_profile(fit) for fit in day_fits])  # q_d(R), (D, R_fine)
     scales = [_DayScale.of(fit) for fit in day_fits]
@@ -358,6 +379,87 @@ def fit_pooled(days: Sequence[PooledDay], fits: Sequence[FitResult] | None = Non
 # --- the steps -------------------------------------------------------------------------------
 
 
+@dataclass(frozen=True, eq=False)
+class _DayFit:
+    """What pooling reads of a day's fit (module docstring, step 1), from a
+    :class:`~engine.fit.FitResult` or a stored :class:`~engine.day.DayResult`.
+
+    ``reps`` are the fitted reps at the start angles the fit used [kg], [deg], [s], [m/s].
+    """
+
+    model_version: str
+    body_mass_kg: float
+    fast_fraction: Estimate
+    one_rm_kg: Estimate
+    correlation: float
+    start_knee_angle_deg: float
+    profile: Profile
+    noise: NoiseModel
+    robust: RobustAdjustment
+    reps: tuple[MeasuredLift, ...]
+
+    @classmethod
+    def of_fit(cls, fit: FitResult) -> _DayFit:
+        return cls(
+            model_version=fit.model_version,
+            body_mass_kg=fit.inputs.body_mass_kg,
+            fast_fraction=fit.fast_fraction,
+            one_rm_kg=fit.one_rm_kg,
+            correlation=fit.correlation,
+            start_knee_angle_deg=fit.start_knee_angle_deg,
+            profile=fit.profile_fast_fraction,
+            noise=fit.noise,
+            robust=fit.robust,
+            reps=tuple(MeasuredLift(r.load_kg, r.knee_angle_deg, r.t_s, r.v_m_s) for r in fit.reps),
+        )
+
+    @classmethod
+    def of_result(cls, result: DayResult) -> _DayFit | None:
+        """None when the stored result lacks what pooling reads (no R profile: stored before
+        version 3 of :class:`~engine.day.DayResult`; no curves)."""
+        stored = result.r_profile
+        if stored is None or len(result.reps) != result.reps_used or not result.reps:
+            return None
+        n_reps = len(result.reps)
+        return cls(
+            model_version=result.model_version,
+            body_mass_kg=result.inputs.body_mass_kg,
+            fast_fraction=_estimate(result.fast_fraction),
+            one_rm_kg=_estimate(result.one_rm_kg),
+            correlation=stored.correlation,
+            start_knee_angle_deg=result.start_knee_angle_deg,
+            profile=Profile(np.asarray(stored.fast_fraction), np.asarray(stored.rise)),
+            noise=NoiseModel(
+                sigma_m_s=stored.sigma_m_s,
+                long_run_factor=stored.long_run_factor,
+                n_samples=stored.n_samples,
+                n_parameters=2 + n_reps,  # R, M* and one offset per rep (engine.fit)
+                threshold=stored.threshold_m2_s2,
+            ),
+            robust=RobustAdjustment(stored.thresholds_m2_s2, stored.variance_ratios, n_reps),
+            reps=tuple(
+                MeasuredLift(r.load_kg, r.knee_angle_deg, np.asarray(r.t_s), np.asarray(r.v_m_s))
+                for r in result.reps
+            ),
+        )
+
+
+def _estimate(value: IntervalEstimate) -> Estimate:
+    return Estimate(value.estimate, *value.ci95)
+
+
+def _fit_of_day(day: PooledDay, given: FitResult | DayResult | None) -> _DayFit:
+    """The day's fit as given (checked to be of the day), or fitted here."""
+    if isinstance(given, FitResult):
+        fit: _DayFit | None = _DayFit.of_fit(given)
+    else:
+        fit = _DayFit.of_result(given) if given is not None else None
+    if fit is None:
+        return _DayFit.of_fit(_fit_day(day))
+    _check_fit_of_day(day, fit)
+    return fit
+
+
 def _fit_day(day: PooledDay) -> FitResult:
     """The day's own fit; its error names the day."""
     try:
@@ -366,14 +468,25 @@ def _fit_day(day: PooledDay) -> FitResult:
         raise type(exc)(f"day {day.label!r}: {exc}") from exc
 
 
-def _check_fit_of_day(day: PooledDay, fit: FitResult) -> None:
-    """A stored fit must be of the day's body and of loads the day holds."""
-    loads = {lift.load_kg for lift in day.lifts}
-    if fit.inputs.body_mass_kg != day.body_mass_kg or not set(fit.inputs.loads_kg) <= loads:
+def _check_fit_of_day(day: PooledDay, fit: _DayFit) -> None:
+    """A fit given must be of the day's body, and each rep it fitted one of the day's lifts."""
+    if fit.body_mass_kg != day.body_mass_kg or not all(
+        any(_same_samples(rep, lift) for lift in day.lifts) for rep in fit.reps
+    ):
         raise FitError(
             f"the fit given for day {day.label!r} is not a fit of its lifts and body mass; "
             "fit the day again (PooledDay.fit)"
         )
+
+
+def _same_samples(rep: MeasuredLift, lift: MeasuredLift) -> bool:
+    """The same load and samples (the start angle is the fit's own estimate)."""
+    return (
+        rep.load_kg == lift.load_kg
+        and rep.t_s.size == lift.t_s.size
+        and bool(np.allclose(rep.t_s, lift.t_s, rtol=0.0, atol=SAMPLE_AGREEMENT))
+        and bool(np.allclose(rep.v_m_s, lift.v_m_s, rtol=0.0, atol=SAMPLE_AGREEMENT))
+    )
 
 
 @dataclass(frozen=True)
@@ -392,7 +505,7 @@ class _DayScale:
     x_quantile: float
 
     @classmethod
-    def of(cls, fit: FitResult) -> _DayScale:
+    def of(cls, fit: _DayFit) -> _DayScale:
         noise, robust = fit.noise, fit.robust
         scale = noise.sigma_m_s**2 * noise.long_run_factor
         model = (noise.threshold / scale, max(noise.effective_samples - noise.n_parameters, 1.0))
@@ -426,9 +539,9 @@ def _pooled_dof(deviance: NDArray[np.float64], dofs: Sequence[float], r_hat: flo
     return max(float(np.sum(w) ** 2 / np.sum(w**2 / nu)), 1.0)
 
 
-def _own_profile(fit: FitResult) -> NDArray[np.float64]:
+def _own_profile(fit: _DayFit) -> NDArray[np.float64]:
     """The day's noise-scaled profile q_d(R) [threshold units] on :data:`_R_FINE`."""
-    profile = fit.profile_fast_fraction
+    profile = fit.profile
     values = np.asarray(profile.relative_rise, dtype=float)
     if not np.all(np.isfinite(values)):
         raise FitError("a day's fit holds no finite profile of R; fit the day again")
@@ -448,15 +561,14 @@ def _minimum(total: NDArray[np.float64]) -> float:
     return float(res.x) if res.success and res.fun <= total[k] else float(_R_FINE[k])
 
 
-def _day_setup(day: PooledDay, fit: FitResult) -> _Setup:
+def _day_setup(day: PooledDay, fit: _DayFit) -> _Setup:
     """The objective of the day's fit: its fitted reps at the start angles it used."""
-    lifts = [MeasuredLift(r.load_kg, r.knee_angle_deg, r.t_s, r.v_m_s) for r in fit.reps]
-    return _setup(lifts, day.body_mass_kg, day.limb_length_m, day.moment_arm_ratio, day.machine)
+    return _setup(fit.reps, day.body_mass_kg, day.limb_length_m, day.moment_arm_ratio, day.machine)
 
 
 def _day_result(
     day: PooledDay,
-    fit: FitResult,
+    fit: _DayFit,
     scale: _DayScale,
     own: NDArray[np.float64],
     others: NDArray[np.float64],
@@ -505,7 +617,7 @@ def _day_result(
     )
 
 
-def _ridge_guess(fit: FitResult, R: NDArray[np.float64]) -> NDArray[np.float64]:
+def _ridge_guess(fit: _DayFit, R: NDArray[np.float64]) -> NDArray[np.float64]:
     """First stencil centres [log M*] at ``R``: the day's estimate moved along the ridge's
     slope, as the fit's correlation and interval half-widths give it (Gaussian approximation;
     the stencils then move to the valley, :func:`engine.fit_search._ridge_rows`)."""
@@ -518,7 +630,7 @@ def _ridge_guess(fit: FitResult, R: NDArray[np.float64]) -> NDArray[np.float64]:
     return guess
 
 
-def _stencil_step(fit: FitResult) -> float:
+def _stencil_step(fit: _DayFit) -> float:
     """Stencil step [log M*]: a share of M*'s conditional half-width at the day's optimum."""
     half_x = 0.5 * math.log(fit.one_rm_kg.ci95_high / fit.one_rm_kg.ci95_low)
     conditional = half_x * math.sqrt(max(1.0 - fit.correlation**2, 0.0))

@@ -111,12 +111,27 @@ class RepCurveOut(_Strict):
     model_curve_v_m_s: list[float]
 
 
+class RProfileOut(_Strict):
+    fast_fraction: list[float] = Field(description="R [-] at which rise is given")
+    rise: list[float] = Field(
+        description="the profiled SSE's rise over its minimum in units of R's threshold: "
+        "<= 1 inside R's 95 % interval"
+    )
+    correlation: Number = Field(description="corr(R, log M*) of the estimates")
+    sigma_m_s: float = Field(description="residual standard deviation [m/s]")
+    long_run_factor: float = Field(description="variance inflation for autocorrelation")
+    n_samples: int
+    threshold_m2_s2: float = Field(description="the model-based threshold [m^2/s^2]")
+    thresholds_m2_s2: Pair = Field(description="the thresholds of R and log M* used [m^2/s^2]")
+    variance_ratios: Pair = Field(description="cluster-robust over model-based variance")
+
+
 class DayResultOut(_Strict):
     """One test day's result (engine.day.DayResult), in stored-form version ``schema_version``."""
 
     # engine.day.SCHEMA_VERSION; a new version of the engine's form fails from_day until
     # this mirror follows it
-    schema_version: Literal[2] = Field(description="version of this form (engine.day)")
+    schema_version: Literal[3] = Field(description="version of this form (engine.day)")
     model_version: str
     fast_fraction: IntervalEstimateOut = Field(description="fast-twitch fraction R [-]")
     one_rm_kg: IntervalEstimateOut = Field(description="model 1RM M* [kg]")
@@ -140,6 +155,10 @@ class DayResultOut(_Strict):
     sensitivity: SystematicBandOut | None
     goodness_of_fit: GoodnessOut | None
     reps: list[RepCurveOut]
+    r_profile: RProfileOut | None = Field(
+        description="what R's interval was read from (a pooled fit starts from it); null "
+        "for results stored before version 3"
+    )
 
     @classmethod
     def from_day(cls, day: DayResult) -> DayResultOut:

@@ -13,6 +13,11 @@ sessions' fits, runs on the fit job's protocol (:func:`app.sessions.fitting.clai
 as a day's summaries: a day's fit landing (:func:`app.sessions.fitting.run_fit_job`) and a
 day's inputs changing (:func:`app.sessions.invalidation.inputs_changed`, the one place).
 
+The pool starts from each day's stored fit (its ``fit_results`` row: the day result keeps
+what pooling reads, :class:`engine.day.RProfile`), so a run re-fits no day; a day whose
+stored fit is of other reps than it offers now (a rep excluded or included and the re-fit
+left for later), or was stored before the R profile was kept, is fitted again in the run.
+
 A ``pooled_fits`` row is one run: the latest row of an (athlete, window) is its state, the
 latest done row its estimate, **stale** while a later row is queued, running or failed. A
 run waits (stays queued, claims nothing) while a day of its window is being re-fitted: that
@@ -26,7 +31,8 @@ import datetime as dt
 import logging
 import math
 import uuid
-from collections.abc import Iterable
+from collections import Counter
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +44,7 @@ from app.core.db import PENDING_POOLED_FITS, Database
 from app.core.errors import UnfittableSessionError
 from app.models import Athlete, PooledFit, TestSession, TrainingPlan, utcnow
 from app.sessions import fitting, queries
+from engine.day import DayLift, DayResult
 from engine.errors import LegpressError
 from engine.pooled import PooledDay, PooledResult, fit_pooled
 
@@ -150,9 +157,11 @@ def _windows(db: Session, athlete: Athlete) -> set[Window]:
 
 @dataclass(frozen=True)
 class PoolInputs:
-    """The window's days as the engine takes them, and the record stored beside the result."""
+    """The window's days as the engine takes them, each day's stored fit (None: fit it again,
+    :func:`stored_fit`), and the record stored beside the result."""
 
     days: list[PooledDay]
+    fits: list[DayResult | None]
     record: dict[str, Any]
 
 
@@ -172,7 +181,7 @@ def run_pooled_fit(database: Database, settings: Settings, pooled_id: int) -> st
         with database.read() as db:
             inputs = _gather_inputs(db, pooled_id)
         with fitting.heartbeat(database, settings, PooledFit, pooled_id, token):
-            result = fit_pooled(inputs.days)
+            result = fit_pooled(inputs.days, inputs.fits)
     except (LegpressError, UnfittableSessionError) as exc:  # the inputs' fault: no retry
         _finish(database, pooled_id, token, status="failed", error=str(exc), inputs=None)
         return "failed"
@@ -227,7 +236,7 @@ def _claim(database: Database, settings: Settings, pooled_id: int, token: str) -
 def _gather_inputs(db: Session, pooled_id: int) -> PoolInputs:
     run = db.get(PooledFit, pooled_id)
     assert run is not None
-    days, record = [], []
+    days, fits, record = [], [], []
     for row in _window_sessions(db, run):
         result = queries.latest_result(db, row.id) if row.fit_status == "done" else None
         day = fitting.day_of(result)
@@ -244,6 +253,7 @@ def _gather_inputs(db: Session, pooled_id: int) -> PoolInputs:
                 moment_arm_ratio=inputs.body.moment_arm_ratio,
             )
         )
+        fits.append(stored_fit(day, inputs.lifts))
         record.append(
             {
                 "session_id": row.id,
@@ -261,7 +271,17 @@ def _gather_inputs(db: Session, pooled_id: int) -> PoolInputs:
             f"a pooled R needs {MIN_DAYS}"
         )
     window = {"start": run.window_start.isoformat(), "end": run.window_end.isoformat()}
-    return PoolInputs(days=days, record={"window": window, "days": record})
+    return PoolInputs(days=days, fits=fits, record={"window": window, "days": record})
+
+
+def stored_fit(day: DayResult, lifts: Sequence[DayLift]) -> DayResult | None:
+    """The day's stored fit if it is a fit of the reps the day offers now (each fitted or left
+    out by it), else None: the pool fits the day again. The engine checks the rest (the
+    body mass, and that each fitted rep's samples are the day's, :func:`engine.pooled.fit_pooled`).
+    """
+    offered = Counter(lift.rep_id for lift in lifts)
+    seen = Counter([*day.used_rep_ids, *(e.rep_id for e in day.reps_excluded)])
+    return day if offered == seen else None
 
 
 def _store(

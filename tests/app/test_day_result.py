@@ -16,7 +16,7 @@ from sqlalchemy import select
 from app.models import FitJob, FitResult
 from app.sessions.day_result_schema import DayResultOut
 from app.sessions.fitting import run_fit_job
-from engine.day import DayResult
+from engine.day import SCHEMA_VERSION, DayResult
 from engine.params import Athlete, Lift, Machine
 from engine.profile import load_velocity_profile
 from engine.synthetic import PhoneArtifacts, synthesize_set, write_recording
@@ -153,7 +153,7 @@ def test_a_result_stored_before_the_version_is_read_by_the_api_and_the_page(
         old["noise"] = {"sigma_m_s": 0.01}  # a key the version dropped
         row.result = old
     fit = api.get(f"/api/v1/sessions/{sid}/fit").json()["result"]
-    assert fit["result"]["schema_version"] == 2
+    assert fit["result"]["schema_version"] == SCHEMA_VERSION
     assert fit["result"]["load_velocity_profile"] is None
     assert fit["result"]["load_velocity_error"] == "no 1RM"
     assert fit["quality"] == old["quality"]

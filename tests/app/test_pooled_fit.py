@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from sqlalchemy import func, select
 
-from app.models import FitJob, PooledFit
+from app.models import FitJob, FitResult, PooledFit
+from app.sessions import ingest, pooling
 from app.sessions.fitting import run_fit_job
 from app.sessions.pooling import run_pooled_fit
 from tests.app.conftest import seed_session, upload
@@ -262,6 +263,61 @@ def test_the_api_and_the_pages_show_the_same_pooled_r(
     assert ann["day_r"] == progress["points"][-1]["r"]
     home = team_a.browser.get("/").text
     assert f"{r['value']:.2f}" in home
+
+
+def _repool(app, athlete_id: int, window, change=None) -> None:
+    """Ask for the window's pool again, after ``change(db)`` in the same transaction."""
+    with app.state.db.write() as db:
+        if change is not None:
+            change(db)
+        pooling.request(db, athlete_id, window)
+
+
+def test_the_worker_pools_from_the_stored_fits_and_refits_a_day_that_has_none(
+    app, team_a, recordings, second_day_recordings
+) -> None:
+    ids = _pooled_athlete(app, team_a, recordings, second_day_recordings)
+    before = _pooled(team_a, ids)
+    with app.state.db.read() as db:
+        (run,) = db.scalars(select(PooledFit).where(PooledFit.status == "done"))
+        window = (run.window_start, run.window_end)
+        first_fit = run.inputs["days"][0]["fit_result_id"]
+        stored = db.get(FitResult, first_fit).result
+    assert stored["schema_version"] == 3 and stored["r_profile"]["rise"]
+
+    def store(result):
+        return lambda db: setattr(db.get(FitResult, first_fit), "result", result)
+
+    # the worker reads the stored R profile: one moved by 0.05 in R is not what the day's
+    # reps give (engine.pooled's row check), and the run says so instead of pooling it
+    rise = stored["r_profile"]["rise"]
+    moved = stored | {"r_profile": stored["r_profile"] | {"rise": rise[5:] + rise[-1:] * 5}}
+    _repool(app, ids["athlete_id"], window, store(moved))
+    assert _run_pools(app) == ["failed"]
+    assert "differs from its fit's profile" in _pooled(team_a, ids)["error"]
+
+    # a day stored before the R profile was kept (version 2) is fitted again: the same pool
+    old = {k: v for k, v in stored.items() if k != "r_profile"} | {"schema_version": 2}
+    _repool(app, ids["athlete_id"], window, store(old))
+    assert _run_pools(app) == ["done"]
+    again = _pooled(team_a, ids)
+    for key in ("value", "low", "high"):
+        assert again["r"][key] == pytest.approx(before["r"][key], abs=1e-4)
+    for a, b in zip(again["days"], before["days"], strict=True):
+        assert a["m_star_kg"]["value"] == pytest.approx(b["m_star_kg"]["value"], rel=1e-4)
+
+    # a rep excluded with the day's re-fit left for later: its stored fit is of other reps,
+    # so the pool fits the day on the reps it offers now
+    rep = ids["days"][1]["recordings"][150.0]["reps"][0]
+
+    def exclude(db):
+        ingest.set_rep_excluded(db, team_a.team_id, rep["id"], excluded=True, refit=False)
+
+    _repool(app, ids["athlete_id"], window, exclude)
+    assert _run_pools(app) == ["done"]
+    refitted = _pooled(team_a, ids)
+    assert refitted["days"][0]["own_r"] == before["days"][0]["own_r"]
+    assert refitted["days"][1]["own_r"] != before["days"][1]["own_r"]
 
 
 def test_only_a_fit_landing_and_the_invalidation_function_repool() -> None:

@@ -193,6 +193,7 @@ def _day_result(r: float, m_star_kg: float, model_t: list[float]) -> DayResult:
         sensitivity=None,
         goodness_of_fit=None,
         reps=reps,
+        r_profile=None,
     )
 
 

@@ -119,6 +119,27 @@ def test_a_result_stored_before_the_version_reads_as_a_day(lifts, day) -> None:
     assert math.isnan(read.start_angles.reps[-1].sd_deg) or read.start_angles.reps[-1].sd_deg > 0
 
 
+def test_the_r_profile_is_the_fit_s(lifts, day) -> None:
+    fit = fit_lifts([x.lift for x in lifts], body_mass_kg=80.0)
+    stored = day.r_profile
+    assert stored.fast_fraction == tuple(fit.profile_fast_fraction.values)
+    assert stored.rise == tuple(fit.profile_fast_fraction.relative_rise)
+    assert stored.thresholds_m2_s2 == fit.robust.thresholds
+    assert stored.threshold_m2_s2 == fit.noise.threshold
+    assert stored.n_samples == fit.noise.n_samples and stored.correlation == fit.correlation
+    # R's interval is where the stored profile lies within one threshold
+    inside = [r for r, q in zip(stored.fast_fraction, stored.rise, strict=True) if q <= 1.0]
+    assert min(inside) == pytest.approx(day.fast_fraction.ci95[0], abs=0.011)
+    assert max(inside) == pytest.approx(day.fast_fraction.ci95[1], abs=0.011)
+
+
+def test_a_version_2_result_reads_without_an_r_profile(day) -> None:
+    old = {k: v for k, v in day.to_json().items() if k != "r_profile"} | {"schema_version": 2}
+    read = DayResult.from_json(json.loads(json.dumps(old)))
+    assert read.schema_version == SCHEMA_VERSION and read.r_profile is None
+    assert read.fast_fraction == day.fast_fraction and read.reps[0] == day.reps[0]
+
+
 def test_an_unknown_version_or_a_non_result_is_refused(day) -> None:
     with pytest.raises(ValueError, match="version"):
         DayResult.from_json(day.to_json() | {"schema_version": SCHEMA_VERSION + 1})

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from engine.errors import FitError
+from engine.day import Body, DayLift, DayResult, assess
+from engine.errors import FitError, SolverError
 from engine.fit import DEFAULT_MACHINE, MeasuredLift
 from engine.params import Machine
 from engine.pooled import SCHEMA_VERSION, PooledDay, PooledResult, fit_pooled
@@ -190,3 +191,59 @@ def test_a_day_that_cannot_be_fitted_is_named(block) -> None:
     light = PooledDay("the light day", days[1].lifts, body_mass_kg=5.0)
     with pytest.raises(FitError, match="day 'the light day': body mass"):
         fit_pooled([days[0], light])
+
+
+def _stored(day: PooledDay) -> dict:
+    """The day assessed (engine.day.assess, as the worker does) in its stored JSON form."""
+    lifts = [DayLift(lift, float(np.mean(lift.v_m_s))) for lift in day.lifts]
+    result = assess(lifts, Body(day.body_mass_kg), day.machine)
+    return json.loads(json.dumps(result.to_json(), allow_nan=False))
+
+
+@pytest.fixture(scope="module")
+def stored_block(block):
+    days, _, _ = block
+    return [_stored(day) for day in days]
+
+
+def test_a_pool_of_stored_results_is_the_pool_of_the_fits(block, stored_block) -> None:
+    days, _, pooled = block
+    from_stored = fit_pooled(days, [DayResult.from_json(s) for s in stored_block])
+    assert from_stored.fast_fraction.estimate == pytest.approx(
+        pooled.fast_fraction.estimate, abs=1e-6
+    )
+    assert from_stored.fast_fraction.ci95 == pytest.approx(pooled.fast_fraction.ci95, abs=1e-6)
+    assert from_stored.agreement_p == pytest.approx(pooled.agreement_p, abs=1e-6)
+    for a, b in zip(from_stored.days, pooled.days, strict=True):
+        # the stored curves are rounded to a micro-unit: M* moves by far less than its width
+        assert a.one_rm_kg.estimate == pytest.approx(b.one_rm_kg.estimate, rel=1e-6)
+        assert a.one_rm_kg.ci95 == pytest.approx(b.one_rm_kg.ci95, rel=1e-6)
+        assert a.own_fast_fraction == b.own_fast_fraction
+
+
+def test_a_result_stored_before_the_r_profile_fits_its_day_again(block, stored_block) -> None:
+    days, _, pooled = block
+    old = {k: v for k, v in stored_block[1].items() if k != "r_profile"} | {"schema_version": 2}
+    read = [DayResult.from_json(stored_block[0]), DayResult.from_json(old), None]
+    assert read[1].r_profile is None
+    mixed = fit_pooled(days, read)
+    assert mixed.fast_fraction.estimate == pytest.approx(pooled.fast_fraction.estimate, abs=1e-6)
+    assert mixed.days[1].one_rm_kg.estimate == pytest.approx(
+        pooled.days[1].one_rm_kg.estimate, rel=1e-6
+    )
+
+
+def test_a_stored_result_of_other_reps_or_another_profile_is_refused(block, stored_block) -> None:
+    days, _, _ = block
+    # a rep whose samples changed after the fit (read again, edited): not the day's lifts
+    edited = json.loads(json.dumps(stored_block[0]))
+    edited["reps"][0]["v_m_s"][5] += 0.01
+    with pytest.raises(FitError, match="not a fit of its lifts"):
+        fit_pooled(days[:2], [DayResult.from_json(edited), DayResult.from_json(stored_block[1])])
+    # a stored R profile the day's reps do not reproduce (the ridge rows re-evaluate it):
+    # moved by 0.05 in R, about the day's half-width
+    shifted = json.loads(json.dumps(stored_block[0]))
+    rise = shifted["r_profile"]["rise"]
+    shifted["r_profile"]["rise"] = rise[5:] + rise[-1:] * 5
+    with pytest.raises(SolverError, match="differs from its fit's profile"):
+        fit_pooled(days[:2], [DayResult.from_json(shifted), DayResult.from_json(stored_block[1])])
