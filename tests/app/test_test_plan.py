@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import numpy as np
 from sqlalchemy import select
 
 from app.models import FitJob, TestSession
 from app.sessions.fitting import run_fit_job
-from engine.params import Machine
+from engine.params import Athlete, Lift, Machine
 from engine.planning import AthleteState, LoadIncrements, plan_test, predict_widths
+from engine.synthetic import PhoneArtifacts, synthesize_set, write_recording
 from tests.app.conftest import seed_session, upload
 
 
@@ -192,6 +194,42 @@ def test_a_prediction_agrees_with_the_engine(app, team_a, recordings) -> None:
     test_day = team_a.browser.get(f"/sessions/{ids['session_id']}").text
     limited = verdict["engine_verdict"]["quality"] == "r_undetermined"
     assert ('id="plan-next-test"' in test_day) == limited
+
+
+def test_a_test_day_whose_protocol_left_r_undetermined_points_to_the_plan(app, team_a) -> None:
+    """One noisy rep at one load (a fixed-seed phone set at 50 Hz) leaves R undetermined by the
+    protocol: below the fit's sentence the test day's page points to the plan, for that day's
+    machine and start angle."""
+    athlete = Athlete(body_mass_kg=80, one_rm_kg=250, fast_fraction=0.5)
+    phone = PhoneArtifacts(sample_rate_hz=50.0, noise_m_s2=0.3)
+    one_rep = synthesize_set(
+        athlete, Machine(), Lift(150.0), n_reps=1, artifacts=phone, rng=np.random.default_rng(1)
+    )
+    api = team_a.api
+    ids = seed_session(api)
+    data = write_recording(one_rep, "phyphox-csv")
+    assert upload(api, ids["session_id"], data, 150.0).status_code == 201
+    database, settings = app.state.db, app.state.settings
+    with database.read() as db:
+        jobs = list(db.scalars(select(FitJob.id).where(FitJob.status == "queued")))
+    assert [run_fit_job(database, settings, job) for job in jobs] == ["done"]
+    verdict = api.get(f"/api/v1/sessions/{ids['session_id']}/fit").json()["result"]["result"]
+    assert verdict["engine_verdict"]["quality"] == "r_undetermined", verdict["message"]
+    page = team_a.browser.get(f"/sessions/{ids['session_id']}").text
+    sentence = page.index('id="quality"')
+    pointer = page.index('id="plan-next-test"')
+    assert sentence < pointer  # the pointer follows the fit's sentence
+    knee = round(verdict["start_knee_angle_deg"])
+    href = (
+        f'href="/athletes/{ids["athlete_id"]}/test-plan?machine_id={ids["machine_id"]}'
+        f'&amp;knee_angle_deg={knee}"'
+    )
+    assert href in page[pointer : pointer + 400]
+    plan = team_a.browser.get(
+        f"/athletes/{ids['athlete_id']}/test-plan",
+        params={"machine_id": ids["machine_id"], "knee_angle_deg": knee},
+    )
+    assert plan.status_code == 200 and 'id="plan-sets"' in plan.text
 
 
 def test_the_prior_names_what_is_missing(app, team_a) -> None:
