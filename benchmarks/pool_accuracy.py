@@ -5,10 +5,11 @@ fraction drawn from 0-10 % over the block and R drifts by up to ±0.03 (both lin
 in the day), the body mass scatters by 0.5 kg from day to day. Each day is
 engine.calibration's session: about 50/70/85 % of that day's M*, 1-4 reps per load,
 50-100 Hz, random phone artifacts, each set written as a phone export (the formats in
-turn), read back by the signal chain and fitted knowing only the nominal loads, 70°
-and the body mass. The first 2, the first 4 and all 8 days of each athlete are pooled
-(engine.pooled.fit_pooled on the days' own fits); the truth of a pool is the mean R of
-its days.
+turn), read back by the signal chain and assessed knowing only the nominal loads, 70°
+and the body mass (engine.day.assess, as the app's worker does), its result kept in its
+stored JSON form. The first 2, the first 4 and all 8 days of each athlete are pooled as
+the app's pooled-fit worker pools them: engine.pooled.fit_pooled on the days' stored
+results read back (DayResult.from_json); the truth of a pool is the mean R of its days.
 
 Printed, with PASS/FAIL against issue 16's goals:
 
@@ -16,14 +17,29 @@ Printed, with PASS/FAIL against issue 16's goals:
   baseline), medians and tails; goal: the median over 4 days at most half one day's;
 - coverage of the true mean R by the pooled 95 % interval (Wilson 95 % interval on
   it); goal 90-98 %; one day's own coverage of its own R beside it;
-- the time of a pooled fit of 12 test days (CPU, time.process_time): the pooling given
-  the days' fits (goal <= 3 s) and, beside it, the 12 single-day fits it needs when none
-  is kept (the baseline);
+- the time of a pooled fit of 12 test days (CPU, time.process_time) on the app's path:
+  from the days' stored results (reading their JSON included; goal <= 3 s) and, beside
+  it, from scratch: the 12 single-day fits it needs when no result is kept (the baseline,
+  what the worker did before the results kept the R profile);
 - per-day M* at the pooled R: its width and coverage beside the day's own fit.
 
-Measured (engine.pooled as of c96b1ee; d7d7358 changed only an error message; two runs,
-seeds 16 and 17, 29 athletes each = 58 athletes, 464 days, stopped at the deadline on a
-shared machine at load 13-16):
+Measured, pooling from the days' stored results (the worker's path since DayResult
+version 3; seed 16, 20 athletes = 160 days, 314 s CPU, load 8-13 on a shared 2-core machine):
+
+- one day: median R width 0.102 (p95 0.192), coverage 100 % (Wilson 97.7-100);
+- pooled R width 2 / 4 / 8 days: median 0.065 / 0.043 / 0.031, 0.64 / 0.43 / 0.31 of
+  one day's: 4 days PASS (<= 0.5);
+- coverage of the mean R: 100 % (20 of 20; Wilson 83.9-100) / 95.0 % (76.4-99.1) /
+  95.0 % (76.4-99.1): 4 and 8 days PASS; the 2-day 100 % is 20 athletes' sampling
+  (the 58-athlete run below: 96.6 %);
+- M* per day at the pooled R: width 1.7 / 1.2 / 1.1 % of M* against 2.4 % alone,
+  coverage 100 / 98.8 / 92.5 % (own: 100 %);
+- no pooled fit failed; a pooled fit of 12 days from their stored results (reading
+  the JSON included) 0.60 s CPU median (max 0.68, PASS), from scratch 7.7 s (the 12
+  day fits 7.1 s): the worker's time before the results kept the R profile.
+
+Before (engine.pooled as of c96b1ee, pooling the days' FitResults; two runs, seeds 16
+and 17, 29 athletes each = 58 athletes, 464 days, load 13-16):
 
 - one day: median R width 0.097 (p95 0.195), coverage 99.8 %: the day's intervals are
   wide for R (errors' SD ≈ 0.76 of what the width implies);
@@ -35,8 +51,7 @@ shared machine at load 13-16):
   R > 0.65), which pooling cannot average away (8-day error: mean +0.009, SD 0.010);
 - M* per day at the pooled R: width 1.65 / 1.27 / 1.10 % of M* against 2.4 % from the
   day alone; coverage 96.6 / 95.7 / 91.2 % (own: 100 / 99.6 / 99.6 %);
-- no pooled fit failed; pooling 2 / 4 / 8 days given their fits 0.25 / 0.42 / 0.84 s CPU
-  median; 12 days 1.29 s (max 1.49, PASS), the 12 day fits themselves 14.2 s (load 16).
+- pooling 12 days given their fits 1.29 s CPU median (load 16), the 12 day fits 14.2 s.
 
     python benchmarks/pool_accuracy.py                 # 20 athletes (~4 min CPU)
     nice python benchmarks/pool_accuracy.py --cases 120
@@ -59,8 +74,9 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from engine.calibration import CASE_FORMATS, SESSION_LOAD_FRACTIONS
+from engine.day import Body, DayLift, DayResult, assess
 from engine.errors import LegpressError
-from engine.fit import FitResult, MeasuredLift
+from engine.fit import MeasuredLift
 from engine.intervals import crossing_interval
 from engine.params import Athlete, Lift, Machine
 from engine.pooled import PooledDay, PooledResult, fit_pooled
@@ -83,13 +99,19 @@ TWELVE_DAY_SECONDS_GOAL = 3.0
 
 @dataclass(frozen=True)
 class Day:
-    """One synthetic test day: its truth, inputs and own fit (None when it failed)."""
+    """One synthetic test day: its truth, inputs, its result's stored form and that read
+    back (None when the fit failed), and the CPU seconds of its fit."""
 
     fast_fraction: float
     one_rm_kg: float
     pooled_day: PooledDay
-    fit: FitResult | None
+    stored: dict[str, object] | None
     error: str | None
+    fit_seconds: float = math.nan
+
+    @property
+    def fit(self) -> DayResult | None:
+        return DayResult.from_json(self.stored) if self.stored is not None else None
 
 
 def wilson(p: float, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -121,7 +143,7 @@ def _day(
     rng: np.random.Generator, R: float, M: float, bm: float, rate: float, label: str, index: int
 ) -> Day:
     athlete, machine = Athlete(bm, M, R), Machine()
-    lifts: list[MeasuredLift] = []
+    lifts: list[DayLift] = []
     try:
         for k, fraction in enumerate(SESSION_LOAD_FRACTIONS):
             load = round(fraction * M / 2.5) * 2.5
@@ -136,11 +158,19 @@ def _day(
             )
             fmt = CASE_FORMATS[(index + k) % len(CASE_FORMATS)]
             analysis = analyze_bytes(write_recording(recording, fmt), filename=f"{label}-{k}.csv")
-            lifts += [MeasuredLift.from_rep(rep, load) for rep in analysis.reps]
-        day = PooledDay(label, tuple(lifts), bm, machine)
-        return Day(R, M, day, day.fit(), None)
+            lifts += [
+                DayLift(MeasuredLift.from_rep(rep, load), rep.mean_velocity_m_s)
+                for rep in analysis.reps
+            ]
+        day = PooledDay(label, tuple(lift.lift for lift in lifts), bm, machine)
+        started = time.process_time()
+        result = assess(lifts, Body(bm), machine)
+        seconds = time.process_time() - started
+        stored = json.loads(json.dumps(result.to_json(), allow_nan=False))
+        return Day(R, M, day, stored, None, seconds)
     except LegpressError as exc:
-        return Day(R, M, PooledDay(label, tuple(lifts), bm, machine), None, str(exc))
+        lifts_only = tuple(lift.lift for lift in lifts)
+        return Day(R, M, PooledDay(label, lifts_only, bm, machine), None, str(exc))
 
 
 @dataclass(frozen=True)
@@ -156,27 +186,27 @@ class Pool:
 
 
 def pool(days: Sequence[Day], size: int) -> Pool:
-    fitted = [d for d in days[:size] if d.fit is not None]
+    fitted = [d for d in days[:size] if d.stored is not None]
     truth = float(np.mean([d.fast_fraction for d in fitted])) if fitted else math.nan
     started = time.process_time()
     try:
-        result, error = (
-            fit_pooled([d.pooled_day for d in fitted], [d.fit for d in fitted if d.fit]),
-            None,
-        )
+        result, error = pool_stored(fitted), None
     except LegpressError as exc:
         result, error = None, str(exc)
     return Pool(size, truth, tuple(fitted), result, error, time.process_time() - started)
 
 
-def own_quantile_interval(fits: Sequence[FitResult]) -> tuple[float, float]:
+def pool_stored(days: Sequence[Day]) -> PooledResult:
+    """The app's pooled-fit worker's path: the days' stored results read back, then pooled."""
+    return fit_pooled([d.pooled_day for d in days], [d.fit for d in days])
+
+
+def own_quantile_interval(fits: Sequence[DayResult]) -> tuple[float, float]:
     """The baseline pooling: the days' noise-scaled profiles summed, each day at its own
     95 % quantile (no pooled degrees of freedom), interval where the sum rises by 1."""
     r = np.linspace(0.0, 1.0, 1001)
-    total = sum(
-        CubicSpline(f.profile_fast_fraction.values, f.profile_fast_fraction.relative_rise)(r)
-        for f in fits
-    )
+    profiles = [f.r_profile for f in fits if f.r_profile is not None]
+    total = sum(CubicSpline(p.fast_fraction, p.rise)(r) for p in profiles)
     k = int(np.argmin(total))
     return crossing_interval(r, total - total[k], float(r[k]), 1.0)
 
@@ -217,7 +247,7 @@ def report_pools(pools: Sequence[Pool], one_day_width: float) -> dict[int, tuple
         coverage = float(np.mean(covered))
         low, high = wilson(coverage, len(covered))
         agree = [p.result.consistent for p in done if p.result]
-        base = [own_quantile_interval([d.fit for d in p.days if d.fit]) for p in done]
+        base = [own_quantile_interval([f for d in p.days if (f := d.fit)]) for p in done]
         base_widths = [high - low for low, high in base]
         base_cov = float(
             np.mean(
@@ -284,18 +314,15 @@ def _contains(estimate, value: float) -> bool:
 
 
 def time_twelve_days(rng: np.random.Generator, repeats: int) -> tuple[list[float], float, int]:
-    """CPU seconds of the pooling of 12 days given their fits (``repeats`` runs), the 12
-    single-day fits' total, and the days pooled."""
-    days = [d for d in athlete_days(rng, 12, 10_000) if d.fit is not None]
-    started = time.process_time()
-    fits = [d.pooled_day.fit() for d in days]
-    fit_seconds = time.process_time() - started
+    """CPU seconds of the pooling of 12 days from their stored results (``repeats`` runs,
+    reading the results included), the 12 single-day fits' total, and the days pooled."""
+    days = [d for d in athlete_days(rng, 12, 10_000) if d.stored is not None]
     runs = []
     for _ in range(repeats):
         started = time.process_time()
-        fit_pooled([d.pooled_day for d in days], fits)
+        pool_stored(days)
         runs.append(time.process_time() - started)
-    return runs, fit_seconds, len(days)
+    return runs, sum(d.fit_seconds for d in days), len(days)
 
 
 def record(index: int, days: Sequence[Day], pools: Sequence[Pool]) -> dict[str, object]:
@@ -303,9 +330,9 @@ def record(index: int, days: Sequence[Day], pools: Sequence[Pool]) -> dict[str, 
     return {
         "athlete": index,
         "days": [
-            {"R": d.fast_fraction, "M": d.one_rm_kg, "own": d.fit.fast_fraction.to_dict()}
+            {"R": d.fast_fraction, "M": d.one_rm_kg, "own": d.stored["fast_fraction"]}
             for d in days
-            if d.fit
+            if d.stored is not None
         ],
         "pools": [
             {
@@ -322,14 +349,15 @@ def record(index: int, days: Sequence[Day], pools: Sequence[Pool]) -> dict[str, 
 
 def report_days(all_days: Sequence[Day], pools: Sequence[Pool]) -> dict[int, tuple[float, float]]:
     """One day alone (the baseline), then the pools; {size: (width ratio, coverage)}."""
-    fitted = [d for d in all_days if d.fit is not None]
+    fitted = [d.fit for d in all_days if d.stored is not None]
+    truths = [d.fast_fraction for d in all_days if d.stored is not None]
     print(
         f"\nOne day alone (the baseline): {len(fitted)} of {len(all_days)} days fitted "
         f"({len(all_days) - len(fitted)} failed)"
     )
-    own_widths = [d.fit.fast_fraction.width for d in fitted if d.fit]
+    own_widths = [_width(f.fast_fraction) for f in fitted if f]
     own_cov = float(
-        np.mean([d.fit.fast_fraction.contains(d.fast_fraction) for d in fitted if d.fit])
+        np.mean([_contains(f.fast_fraction, r) for f, r in zip(fitted, truths, strict=True) if f])
     )
     low, high = wilson(own_cov, len(fitted))
     one_day_width = float(np.median(own_widths))
@@ -371,14 +399,16 @@ def main() -> None:
         if (i + 1) % 10 == 0:
             print(f"  ... {i + 1} athletes, {time.process_time() - started:.0f} s CPU", flush=True)
 
-    figures = report_days(all_days, pools) if any(d.fit for d in all_days) else {}
+    figures = report_days(all_days, pools) if any(d.stored for d in all_days) else {}
 
     runs, fit_seconds, n_days = time_twelve_days(rng, args.timing_repeats)
     print(
-        f"\nA pooled fit of {n_days} test days (CPU s): pooling given the days' fits {tails(runs)}"
+        f"\nA pooled fit of {n_days} test days (CPU s), from their stored results as the "
+        f"worker pools them: {tails(runs)}"
     )
     print(
-        f"  baseline, the {n_days} single-day fits it needs when none is kept: {fit_seconds:.2f} s"
+        f"  baseline, the {n_days} single-day fits it needs when no result is kept: "
+        f"{fit_seconds:.2f} s"
     )
 
     print("\nGoals (issue 16, item 3)")
@@ -396,13 +426,13 @@ def main() -> None:
         )
     worst = max(runs)
     print(
-        f"  pooled fit of {n_days} days, given their fits: max {worst:.2f} s "
+        f"  pooled fit of {n_days} days from their stored results: max {worst:.2f} s "
         f"(goal <= {TWELVE_DAY_SECONDS_GOAL} s): {verdict(worst <= TWELVE_DAY_SECONDS_GOAL)}"
     )
     total = fit_seconds + statistics.median(runs)
     print(
-        f"  pooled fit of {n_days} days from their lifts (day fits included): {total:.2f} s "
-        f"(goal <= {TWELVE_DAY_SECONDS_GOAL} s): {verdict(total <= TWELVE_DAY_SECONDS_GOAL)}"
+        f"  baseline, {n_days} days from scratch (day fits included; the worker's path before "
+        f"the results kept the R profile): {total:.2f} s"
     )
     print(f"\ntotal CPU {time.process_time() - started:.0f} s")
 
