@@ -68,19 +68,30 @@ def start_kind(t_s: np.ndarray, v_m_s: np.ndarray, start_s: float) -> str:
     return "rest" if float(np.max(np.abs(v_m_s[lo:hi]))) < STILL_BEFORE_M_S else "touch_and_go"
 
 
-#: Reps that travelled at least this fraction of the longest one are whole reps, whose
-#: median is the set's typical travel: start angle and fatigue change a whole rep's travel
-#: by under 10 %, a partial rep falls short by 40 % or more.
-WHOLE_FRACTION = 0.75
-
-
 def typical_travel_m(travels: np.ndarray) -> float:
-    """The set's typical travel [m]: the median of the whole reps (:data:`WHOLE_FRACTION`),
-    so that partial reps do not pull it down, even in a set of two."""
+    """The set's typical travel [m]: the median of the largest group of reps whose travels
+    agree with one of them within :data:`TRAVEL_LIMIT`, among the reps too long to be
+    partial reps of the longest one (:data:`PARTIAL_FRACTION`); the longer group where two
+    are as large.
+
+    The stroke is fixed by the seat and the lock-out, so the whole reps of a set agree
+    within a few per cent (start angle and fatigue change a rep's travel by under 10 %),
+    and a rep off by more stands apart either way: a partial rep falls short, a rep merged
+    with its lowering or carried by drift travels further. Reps shorter than a partial
+    rep's limit of the longest may be its partial reps, however many agree (a set ending
+    in failed reps); reps longer than that are not, and where more of them agree than
+    with the longest, the longest is the rep that overran. Before, the reps within 75 % of
+    the longest one were the whole ones: a single rep run 40 % long then set the typical
+    travel and flagged the set's right reps instead of itself.
+    """
     if travels.size == 0:
         return 0.0
-    full = travels[travels >= WHOLE_FRACTION * travels.max()]
-    return float(np.median(full))
+    whole = travels[travels >= PARTIAL_FRACTION * travels.max()]
+    agree = np.abs(whole[None, :] / whole[:, None] - 1.0) <= TRAVEL_LIMIT
+    size = agree.sum(axis=1)
+    largest = np.flatnonzero(size == size.max())
+    centre = largest[np.argmax(whole[largest])]
+    return float(np.median(whole[agree[centre]]))
 
 
 def assess(
