@@ -18,6 +18,8 @@ physicstoolbox-linear      Physics Toolbox multi-record ``ax,ay,az`` (m/s²)    
 sensorlog-ios              SensorLog ``accelerometerAcceleration*(G)`` or          both
                            ``motionUserAcceleration*(G)``
 generic-csv                a time column and 1 or 3 acceleration columns           by data
+legpress-recording         the app's own recording page (JSON, see                 both
+                           :mod:`engine.formats.legpress_json`)
 ========================== ===================================================== ========
 
 Where an export carries a gyroscope (generic ``gx_rad_s``/``gyro_x``/``gx (deg/s)``
@@ -35,6 +37,7 @@ are converted to m/s² here (1 g = 9.80665 m/s²), angular rates to rad/s.
 from __future__ import annotations
 
 import io
+import json
 import zipfile
 import zlib
 from collections.abc import Mapping
@@ -149,6 +152,10 @@ def read_recording(
         )
     if data[:4] == b"PK\x03\x04":
         return _read_zip(data, format=format, units=units)
+    if _is_json_object(data):
+        return _read_document(data, forced)
+    if forced is not None and forced.document is not None:
+        raise RecordingError(f"the file is not a JSON document, so it is not a {format} file")
     if forced is not None and forced.archive:
         raise RecordingError(f"the file is not a zip archive, so it is not a {format} export")
     # the table is not kept while cleaning: only the columns used stay in memory
@@ -201,6 +208,38 @@ def _detect(table: Table) -> registry.Format:
                 "TotalAcceleration.csv or Accelerometer.csv (or the whole zip)"
             )
     return registry.fallback()
+
+
+# --- JSON documents (legpress's own recordings) ----------------------------------------
+
+
+def _is_json_object(data: bytes) -> bool:
+    """Whether the first character but white space (and a BOM) opens a JSON object."""
+    head = data[:64].removeprefix(b"\xef\xbb\xbf").lstrip()
+    return head[:1] == b"{"
+
+
+def _read_document(data: bytes, forced: registry.Format | None) -> Recording:
+    """A JSON document, read as the format its ``"format"`` key names (or ``forced``)."""
+    try:
+        document = json.loads(data)
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise RecordingError(
+            f"the file is not valid JSON ({exc}): upload it as the recording page saved it"
+        ) from None
+    if not isinstance(document, dict):
+        raise RecordingError("the JSON file holds no recording object: upload the recording")
+    name = document.get("format")
+    fmt = forced or registry.get(str(name))
+    if fmt is None or fmt.document is None:
+        documents = [f.name for f in map(registry.get, registry.names()) if f and f.document]
+        raise RecordingError(
+            f"the JSON file names no recording format this app reads (format: {name!r}); "
+            f"it reads {', '.join(documents)}"
+        )
+    raw = fmt.document(document)
+    del document  # the parsed lists go before the samples are cleaned
+    return _finish(fmt.name, raw, raw.metadata)
 
 
 # --- zip archives ----------------------------------------------------------------------

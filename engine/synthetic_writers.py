@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import datetime as dt
 import io
+import json
 import re
 import zipfile
 from collections.abc import Callable, Iterable
@@ -106,6 +107,9 @@ def write_recording(synthetic: PhoneRecording, format: str, **options: Any) -> b
       its unit, instead of ``units``), ``gyro`` (False: leave out a gyroscope the
       recording carries; a single-axis file never has one).
     - ``sensorlogger-zip``, ``physicstoolbox-linear``: ``gyro`` (False: leave it out).
+    - ``legpress-recording``: ``gravity`` (False: ``accelerationIncludingGravity`` null, as
+      from a browser that gives only ``acceleration``), ``gyro`` (False: ``rotationRate``
+      null), ``ios`` (the specific force's sign reversed, as iOS Safari reports it).
 
     Raises
     ------
@@ -380,6 +384,54 @@ def _write_generic(
     return ("\n".join(lines) + "\n").encode()
 
 
+# --- legpress's own recording (engine.formats.legpress_json) -----------------------------
+
+#: The page's ``performance.now()`` at the first synthetic event [ms].
+LEGPRESS_FIRST_STAMP_MS = 5321.7
+
+
+def _write_legpress(
+    s: PhoneRecording, *, gravity: bool = True, gyro: bool = True, ios: bool = False
+) -> bytes:
+    """What the recording page uploads: one row per ``devicemotion`` event (the columns of
+    :data:`engine.formats.legpress_json.COLUMNS`), stamps in ms rounded to 0.1 ms as
+    browsers coarsen them, rotation rate in deg/s in the order alpha (z), beta (x), gamma (y)."""
+    n = s.t_s.size
+    stamps = np.round(LEGPRESS_FIRST_STAMP_MS + 1000.0 * (s.t_s - s.t_s[0]), 1)
+    interval = np.full(n, round(1000.0 / s.sample_rate_hz, 3))
+    sign = -1.0 if ios else 1.0
+    with_g = sign * np.asarray(s.acc_m_s2) if gravity else np.full((n, 3), np.nan)
+    rates = _gyro(s) if gyro else None
+    rotation = np.full((n, 3), np.nan) if rates is None else np.degrees(rates)[:, [2, 0, 1]]
+    values = np.column_stack(
+        [stamps, interval, with_g, sign * np.asarray(s.linear_acc_m_s2), rotation]
+    )
+    samples = [[None if v != v else v for v in row] for row in values.tolist()]  # NaN: null
+    document = {
+        "format": "legpress-recording",
+        "version": 1,
+        "client_id": "6f1c2d3e-0000-4000-8000-00000000beef",
+        "user_agent": "Mozilla/5.0 (Linux; Android 14; synthetic) Chrome/131.0 Mobile",
+        "started_at": "2026-12-18T02:58:00.000Z",
+        "source": "devicemotion",
+        "columns": [
+            "time_stamp_ms",
+            "interval_ms",
+            "aig_x",
+            "aig_y",
+            "aig_z",
+            "acc_x",
+            "acc_y",
+            "acc_z",
+            "rot_alpha",
+            "rot_beta",
+            "rot_gamma",
+        ],
+        "samples": samples,
+    }
+    return json.dumps(document, separators=(",", ":")).encode()
+
+
 def _zip(members: dict[str, str]) -> bytes:
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
@@ -398,4 +450,5 @@ _WRITERS: dict[str, Callable[..., bytes]] = {
     "physicstoolbox-linear": _write_toolbox_linear,
     "sensorlog-ios": _write_sensorlog,
     "generic-csv": _write_generic,
+    "legpress-recording": _write_legpress,
 }

@@ -9,6 +9,9 @@ they were registered), the fallback (``generic-csv``) last, and a forced format 
 registered name. Adding a
 sensor app is one :func:`register` call; nothing else in the engine lists formats.
 
+A JSON document (``document``: legpress's own recordings, :mod:`engine.formats.legpress_json`)
+names its format by its ``"format"`` key and is read from the parsed document, not a table.
+
 A zip export (``archive``) names the members it reads (``members``: each read as a CSV
 format) and what else it takes from the archive (``companion``: a gyroscope file, device
 metadata); :mod:`engine.recordings` opens the archive and inflates the members.
@@ -16,11 +19,12 @@ metadata); :mod:`engine.recordings` opens the archive and inflates the members.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from engine.errors import RecordingError
-from engine.formats import readers
+from engine.formats import legpress_json, readers
 from engine.formats.readers import RawSeries
 from engine.formats.table import Table
 
@@ -89,6 +93,9 @@ class Format:
     priority : int
         Detection order: lower first (the built-in detectors 10-40; a new format's default
         comes after them).
+    document : callable or None
+        ``document(parsed)``: the series of a JSON document whose ``"format"`` key is this
+        format's name (``read`` is then never called: the file is no table).
     """
 
     name: str
@@ -102,6 +109,7 @@ class Format:
     companion: Companion | None = None
     fallback: bool = False
     priority: int = 100
+    document: Callable[[Mapping[str, Any]], RawSeries] | None = None
 
 
 _REGISTRY: dict[str, Format] = {}
@@ -307,3 +315,21 @@ for _fmt in (
     ),
 ):
     register(_fmt)
+
+
+def _no_table(table: Table, units: str | None) -> RawSeries:
+    raise RecordingError(
+        "a legpress recording is a JSON document, not a CSV table: upload the file as the "
+        "recording page saved it"
+    )
+
+
+register(
+    Format(
+        legpress_json.FORMAT_NAME,
+        "legpress recording (JSON, from the app's recording page)",
+        _no_table,
+        includes_gravity=None,
+        document=legpress_json.read_legpress,
+    )
+)

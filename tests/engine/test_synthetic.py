@@ -115,6 +115,8 @@ VARIANTS = [
     ("generic-csv", {}, True),
     ("generic-csv", {"units": "g"}, True),
     ("generic-csv", {"axes": 1}, True),
+    ("legpress-recording", {}, True),
+    ("legpress-recording", {"gravity": False}, False),
 ]
 
 
