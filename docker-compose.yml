@@ -2,6 +2,11 @@
 #   LEGPRESS_SECRET_KEY=$(python -c "import secrets; print(secrets.token_urlsafe(48))") \
 #   POSTGRES_PASSWORD=... docker compose up --build --scale worker=4
 # Then: docker compose exec web legpress create-coach --team "My team" --email me@example.org
+# Behind a real certificate (the recording page needs HTTPS on a phone): a public DNS name that
+# points here, ports 80 and 443 open, and the "https" profile (Caddy gets and renews the
+# certificate from Let's Encrypt, and forwards to web):
+#   LEGPRESS_DOMAIN=legpress.example.org LEGPRESS_BIND=127.0.0.1 \
+#   LEGPRESS_FORWARDED_ALLOW_IPS=172.16.0.0/12 docker compose --profile https up -d
 
 x-legpress-env: &legpress-env
   LEGPRESS_ENV: production
@@ -10,6 +15,8 @@ x-legpress-env: &legpress-env
   LEGPRESS_REDIS_URL: redis://redis:6379/0
   LEGPRESS_COOKIE_SECURE: ${LEGPRESS_COOKIE_SECURE:-true}
   LEGPRESS_WORKER_PROCESSES: ${LEGPRESS_WORKER_PROCESSES:-2}
+  # the proxy's network, whose X-Forwarded-For and -Proto are believed (default: none)
+  LEGPRESS_FORWARDED_ALLOW_IPS: ${LEGPRESS_FORWARDED_ALLOW_IPS:-}
 
 services:
   db:
@@ -55,7 +62,8 @@ services:
     command: ["legpress", "serve", "--host", "0.0.0.0", "--port", "8000", "--no-worker"]
     environment: *legpress-env
     ports:
-      - "${LEGPRESS_PORT:-8000}:8000"
+      # LEGPRESS_BIND=127.0.0.1 behind the proxy: nobody reaches the app around it
+      - "${LEGPRESS_BIND:-0.0.0.0}:${LEGPRESS_PORT:-8000}:8000"
     depends_on:
       migrate:
         condition: service_completed_successfully
@@ -85,6 +93,27 @@ services:
     stop_grace_period: 60s
     restart: unless-stopped
 
+  proxy:
+    image: caddy:2
+    profiles: ["https"]
+    command:
+      - caddy
+      - reverse-proxy
+      - --from
+      - ${LEGPRESS_DOMAIN:-localhost}  # the public DNS name (compose reads every service's variables)
+      - --to
+      - web:8000
+    ports:
+      - "80:80"
+      - "443:443"
+    volumes:
+      - caddydata:/data
+    depends_on:
+      web:
+        condition: service_healthy
+    restart: unless-stopped
+
 volumes:
   pgdata:
   redisdata:
+  caddydata:

@@ -9,10 +9,15 @@ import subprocess
 import sys
 import threading
 import time
+from typing import TYPE_CHECKING
 
 import click
 
+from app.cli import tls
 from app.core.errors import AppError
+
+if TYPE_CHECKING:
+    from app.core.config import Settings
 
 
 class CommandError(AppError):
@@ -67,20 +72,49 @@ def _migrate(settings) -> None:
     type=click.IntRange(1, 64),
     help="web server processes (default: LEGPRESS_WEB_PROCESSES)",
 )
+@click.option(
+    "--https",
+    is_flag=True,
+    help="serve over TLS (a phone's motion sensors need it): with --certfile/--keyfile, or a "
+    "self-signed certificate made and kept in DATA_DIR/tls",
+)
+@click.option(
+    "--certfile",
+    type=click.Path(dir_okay=False, path_type=pathlib.Path),
+    help="PEM certificate (chain) to serve; implies --https",
+)
+@click.option(
+    "--keyfile",
+    type=click.Path(dir_okay=False, path_type=pathlib.Path),
+    help="its unencrypted PEM private key",
+)
 def serve(
-    host: str, port: int, workers: int | None, no_worker: bool, web_processes: int | None
+    host: str,
+    port: int,
+    workers: int | None,
+    no_worker: bool,
+    web_processes: int | None,
+    https: bool,
+    certfile: pathlib.Path | None,
+    keyfile: pathlib.Path | None,
 ) -> None:
     """Migrate the database, then run the web app and a fit worker together."""
     import uvicorn
 
     settings = _settings()
+    certificate = _certificate(settings, host, https, certfile, keyfile)
     _check_port_free(host, port)
     _migrate(settings)
     worker = None if no_worker else WorkerSupervisor(workers)
     if worker is not None:
         worker.start()
     _exit_on_sigterm()
-    click.echo(f"legpress: serving on http://{host}:{port}  (API docs: http://{host}:{port}/docs)")
+    scheme = "https" if certificate is not None else "http"
+    click.echo(
+        f"legpress: serving on {scheme}://{host}:{port}  (API docs: {scheme}://{host}:{port}/docs)"
+    )
+    if certificate is not None:
+        _tell_about_the_certificate(certificate, host, port)
     click.echo(f"legpress: database {_redacted(settings.effective_database_url)}", err=True)
     try:
         uvicorn.run(
@@ -95,10 +129,46 @@ def serve(
             proxy_headers=bool(settings.forwarded_allow_ips.strip()),
             forwarded_allow_ips=settings.forwarded_allow_ips.strip() or None,
             workers=web_processes or settings.web_processes,
+            ssl_certfile=None if certificate is None else str(certificate.certfile),
+            ssl_keyfile=None if certificate is None else str(certificate.keyfile),
         )
     finally:
         if worker is not None:
             worker.stop()
+
+
+def _certificate(
+    settings: Settings,
+    host: str,
+    https: bool,
+    certfile: pathlib.Path | None,
+    keyfile: pathlib.Path | None,
+) -> tls.Certificate | None:
+    """The certificate to serve (None: plain HTTP); the user's where given, else self-signed."""
+    if (certfile is None) != (keyfile is None):
+        raise CommandError("give both --certfile and --keyfile, or neither (a self-signed one)")
+    if certfile is not None and keyfile is not None:
+        return tls.user_certificate(certfile, keyfile)
+    return tls.self_signed_certificate(settings.data_dir, host) if https else None
+
+
+def _tell_about_the_certificate(certificate: tls.Certificate, host: str, port: int) -> None:
+    """Where a phone on the same network opens the app, and what its browser will show."""
+    address = tls.network_address() if host in ("0.0.0.0", "::") else None
+    if address is not None:
+        click.echo(f"legpress: from a phone on this network open https://{address}:{port}/")
+    elif host in ("127.0.0.1", "localhost", "::1"):
+        click.echo(
+            "legpress: only this machine can reach it; --host 0.0.0.0 lets a phone on the "
+            "network in",
+            err=True,
+        )
+    if certificate.self_signed:
+        click.echo(
+            f"legpress: self-signed certificate {certificate.certfile} (SHA-256 "
+            f"{certificate.sha256}): the browser warns once; check the fingerprint, then go on",
+            err=True,
+        )
 
 
 def _check_port_free(host: str, port: int) -> None:

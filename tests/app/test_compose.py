@@ -63,6 +63,20 @@ def test_settings_come_from_the_environment(compose: dict) -> None:
         assert "@db:" in env["LEGPRESS_DATABASE_URL"]
 
 
+def test_the_https_proxy_is_opt_in_and_forwards_to_the_web_app(compose: dict) -> None:
+    services = compose["services"]
+    proxy = services["proxy"]
+    assert proxy["profiles"] == ["https"]  # `docker compose up` alone runs no proxy
+    command = proxy["command"]
+    assert command[:2] == ["caddy", "reverse-proxy"]
+    assert command[command.index("--to") + 1] == "web:8000"
+    assert command[command.index("--from") + 1].startswith("${LEGPRESS_DOMAIN:-")
+    assert {"80:80", "443:443"} <= set(proxy["ports"])
+    env = services["web"]["environment"]
+    assert env["LEGPRESS_FORWARDED_ALLOW_IPS"] == "${LEGPRESS_FORWARDED_ALLOW_IPS:-}"
+    assert services["web"]["ports"] == ["${LEGPRESS_BIND:-0.0.0.0}:${LEGPRESS_PORT:-8000}:8000"]
+
+
 def test_dockerfile_copies_real_paths_and_runs_a_real_command() -> None:
     text = (ROOT / "Dockerfile").read_text()
     for source in re.findall(r"^COPY (.+) \./?\S*$", text, flags=re.M):
