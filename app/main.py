@@ -174,9 +174,12 @@ def _install_error_handlers(app: FastAPI) -> None:
     async def validation_error(request: Request, exc: RequestValidationError) -> Response:
         if not _is_api(request):
             return await request_validation_exception_handler(request, exc)
+        errors = exc.errors()
+        if any(e.get("type") == "json_invalid" for e in errors):
+            return _invalid_json_response(exc)
         fields = [
             {"field": _field_name(tuple(e.get("loc", ()))), "message": str(e.get("msg", ""))}
-            for e in exc.errors()
+            for e in errors
         ]
         message = "; ".join(f"{f['field']}: {f['message']}" for f in fields) or "invalid input"
         first = fields[0]["field"] if fields else None
@@ -185,6 +188,8 @@ def _install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def http_error(request: Request, exc: StarletteHTTPException) -> Response:
         if not _is_api(request):
+            if 300 <= exc.status_code < 400:  # a page's redirect (log in first): no body
+                return Response(status_code=exc.status_code, headers=exc.headers)
             return await http_exception_handler(request, exc)
         messages = {404: "no such API route; see /docs", 405: "method not allowed on this route"}
         detail = exc.detail if isinstance(exc.detail, str) else None
@@ -192,3 +197,23 @@ def _install_error_handlers(app: FastAPI) -> None:
         return error_response(
             exc.status_code, f"http_{exc.status_code}", message, headers=exc.headers
         )
+
+
+def _invalid_json_response(exc: RequestValidationError) -> JSONResponse:
+    """A body that is not JSON: where it breaks (FastAPI's error gives the character offset)."""
+    error = next(e for e in exc.errors() if e.get("type") == "json_invalid")
+    loc = error.get("loc", ())
+    position = loc[-1] if loc and isinstance(loc[-1], int) else None
+    reason = str((error.get("ctx") or {}).get("error") or "invalid JSON")
+    document = exc.body if isinstance(exc.body, str) else None
+    if position is None or document is None:
+        where = ""
+    else:
+        line = document.count("\n", 0, position) + 1
+        column = position - document.rfind("\n", 0, position)
+        where = f" at line {line}, column {column}"
+    message = (
+        f"the request body is not valid JSON{where}: {reason}; "
+        "send a JSON object (Content-Type: application/json)"
+    )
+    return error_response(422, "invalid_json", message, field="body")

@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends, Request, Security
+from fastapi.security import APIKeyCookie, HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
 from app.accounts.service import check_csrf_header, coach_for_session_token
@@ -78,7 +79,30 @@ def current_coach(request: Request, db: DbSession) -> Coach | None:
     return coach_for_session_token(db, request.app.state.settings, token) if token else None
 
 
-async def get_actor(request: Request, db: DbSession) -> Actor:
+# The OpenAPI schema's security schemes, so that /docs has an Authorize button for a token.
+# Documentation only (auto_error=False: they never refuse a request): _authenticate below
+# reads the header and the cookie itself, as before.
+BEARER = HTTPBearer(
+    scheme_name="apiToken",
+    bearerFormat="lp_...",
+    description="An API token (Manage → API tokens, or `legpress create-token`).",
+    auto_error=False,
+)
+SESSION_COOKIE = APIKeyCookie(
+    name=Settings.model_fields["session_cookie_name"].default,
+    scheme_name="sessionCookie",
+    description="The session cookie of `POST /api/v1/auth/login` (writes also send the "
+    "returned csrf_token as X-CSRF-Token).",
+    auto_error=False,
+)
+
+
+async def get_actor(
+    request: Request,
+    db: DbSession,
+    _bearer: Annotated[HTTPAuthorizationCredentials | None, Security(BEARER)] = None,
+    _cookie: Annotated[str | None, Security(SESSION_COOKIE)] = None,
+) -> Actor:
     """The caller, from a bearer token or a session cookie (with CSRF on writes); else 401."""
     return await run_db(request, _authenticate, request, db)
 
