@@ -75,10 +75,25 @@ ROSTER = (
 )
 
 
+#: Athletes test on the Monday, Tuesday or Wednesday of a test week (by their place in the roster).
+TEST_DAY_SPREAD = 3
+
+
 def plan_start(today: dt.date | None = None) -> dt.date:
-    """The plan ends this week: its Monday, twelve weeks ago."""
-    today = today or dt.date.today()
-    return today - dt.timedelta(days=today.weekday(), weeks=WEEKS)
+    """The Monday twelve weeks before the last test week: the week in which the last athletes
+    to test (on a Wednesday) have done so by today, so that no test day lies in the future."""
+    latest = (today or dt.date.today()) - dt.timedelta(days=TEST_DAY_SPREAD - 1)
+    return latest - dt.timedelta(days=latest.weekday(), weeks=WEEKS)
+
+
+def plan_end(start: dt.date) -> dt.date:
+    """The Sunday of the last test week: the plan holds every test day (its pooled R all five)."""
+    return start + dt.timedelta(weeks=WEEKS, days=6)
+
+
+def day_of_test(start: dt.date, week: int, athlete_index: int) -> dt.date:
+    """The day the roster's ``athlete_index``-th athlete tests in ``week`` of the plan."""
+    return start + dt.timedelta(weeks=week, days=athlete_index % TEST_DAY_SPREAD)
 
 
 def seed_demo(
@@ -161,9 +176,7 @@ def _team_machine_plan(database: Database, start: dt.date) -> tuple[int, int, in
                 PlanCreate(
                     name=PLAN_NAME,
                     start_date=start,
-                    # through the last test week (its days fall a day or two after its start),
-                    # so the plan's pooled R holds every test day
-                    end_date=start + WEEKS * week + 6 * day,
+                    end_date=plan_end(start),
                     goal="Raise the model 1RM M* by 5-10 % and keep the fast-twitch profile",
                     phases=[
                         PhaseIn(
@@ -181,7 +194,7 @@ def _team_machine_plan(database: Database, start: dt.date) -> tuple[int, int, in
                         PhaseIn(
                             name="Power",
                             start_date=start + 8 * week,
-                            end_date=start + WEEKS * week + 6 * day,
+                            end_date=plan_end(start),
                             goal="fast concentric",
                         ),
                     ],
@@ -234,7 +247,7 @@ def _test_day(
 ) -> list[RecordingSpec]:
     """Create one test day's session (if missing); return its recordings still to make."""
     person = ROSTER[k]
-    day = start + dt.timedelta(weeks=week, days=k % 3)
+    day = day_of_test(start, week, k)
     with database.write() as db:
         row = db.scalar(
             select(TestSession).where(

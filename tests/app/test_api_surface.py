@@ -1,4 +1,4 @@
-"""What a caller meets at the edges: the login redirect, the schema's security, a body that is not JSON."""
+"""The edges a caller meets: the login redirect, the schema's security, a body not JSON."""
 
 from __future__ import annotations
 
