@@ -26,6 +26,10 @@ PHASE_FILLS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9")
 DASHES = ("solid", "dash", "dot", "dashdot", "longdash")
 MARKERS = ("circle", "square", "diamond", "triangle-up", "cross", "x", "star")
 EXCLUDED_COLOUR = "#767676"
+#: The ``name`` of a plan phase's label (a layout annotation), for the page's script.
+PHASE_LABEL = "phase"
+#: A date axis spans at least this: plotly.js ticks a single day in milliseconds otherwise.
+MIN_DATE_SPAN = dt.timedelta(days=28)
 
 Figure = dict
 
@@ -394,8 +398,13 @@ def _add_phases(fig: go.Figure, phases: Sequence[Phase], rows: int = 1) -> None:
     for i, phase in enumerate(phases):
         end = _day_after(phase.end)
         for row in range(1, rows + 1):
+            # named, so that charts.js can turn the labels upright where phases are narrow
             label = (
-                {"annotation_text": phase.name, "annotation_position": "top left"}
+                {
+                    "annotation": {"name": PHASE_LABEL},
+                    "annotation_text": phase.name,
+                    "annotation_position": "top left",
+                }
                 if row == 1
                 else {}
             )
@@ -430,10 +439,25 @@ def _band(fig: go.Figure, days: Sequence[tuple[dt.date, Estimate]], name: str, c
         ),
         **kwargs,
     )
+    # one day has no band to draw between days: its interval is an error bar instead
+    error = (
+        {
+            "type": "data",
+            "symmetric": False,
+            "array": [e.high - e.value for _, e in days],
+            "arrayminus": [e.value - e.low for _, e in days],
+            "color": colour,
+            "thickness": 2,
+            "width": 6,
+        }
+        if len(days) == 1
+        else None
+    )
     fig.add_trace(
         go.Scatter(
             x=dates,
             y=[e.value for _, e in days],
+            error_y=error,
             mode="lines+markers",
             line={"color": colour, "width": 2},
             marker={"size": 7},
@@ -494,9 +518,27 @@ def progress(
     fig.update_layout(_layout(height=520))
     fig.update_yaxes(_axis("R"), row=1, col=1, range=[0, 1])
     fig.update_yaxes(_axis("M* [kg]"), row=2, col=1)
-    fig.update_xaxes(_axis("", type="date"), row=1, col=1)
-    fig.update_xaxes(_axis("test day", type="date"), row=2, col=1)
+    shown = [d.date for d in days] + [p.start for p in phases] + [p.end for p in phases]
+    if pooled is not None:
+        shown += [pooled.start, pooled.end]
+    span = _short_span(shown)
+    fig.update_xaxes(_axis("", type="date", **span), row=1, col=1)
+    fig.update_xaxes(_axis("test day", type="date", **span), row=2, col=1)
     return _finish(fig)
+
+
+def _short_span(dates: Sequence[dt.date]) -> dict:
+    """A date range of :data:`MIN_DATE_SPAN` centred on the dates shown when they lie closer
+    together than that (one test day and no plan), so that the ticks are days; else plotly.js'
+    own range."""
+    if not dates or max(dates) - min(dates) >= MIN_DATE_SPAN:
+        return {}
+    low, high = min(dates), max(dates)
+    pad = (MIN_DATE_SPAN - (high - low)) / 2
+    try:
+        return {"range": [(low - pad).isoformat(), (high + pad).isoformat()]}
+    except OverflowError:  # a day at the calendar's ends: plotly.js' own range
+        return {}
 
 
 def _pooled_band(fig: go.Figure, pooled: PooledBand) -> None:

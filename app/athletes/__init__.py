@@ -1,1 +1,1 @@
-"""Athletes and their dated measures (body mass, limb length, moment-arm ratio)."""
+"""Athletes and their dated measures (body mass, thigh length, moment-arm ratio)."""

@@ -53,7 +53,7 @@ def parse_set(text: str) -> SetFile:
     type=float,
     default=domain.MOMENT_ARM_RATIO,
     show_default=True,
-    help="Knee moment arm over limb length r/L [-].",
+    help="Knee moment arm over thigh length r/L [-].",
 )
 @click.option(
     "--ramp-deg",

@@ -15,7 +15,11 @@ from engine import domain
 )
 @click.option("--fast-fraction", type=float, required=True, help="Fast-twitch fraction R, 0-1.")
 @click.option(
-    "--limb-length-m", type=float, default=domain.LIMB_LENGTH_M, show_default=True, help="L [m]."
+    "--limb-length-m",
+    type=float,
+    default=domain.LIMB_LENGTH_M,
+    show_default=True,
+    help="Thigh (= shank) length L [m].",
 )
 @click.option(
     "--ramp-deg",

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import datetime as dt
 import math
+import re
 from typing import Any
 
 import plotly
@@ -63,7 +64,17 @@ def date(value: dt.date | dt.datetime | None) -> str:
     return value.isoformat()
 
 
+def machine_label(machine: Any) -> str:
+    """A machine's name with its ramp angle, unless the name already gives it
+    ("Leg press (30° ramp)", not "Leg press (30° ramp) (30°)")."""
+    angle = f"{machine.ramp_angle_deg:.0f}°"
+    if re.search(rf"(?<![\d.]){re.escape(angle)}", machine.name):
+        return machine.name
+    return f"{machine.name} ({angle} ramp)"
+
+
 env.filters["fmt"] = fmt
+env.filters["machine_label"] = machine_label
 env.filters["interval"] = interval
 env.filters["date"] = date
 env.filters["figure_json"] = to_json

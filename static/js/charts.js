@@ -12,6 +12,14 @@
       layout.margin = { l: 48, r: 8, t: 24, b: 40 };
       layout.legend = { orientation: "h", x: 0, y: -0.25, yanchor: "top", font: { size: 11 } };
       layout.height = Math.max(layout.height || 0, 420);
+      // A plan's phases are a few weeks wide here: their labels stand upright, so that
+      // neighbours do not run into each other ("HypertrophyStrength").
+      (layout.annotations || []).forEach(function (a) {
+        if (a.name !== "phase") { return; }
+        a.textangle = -90;
+        a.font = { size: 10 };
+        a.bgcolor = "rgba(255, 255, 255, 0.8)";
+      });
     }
     return window.Plotly.react(el, figure.data || [], layout, CONFIG).then(function () {
       el.dataset.drawn = String((figure.data || []).length);

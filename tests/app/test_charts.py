@@ -147,3 +147,33 @@ def test_to_json_cannot_close_a_script_block():
 def test_to_json_turns_non_finite_numbers_into_gaps():
     text = charts.to_json({"data": [{"y": [1.0, float("nan"), float("inf")], "x": (0.5,)}]})
     assert json.loads(text) == {"data": [{"y": [1.0, None, None], "x": [0.5]}]}
+
+
+def test_a_single_test_day_spans_weeks_of_dates_and_carries_its_interval_as_error_bars():
+    day = TestDay(dt.date(2026, 11, 2), Estimate(0.5, 0.4, 0.62), Estimate(150, 140, 165))
+    fig = charts.progress([day])
+    for axis in ("xaxis", "xaxis2"):
+        low, high = (dt.date.fromisoformat(v[:10]) for v in fig["layout"][axis]["range"])
+        assert low < day.date < high and high - low >= charts.MIN_DATE_SPAN - dt.timedelta(1)
+    r_line = next(t for t in fig["data"] if t.get("name") == "R")
+    assert r_line["error_y"]["array"] == [pytest.approx(0.12)]
+    assert r_line["error_y"]["arrayminus"] == [pytest.approx(0.1)]
+    m_line = next(t for t in fig["data"] if t.get("name") == "M*")
+    assert m_line["error_y"]["array"] == [pytest.approx(15)]
+
+
+def test_test_days_weeks_apart_keep_plotlys_range_and_their_bands():
+    days = [
+        TestDay(dt.date(2026, 1, 5), Estimate(0.5, 0.4, 0.6), Estimate(150, 140, 160)),
+        TestDay(dt.date(2026, 3, 2), Estimate(0.55, 0.45, 0.62), Estimate(160, 152, 168)),
+    ]
+    fig = charts.progress(days)
+    assert "range" not in fig["layout"]["xaxis"]
+    assert "error_y" not in next(t for t in fig["data"] if t.get("name") == "R")
+    # a single day inside a plan's phases is drawn over the plan, not a month around the day
+    phases = [Phase("base", dt.date(2026, 1, 1), dt.date(2026, 3, 29))]
+    assert "range" not in charts.progress(days[:1], phases)["layout"]["xaxis"]
+    labels = [
+        a for a in charts.progress(days, phases)["layout"]["annotations"] if a["text"] == "base"
+    ]
+    assert [a.get("name") for a in labels] == [charts.PHASE_LABEL]

@@ -281,3 +281,26 @@ def test_no_template_has_an_inline_script_or_handler():
             assert "src=" in tag or 'type="application/json"' in tag, (path.name, tag)
         assert not re.search(r"\son[a-z]+\s*=", text), path.name
         assert "javascript:" not in text, path.name
+
+
+def test_pages_name_the_thigh_length_one_way_and_a_machines_ramp_once(world, client):
+    _, ours, _ = world
+    for path in (f"/athletes/{ours['athlete']}/report", f"/manage/athletes/{ours['athlete']}"):
+        html = client.get(path).text
+        assert "Thigh length [m]" in html, path
+        assert "Limb length" not in html and "Thigh [m]" not in html, path
+    assert "Sled 30 (30° ramp)</option>" in client.get("/upload").text
+    session = client.get(f"/sessions/{ours['sessions'][0]}").text
+    assert "Sled 30 (30° ramp), start knee angle" in session
+
+
+def test_a_machine_label_gives_the_ramp_angle_unless_the_name_does():
+    from types import SimpleNamespace as Machine
+
+    from app.web.templating import machine_label
+
+    assert machine_label(Machine(name="Leg press (30° ramp)", ramp_angle_deg=30.0)) == (
+        "Leg press (30° ramp)"
+    )
+    assert machine_label(Machine(name="Sled", ramp_angle_deg=45.0)) == "Sled (45° ramp)"
+    assert machine_label(Machine(name="Sled 130°", ramp_angle_deg=30.0)) == "Sled 130° (30° ramp)"
