@@ -611,9 +611,11 @@ def velocity_per_load(
             )
         )
     _add_phases(fig, phases)
+    shown = [d for points in series.values() for d, _ in points]
+    shown += [p.start for p in phases] + [p.end for p in phases]
     fig.update_layout(
         _layout(
-            xaxis=_axis("test day", type="date"),
+            xaxis=_axis("test day", type="date", **_short_span(shown)),
             yaxis=_axis("mean concentric velocity [m/s]"),
         )
     )

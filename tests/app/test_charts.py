@@ -160,6 +160,9 @@ def test_a_single_test_day_spans_weeks_of_dates_and_carries_its_interval_as_erro
     assert r_line["error_y"]["arrayminus"] == [pytest.approx(0.1)]
     m_line = next(t for t in fig["data"] if t.get("name") == "M*")
     assert m_line["error_y"]["array"] == [pytest.approx(15)]
+    velocity = charts.velocity_per_load({100.0: [(day.date, 0.8)], 150.0: [(day.date, 0.5)]})
+    low, high = (dt.date.fromisoformat(v[:10]) for v in velocity["layout"]["xaxis"]["range"])
+    assert low < day.date < high
 
 
 def test_test_days_weeks_apart_keep_plotlys_range_and_their_bands():

@@ -203,9 +203,14 @@ def single_test_athlete(page, server):
             headers=headers,
         )
         assert sent.ok, sent.text()
+    # the day's fit of both files has landed (not one of the first file alone, then stale)
     page.wait_for_function(
-        "async id => (await (await fetch(`/api/v1/sessions/${id}/fit`)).json()).status === 'done'",
-        arg=session_id,
+        """async id => {
+             const p = await (await fetch(`/api/v1/athletes/${id}/progress`)).json();
+             const day = p.points[0];
+             return day && day.fit_status === 'done' && !day.stale && day.r.value !== null;
+           }""",
+        arg=athlete_id,
         timeout=FIT_TIMEOUT_S * 1000,
         polling=1000,
     )
@@ -219,9 +224,10 @@ def test_a_single_test_athletes_progress_chart_ticks_dates_and_shows_the_interva
 ):
     page.goto(f"/athletes/{single_test_athlete}")
     charts_drawn(page)
-    ticks = page.locator("#plot-progress .xaxislayer-above text").all_text_contents()
-    assert ticks, "the date axis has ticks"
-    for tick in ticks:
-        assert ":" not in tick and re.search(r"\d", tick), f"not a date tick: {tick!r}"
+    for chart in ("#plot-progress", "#plot-velocity"):
+        ticks = page.locator(f"{chart} .xaxislayer-above text").all_text_contents()
+        assert ticks, f"{chart}'s date axis has ticks"
+        for tick in ticks:
+            assert ":" not in tick and re.search(r"\d", tick), f"{chart}: not a date: {tick!r}"
     # the day's interval is drawn: an error bar on R and on M*
     assert page.locator("#plot-progress g.errorbar path").count() >= 2
