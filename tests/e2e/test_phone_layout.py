@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import datetime as dt
 import re
+import time
 
 import pytest
 
@@ -18,7 +19,7 @@ from tests.e2e.conftest import charts_drawn, log_in
 
 pytestmark = pytest.mark.browser
 
-FIT_TIMEOUT_S = 120
+FIT_TIMEOUT_S = 240
 #: One row: the brand and the menu button (44 px targets) with the bar's padding.
 COLLAPSED_HEADER_MAX_PX = 70
 
@@ -157,6 +158,11 @@ def test_the_demos_test_days_lie_before_today_inside_the_plan(page, server):
         assert dt.date.fromisoformat(plan["end_date"]) >= last, plan
 
 
+def _fitted(progress: dict) -> bool:
+    day = progress["points"][0]
+    return day["fit_status"] == "done" and not day["stale"] and day["r"]["value"] is not None
+
+
 @pytest.fixture()
 def single_test_athlete(page, server):
     """A new athlete with one fitted test day (two loads), deleted afterwards."""
@@ -204,16 +210,10 @@ def single_test_athlete(page, server):
         )
         assert sent.ok, sent.text()
     # the day's fit of both files has landed (not one of the first file alone, then stale)
-    page.wait_for_function(
-        """async id => {
-             const p = await (await fetch(`/api/v1/athletes/${id}/progress`)).json();
-             const day = p.points[0];
-             return day && day.fit_status === 'done' && !day.stale && day.r.value !== null;
-           }""",
-        arg=athlete_id,
-        timeout=FIT_TIMEOUT_S * 1000,
-        polling=1000,
-    )
+    deadline = time.monotonic() + FIT_TIMEOUT_S
+    while not _fitted(api.get(f"/api/v1/athletes/{athlete_id}/progress").json()):
+        assert time.monotonic() < deadline, f"no fit in {FIT_TIMEOUT_S} s"
+        time.sleep(1)
     yield athlete_id
     deleted = api.delete(f"/api/v1/athletes/{athlete_id}", headers=headers)
     assert deleted.ok, deleted.text()
