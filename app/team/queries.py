@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import Row, Select, bindparam, func, select
+from sqlalchemy import Row, Select, String, bindparam, func, select, type_coerce
 from sqlalchemy.orm import Session, aliased
 
 from app.models import (
@@ -168,7 +168,9 @@ _SEASON = (
         TestSession.athlete_id,
         TestSession.id.label("session_id"),
         TestSession.test_date,
-        TestSession.fitted_at,
+        # as stored: only a key of the verdicts' cache here, and parsing each row's timestamp
+        # into an aware datetime cost more than the rest of the team's overview
+        type_coerce(TestSession.fitted_at, String).label("fitted_at"),
         TestSession.fit_r.label("r"),
         TestSession.fit_r_low.label("r_low"),
         TestSession.fit_r_high.label("r_high"),
@@ -176,9 +178,9 @@ _SEASON = (
         TestSession.fit_m_star_low_kg.label("m_star_low_kg"),
         TestSession.fit_m_star_high_kg.label("m_star_high_kg"),
     )
-    .join(Athlete, Athlete.id == TestSession.athlete_id)
+    # by the team's (team_id, test_date) index: only the seasons' days are read
     .where(
-        Athlete.team_id == bindparam("team_id"),
+        TestSession.team_id == bindparam("team_id"),
         TestSession.test_date >= bindparam("since"),
         TestSession.fit_r.is_not(None),
         TestSession.fit_m_star_kg.is_not(None),

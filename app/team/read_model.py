@@ -321,7 +321,8 @@ class AthleteOverview(_Estimate):
     plan_name: str | None = None
     #: The plan's phase the latest test fell in.
     phase: str | None = None
-    #: The fitted test days of the plan's window (without a plan: the year to the last test).
+    #: The fitted test days of the plan's window (without a plan: the twelve weeks to the
+    #: last test).
     season: tuple[SeasonPoint, ...] = ()
     #: The first good fit of the plan's window, the baseline of the changes since the start.
     plan_start_test_date: dt.date | None = None
@@ -636,8 +637,9 @@ def _trend(
     )
 
 
-#: The season of an athlete without a plan: the year up to their last test.
-SEASON_WITHOUT_PLAN = dt.timedelta(days=365)
+#: The season of an athlete without a plan: the twelve weeks up to their last test (a plan's
+#: usual length; a year of weekly tests made the overview 3x slower to answer).
+SEASON_WITHOUT_PLAN = dt.timedelta(weeks=12)
 
 
 def _season_window(plan: TrainingPlan | None, last_test: dt.date | None) -> tuple[dt.date, dt.date]:
@@ -675,7 +677,7 @@ def _seasons(
 
 def _season_points(days: Sequence[tuple[Any, Any]]) -> tuple[SeasonPoint, ...]:
     return tuple(
-        SeasonPoint(d.test_date, d.r, d.m_star_kg, _at_start(v[2:]).value, v[0] == GOOD)
+        SeasonPoint(d.test_date, d.r, d.m_star_kg, v[2] if len(v) > 2 else None, v[0] == GOOD)
         for d, v in days
     )
 

@@ -173,8 +173,8 @@ class OverviewAthlete(BaseModel):
     plan_name: str | None
     phase: str | None = Field(description="the plan's phase the latest test fell in")
     season: list[SeasonPointOut] = Field(
-        description="the fitted test days of the plan's window (without a plan: the year up "
-        "to the last test), oldest first"
+        description="the fitted test days of the plan's window (without a plan: the twelve "
+        "weeks up to the last test), oldest first"
     )
     plan_start_test_date: dt.date | None = Field(
         description="the first good fit of the plan's window: the baseline of the changes "

@@ -446,7 +446,7 @@ def test_the_training_1rm_plan_phase_season_and_change_since_the_plans_start(app
     since = ann["m_star_since_plan_start"]
     assert since["delta"] == pytest.approx(60.0) and since["kind"] == "increase"
     assert ann["r_since_plan_start"]["delta"] == pytest.approx(0.20)
-    # without a plan: no change since its start, the season is the year to the last test
+    # without a plan: no change since its start, the season is the twelve weeks to the last test
     assert bob["plan_name"] is None and bob["m_star_since_plan_start"] is None
     assert [p["m_star_kg"] for p in bob["season"]] == [200.0, 205.0]
     points = team_a.api.get(f"/api/v1/athletes/{ids['ann']}/progress").json()["points"]
