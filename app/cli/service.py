@@ -156,7 +156,7 @@ def _tell_about_the_certificate(certificate: tls.Certificate, host: str, port: i
     """Where a phone on the same network opens the app, and what its browser will show."""
     address = tls.network_address() if host in ("0.0.0.0", "::") else None
     if address is not None:
-        click.echo(f"legpress: from a phone on this network open https://{address}:{port}/")
+        click.echo(f"legpress: from a phone on this network open https://{address}:{port}/record")
     elif host in ("127.0.0.1", "localhost", "::1"):
         click.echo(
             "legpress: only this machine can reach it; --host 0.0.0.0 lets a phone on the "

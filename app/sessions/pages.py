@@ -80,6 +80,21 @@ def upload_form(
     return _form_page(request, db, coach, form)
 
 
+@router.get("/record", response_class=HTMLResponse)
+def record_page(
+    request: Request, db: DbSession, coach: PageCoach, athlete_id: str = ""
+) -> HTMLResponse:
+    """Record a set with this phone's motion sensors; it is uploaded to ``POST /upload`` in
+    legpress's own format (docs/recording-format.md)."""
+    form = UploadForm(athlete_id=athlete_id, test_date=dt.date.today().isoformat())
+    context = {
+        "form": form,
+        "athletes": athlete_queries.all_athletes(db, coach.team_id),
+        "machines": machine_queries.all_machines(db, coach.team_id),
+    }
+    return page(request, coach, "record.html", context, active="upload")
+
+
 def _parse_load(text: str, unit: str) -> float:
     try:
         value = float(text.replace(",", "."))

@@ -63,6 +63,7 @@ OWN_TEAM = {
     ("GET", "/team/map"),
     ("GET", "/help/estimates"),
     ("GET", "/upload"),
+    ("GET", "/record"),
     ("POST", "/upload"),
     ("GET", "/manage/athletes"),
     ("POST", "/manage/athletes"),
