@@ -170,6 +170,8 @@ def trim_rests(
     runs: list[tuple[int, int]],
     tolerance: float,
     detrend_samples: int | None = None,
+    *,
+    still_from_ends: bool = True,
 ) -> list[tuple[int, int]]:
     """Cut from each quiet run the edges where the stack already moves.
 
@@ -183,6 +185,11 @@ def trim_rests(
     opens or closes the recording (a set starts and ends at rest), is held to the
     straight line through its middle third rather than to its level
     (:func:`_drift_line`); a shorter one may be a steady push, whose slope is movement.
+    With ``still_from_ends`` (a set held by rests: it starts and ends still), the line of a
+    run that opens the recording is fitted from its first sample through its middle third
+    (of one that closes it, from the middle third to its last), not over the middle third
+    alone; a set read by its turnarounds may open mid-movement, where only the middle
+    third is known to be still.
     """
     trimmed = []
     for start, stop in runs:
@@ -202,30 +209,50 @@ def trim_rests(
         if np.ptp(core) > 2.0 * tolerance and length >= 6:
             # the middle itself moves (a pause running into a slow lowering): try each side
             trimmed += trim_rests(
-                v_raw, [(start, core_lo), (core_hi, stop)], tolerance, detrend_samples
+                v_raw,
+                [(start, core_lo), (core_hi, stop)],
+                tolerance,
+                detrend_samples,
+                still_from_ends=still_from_ends,
             )
             continue
         if detrend:
-            deviation = v_raw[start:stop] - _drift_line(v_raw, start, stop, core_lo, core_hi)
+            # a run that opens the recording was still from its first sample (and one that
+            # closes it to its last): its line is fitted from there through the middle third,
+            # not over the middle third alone, steep by chance over a short run (0.5 s)
+            opens, closes = still_from_ends and start == 0, still_from_ends and stop == v_raw.size
+            fit = (start if opens else core_lo, stop if closes else core_hi)
+            line = _drift_line(v_raw, start, stop, *fit)
+            kept = _still_part(v_raw[start:stop] - line, start, core_lo, core_hi, tolerance)
         else:  # a short quiet stretch may be a steady push: its slope is movement
             deviation = v_raw[start:stop] - float(np.mean(v_raw[core_lo:core_hi]))
-        off = np.abs(deviation) > tolerance
-        after = np.flatnonzero(off[core_hi - start :])
-        before = np.flatnonzero(off[: core_lo - start])
-        new_stop, new_start = stop, start
-        if after.size:  # back to where the velocity last crossed the rest's level
-            exceed = core_hi - start + int(after[0])
-            sign = np.sign(deviation[exceed])
-            same = np.flatnonzero(np.sign(deviation[core_hi - start : exceed]) != sign)
-            new_stop = core_hi + int(same[-1]) + 1 if same.size else core_hi
-        if before.size:
-            exceed = int(before[-1])
-            sign = np.sign(deviation[exceed])
-            same = np.flatnonzero(np.sign(deviation[exceed : core_lo - start]) != sign)
-            new_start = start + exceed + int(same[0]) if same.size else core_lo
-        if new_stop - new_start >= 2:
-            trimmed.append((new_start, new_stop))
+            kept = _still_part(deviation, start, core_lo, core_hi, tolerance)
+        if kept[1] - kept[0] >= 2:
+            trimmed.append(kept)
     return trimmed
+
+
+def _still_part(
+    deviation: np.ndarray, start: int, core_lo: int, core_hi: int, tolerance: float
+) -> tuple[int, int]:
+    """The run's stretch around its middle third ``core_lo:core_hi`` where the velocity's
+    ``deviation`` [m/s] from its still level (the run from ``start``) stays within
+    ``tolerance``, cut back to where it last crossed that level."""
+    off = np.abs(deviation) > tolerance
+    after = np.flatnonzero(off[core_hi - start :])
+    before = np.flatnonzero(off[: core_lo - start])
+    new_stop, new_start = start + deviation.size, start
+    if after.size:  # back to where the velocity last crossed the rest's level
+        exceed = core_hi - start + int(after[0])
+        sign = np.sign(deviation[exceed])
+        same = np.flatnonzero(np.sign(deviation[core_hi - start : exceed]) != sign)
+        new_stop = core_hi + int(same[-1]) + 1 if same.size else core_hi
+    if before.size:
+        exceed = int(before[-1])
+        sign = np.sign(deviation[exceed])
+        same = np.flatnonzero(np.sign(deviation[exceed : core_lo - start]) != sign)
+        new_start = start + exceed + int(same[0]) if same.size else core_lo
+    return new_start, new_stop
 
 
 def _drift_line(v_raw: np.ndarray, start: int, stop: int, core_lo: int, core_hi: int) -> np.ndarray:

@@ -834,7 +834,7 @@ def _turnaround_velocity(
         # a heavy rep's first tenths of a second are quiet too: each rest ends where the
         # anchored velocity leaves it (engine.rests.trim_rests), not where the quiet run does
         tolerance = still_tolerance(noise_level(a_up, fs, cutoff), fs, opts)
-        rests = trim_rests(v, rests, tolerance, round(DETREND_REST_S * fs))
+        rests = trim_rests(v, rests, tolerance, round(DETREND_REST_S * fs), still_from_ends=False)
     if rests:
         outside = [(a, b) for a, b in anchors if not any(lo <= a < hi for lo, hi in rests)]
         anchors = sorted(rests + outside)

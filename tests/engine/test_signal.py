@@ -387,3 +387,23 @@ def test_a_steady_lowering_after_a_fast_rep_does_not_displace_the_rest_after_it(
     for rep, truth in zip(analysis.reps, s.reps, strict=True):
         assert rep.peak_velocity_m_s == pytest.approx(truth.peak_velocity_m_s, rel=0.03)
         assert rep.displacement_m == pytest.approx(truth.displacement_m, abs=0.05)
+
+
+def test_a_short_opening_rest_is_held_to_its_own_line_not_its_middle_thirds():
+    """A first rest of 1.6 s at 100 Hz whose still velocity is the random walk of 0.15 m/s²
+    of noise (project generator, seed 11, batching: the line through its middle third
+    sloped 0.045 m/s per s by chance, its ends left that line by more than the tolerance,
+    the rest was cut to its middle and refused, and the set's first rep was unanchored).
+    Before, 13 of these 50 were cut; a run that opens the recording is now held to the
+    line from its first sample through its middle third."""
+    fs, tolerance, n = 100.0, 0.0275, 160
+    cut = 0
+    for seed in range(50):
+        v = np.cumsum(np.random.default_rng(seed).normal(0.0, 0.15 / fs, n))
+        kept = trim_rests(v, [(0, n)], tolerance, round(1.48 * fs))
+        cut += not kept or kept[0][1] - kept[0][0] < 0.9 * n
+    assert cut == 0
+    # the stack leaving it is still no rest
+    push = np.concatenate([v, v[-1] + 0.01 * np.arange(1, 41) ** 1.5, np.full(50, 0.5)])
+    (kept,) = trim_rests(push, [(0, n + 40)], tolerance, round(1.48 * fs))
+    assert kept[0] == 0 and 0.9 * n <= kept[1] <= n + 8
