@@ -20,6 +20,7 @@ pytestmark = pytest.mark.browser
 PAGES = (
     "/",
     "/upload",
+    "/record",
     "/team/map",
     "/manage/athletes",
     "/manage/machines",

@@ -133,3 +133,14 @@ def test_the_athlete_page_links_the_recording_page(page, server) -> None:
     page.get_by_role("link", name="Record a set").click()
     page.wait_for_url(re.compile(rf"/record\?athlete_id={athlete}$"))
     assert page.input_value("#athlete_id") == athlete
+
+
+def test_the_page_fits_a_phone_and_passes_axe(phone, server) -> None:
+    from tests.e2e.test_accessibility import _violations
+
+    log_in(phone, server)
+    phone.goto("/record")
+    assert phone.evaluate("document.documentElement.scrollWidth") <= 375
+    start = phone.locator("#record-start").bounding_box()
+    assert start is not None and start["height"] >= 44  # a thumb's target
+    assert _violations(phone) == []
