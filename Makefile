@@ -25,11 +25,13 @@ run: install
 
 ## test: set up, then run the linters and the whole test suite, on every core (pytest-xdist;
 ## TEST_WORKERS=0 runs it in one process). Tests sharing a resource stay on one worker, the
-## longest groups first: see tests/conftest.py. OpenBLAS gets one thread a process: with a
-## test process on every core its own threads only spin against the other workers.
+## longest groups first: see tests/conftest.py; the 30 slowest are listed at the end, for the
+## time budget of CI. OpenBLAS gets one thread a process: with a test process on every core
+## its own threads only spin against the other workers.
 TEST_WORKERS ?= auto
 test: install lint
-	OPENBLAS_NUM_THREADS=1 $(BIN)/pytest -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+	OPENBLAS_NUM_THREADS=1 $(BIN)/pytest -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder \
+		--durations=30
 
 lint: install
 	$(BIN)/ruff check .
