@@ -163,6 +163,7 @@ def overview_rows(db: Session, team_id: int) -> list[Row[Any]]:
     return db.connection().execute(_OVERVIEW, {"team_id": team_id}).all()
 
 
+# read_model._seasons reads the first eight columns by position
 _SEASON = (
     select(
         TestSession.athlete_id,

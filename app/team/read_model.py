@@ -40,7 +40,7 @@ import weakref
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from sqlalchemy.orm import Session
 
@@ -272,15 +272,28 @@ class Progress:
     pooled: PooledR | None = None
 
 
-@dataclass(frozen=True)
-class SeasonPoint:
-    """One fitted test day of an athlete's season (the team home's sparklines)."""
+class SeasonPoint(NamedTuple):
+    """One fitted test day of an athlete's season (the team home's sparklines): a named tuple,
+    as a team's seasons are thousands of days built per request (a third of a frozen
+    dataclass's cost)."""
 
     test_date: dt.date
     r: float
     m_star_kg: float
     one_rm_at_start_kg: float | None
     good: bool
+
+
+@dataclass(frozen=True)
+class Season:
+    """An athlete's season and its first good fit (the baseline of the changes since the
+    plan's start: a season row, None without a good fit)."""
+
+    points: tuple[SeasonPoint, ...]
+    first_good: Any | None
+
+
+NO_SEASON = Season((), None)
 
 
 @dataclass(frozen=True)
@@ -657,47 +670,47 @@ def _phase_on(plan: TrainingPlan | None, day: dt.date | None) -> str | None:
 
 def _seasons(
     db: Session, team_id: int, rows: Sequence[Any], plans: dict[int, TrainingPlan]
-) -> dict[int, list[tuple[Any, Any]]]:
+) -> dict[int, Season]:
     """Each athlete's fitted days in their season window, oldest first, with their stored
-    verdicts: (summary row, verdict) pairs."""
+    verdicts, and the first good one: one pass over the season rows, as plain tuples."""
     windows = {
         row.athlete_id: _season_window(plans.get(row.plan_id), row.last_test_date) for row in rows
     }
     if not windows:
         return {}
     days = queries.fitted_days(db, team_id, min(start for start, _end in windows.values()))
-    verdicts = fit_verdicts(db, [(d.session_id, d.fitted_at) for d in days])
-    out: dict[int, list[tuple[Any, Any]]] = defaultdict(list)
-    for d in days:
-        start, end = windows.get(d.athlete_id, (dt.date.max, dt.date.min))
-        if start <= d.test_date <= end:
-            out[d.athlete_id].append((d, verdicts.get(d.session_id, (None, None))))
-    return out
-
-
-def _season_points(days: Sequence[tuple[Any, Any]]) -> tuple[SeasonPoint, ...]:
-    return tuple(
-        SeasonPoint(d.test_date, d.r, d.m_star_kg, v[2] if len(v) > 2 else None, v[0] == GOOD)
-        for d, v in days
-    )
+    # by position (queries.fitted_days' column order): a Row's attributes cost several times more
+    verdicts = fit_verdicts(db, [(d[1], d[3]) for d in days])
+    points: dict[int, list[SeasonPoint]] = defaultdict(list)
+    first_good: dict[int, Any] = {}
+    outside = (dt.date.max, dt.date.min)
+    for day in days:
+        athlete_id, session_id, test_date, _at, r, _r_low, _r_high, m_star = day[:8]
+        start, end = windows.get(athlete_id, outside)
+        if not start <= test_date <= end:
+            continue
+        quality, _message, *at_start = verdicts.get(session_id, (None, None))
+        good = quality == GOOD
+        points[athlete_id].append(
+            SeasonPoint(test_date, r, m_star, at_start[0] if at_start else None, good)
+        )
+        if good and athlete_id not in first_good:
+            first_good[athlete_id] = day
+    return {a: Season(tuple(p), first_good.get(a)) for a, p in points.items()}
 
 
 def _since_plan_start(
-    days: Sequence[tuple[Any, Any]], row: Any, quality: Any, t: Thresholds
+    season: Season, row: Any, quality: Any, t: Thresholds
 ) -> tuple[dt.date | None, Change | None, Change | None]:
     """(baseline date, R verdict, M* verdict) of the latest fit, when good, against the first
     good fit of the plan's window; Nones without a plan, a good latest fit or an earlier one."""
     if row.plan_id is None or quality != GOOD or row.r is None or row.m_star_kg is None:
         return None, None, None
-    first = next(
-        (
-            d
-            for d, v in days
-            if v[0] == GOOD and (d.test_date, d.session_id) < (row.last_test_date, row.session_id)
-        ),
-        None,
-    )
-    if first is None:
+    first = season.first_good
+    if first is None or (first.test_date, first.session_id) >= (
+        row.last_test_date,
+        row.session_id,
+    ):
         return None, None, None
     before_r = Interval(first.r, first.r_low, first.r_high)
     before_m = Interval(first.m_star_kg, first.m_star_low_kg, first.m_star_high_kg)
@@ -723,7 +736,8 @@ def team_overview(db: Session, team_id: int) -> Overview:
         quality, message, *at_start = verdicts.get(row.session_id, (None, None))
         previous_quality = verdicts.get(row.previous_session_id, (None, None))[0]
         r_verdict, m_verdict, note = _trend(db, row, quality, previous_quality, thresholds)
-        since = _since_plan_start(seasons.get(row.athlete_id, []), row, quality, thresholds)
+        season = seasons.get(row.athlete_id, NO_SEASON)
+        since = _since_plan_start(season, row, quality, thresholds)
         measured = masses.get(row.athlete_id, [])
         if row.last_test_date is not None:
             body_mass = row.body_mass_kg or measures_on(measured, row.last_test_date)
@@ -769,7 +783,7 @@ def team_overview(db: Session, team_id: int) -> Overview:
                 plan_id=row.plan_id,
                 plan_name=plan.name if (plan := plans.get(row.plan_id)) else None,
                 phase=_phase_on(plan, row.last_test_date),
-                season=_season_points(seasons.get(row.athlete_id, [])),
+                season=season.points,
                 plan_start_test_date=since[0],
                 r_since_plan_start=since[1],
                 m_star_since_plan_start=since[2],
