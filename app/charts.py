@@ -441,17 +441,7 @@ def _band(fig: go.Figure, days: Sequence[tuple[dt.date, Estimate]], name: str, c
     )
     # one day has no band to draw between days: its interval is an error bar instead
     error = (
-        {
-            "type": "data",
-            "symmetric": False,
-            "array": [e.high - e.value for _, e in days],
-            "arrayminus": [e.value - e.low for _, e in days],
-            "color": colour,
-            "thickness": 2,
-            "width": 6,
-        }
-        if len(days) == 1
-        else None
+        _error_bars([e for _, e in days], colour, thickness=2, width=6) if len(days) == 1 else None
     )
     fig.add_trace(
         go.Scatter(
@@ -734,22 +724,8 @@ def team_scatter(points: Sequence[ScatterPoint]) -> Figure:
                     "symbol": MARKERS[i % len(MARKERS)] + ("" if p.good else "-open"),
                     "line": {"width": 1, "color": "#1a1a1a"},
                 },
-                error_x={
-                    "type": "data",
-                    "symmetric": False,
-                    "array": [p.m_star_per_kg.high - p.m_star_per_kg.value],
-                    "arrayminus": [p.m_star_per_kg.value - p.m_star_per_kg.low],
-                    "color": _colour(i),
-                    "thickness": 1.2,
-                },
-                error_y={
-                    "type": "data",
-                    "symmetric": False,
-                    "array": [p.r.high - p.r.value],
-                    "arrayminus": [p.r.value - p.r.low],
-                    "color": _colour(i),
-                    "thickness": 1.2,
-                },
+                error_x=_error_bars([p.m_star_per_kg], _colour(i), thickness=1.2),
+                error_y=_error_bars([p.r], _colour(i), thickness=1.2),
                 hovertemplate=f"%{{fullData.name}}<br>R %{{y:.2f}} ({p.r.low:.2f}–{p.r.high:.2f})"
                 f"<br>M* per kg %{{x:.2f}} ({p.m_star_per_kg.low:.2f}–"
                 f"{p.m_star_per_kg.high:.2f})<extra></extra>",
@@ -787,6 +763,28 @@ def _zoom(values: Sequence[float]) -> dict:
     return {"range": [max(0.0, low - pad), high + pad]}
 
 
+def _error_bars(
+    estimates: Sequence[Estimate],
+    colour: str,
+    *,
+    thickness: float | None = None,
+    width: float | None = None,
+) -> dict[str, object]:
+    """Plotly's asymmetric error bars from each estimate's ``low``, ``value`` and ``high``."""
+    bars: dict[str, object] = {
+        "type": "data",
+        "symmetric": False,
+        "array": [e.high - e.value for e in estimates],
+        "arrayminus": [e.value - e.low for e in estimates],
+        "color": colour,
+    }
+    if thickness is not None:
+        bars["thickness"] = thickness
+    if width is not None:
+        bars["width"] = width
+    return bars
+
+
 def leaderboard(rows: Sequence[tuple[str, Estimate]], title: str, unit: str = "") -> Figure:
     """A horizontal bar chart, best first, with each value's 95 % interval as error bars."""
     ordered = sorted(rows, key=lambda r: r[1].value, reverse=True)
@@ -798,13 +796,7 @@ def leaderboard(rows: Sequence[tuple[str, Estimate]], title: str, unit: str = ""
             y=names,
             orientation="h",
             marker={"color": PALETTE[0]},
-            error_x={
-                "type": "data",
-                "symmetric": False,
-                "array": [e.high - e.value for _, e in ordered],
-                "arrayminus": [e.value - e.low for _, e in ordered],
-                "color": "#1a1a1a",
-            },
+            error_x=_error_bars([e for _, e in ordered], "#1a1a1a"),
             hovertemplate="%{y}: %{x:.2f}" + (f" {unit}" if unit else "") + "<extra></extra>",
         )
     )

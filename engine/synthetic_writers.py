@@ -29,6 +29,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from engine.errors import RecordingError
+from engine.formats.legpress_json import COLUMNS as LEGPRESS_COLUMNS
 from engine.formats.readers import STANDARD_GRAVITY
 
 
@@ -414,19 +415,7 @@ def _write_legpress(
         "user_agent": "Mozilla/5.0 (Linux; Android 14; synthetic) Chrome/131.0 Mobile",
         "started_at": "2026-12-18T02:58:00.000Z",
         "source": "devicemotion",
-        "columns": [
-            "time_stamp_ms",
-            "interval_ms",
-            "aig_x",
-            "aig_y",
-            "aig_z",
-            "acc_x",
-            "acc_y",
-            "acc_z",
-            "rot_alpha",
-            "rot_beta",
-            "rot_gamma",
-        ],
+        "columns": list(LEGPRESS_COLUMNS),
         "samples": samples,
     }
     return json.dumps(document, separators=(",", ":")).encode()
