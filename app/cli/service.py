@@ -108,7 +108,7 @@ def serve(
     worker = None if no_worker else WorkerSupervisor(workers)
     if worker is not None:
         worker.start()
-    _exit_on_sigterm()
+    _exit_on_sigterm(worker)
     scheme = "https" if certificate is not None else "http"
     click.echo(
         f"legpress: serving on {scheme}://{host}:{port}  (API docs: {scheme}://{host}:{port}/docs)"
@@ -191,13 +191,26 @@ def _check_port_free(host: str, port: int) -> None:
             ) from None
 
 
-def _exit_on_sigterm() -> None:
-    """Turn SIGTERM (docker stop, systemd, kill) into SystemExit, so ``finally`` stops the worker.
+def _exit_on_sigterm(worker: WorkerSupervisor | None) -> None:
+    """On SIGTERM (docker stop, systemd, kill) stop the worker, then end ``serve``.
 
     uvicorn catches SIGTERM, shuts down, then raises the signal again under the handler it
     found; the default handler would end this process on the spot and orphan the worker.
+    The handler does the stopping itself rather than raise SystemExit: a signal arriving
+    while uvicorn starts can land in a weakref callback or a finaliser, where Python
+    ignores an exception, and ``serve`` would have run on, deaf to the SIGTERM it swallowed.
     """
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    stopping = threading.Event()
+
+    def stop_and_exit(*_: object) -> None:
+        if worker is not None and not stopping.is_set():  # a second SIGTERM: exit now
+            stopping.set()
+            worker.stop()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(128 + signal.SIGTERM)
+
+    signal.signal(signal.SIGTERM, stop_and_exit)
 
 
 class WorkerSupervisor:

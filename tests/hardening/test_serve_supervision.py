@@ -12,6 +12,9 @@ import contextlib
 import os
 import pathlib
 import signal
+import subprocess
+import sys
+import textwrap
 
 from sqlalchemy import select
 
@@ -121,3 +124,27 @@ def test_a_killed_worker_takes_its_children_along_and_serve_starts_another(
                 os.kill(pid, signal.SIGKILL)
         app.state.db.dispose()
     FIGURES["serve restarts a SIGKILLed worker, no orphan left"] += 1
+
+
+def test_a_sigterm_that_lands_in_a_finaliser_still_ends_serve() -> None:
+    """serve's SIGTERM handler may run inside a weakref callback (a garbage collection while
+    uvicorn starts): an exception raised there is ignored, so SystemExit left serve running,
+    deaf to the SIGTERM it had swallowed (a CI run's SIGTERM test waited 40 s). The handler
+    ends the process itself."""
+    code = textwrap.dedent(
+        """
+        import os, signal, weakref
+        from app.cli.service import _exit_on_sigterm
+        _exit_on_sigterm(None)
+        class Thing: pass
+        thing = Thing()
+        ref = weakref.ref(thing, lambda _: os.kill(os.getpid(), signal.SIGTERM))
+        del thing
+        print("serve ran on", flush=True)
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False
+    )
+    assert "serve ran on" not in done.stdout
+    assert done.returncode == 128 + signal.SIGTERM, done.stderr
