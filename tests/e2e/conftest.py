@@ -251,3 +251,21 @@ def charts_drawn(pg, timeout_ms: float = 20_000) -> list[int]:
     return pg.eval_on_selector_all(
         ".plot[data-figure]", "els => els.map(el => (el.data || []).length)"
     )
+
+
+#: The WCAG 2.1 A and AA rules axe-core checks on every page.
+AXE_OPTIONS = {
+    "runOnly": {"type": "tag", "values": ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]},
+    "resultTypes": ["violations"],
+}
+
+
+def axe_violations(pg) -> list[str]:
+    """axe-core's WCAG 2.1 AA violations on the page as shown, one line each."""
+    from axe_playwright_python.sync_playwright import Axe
+
+    results = Axe().run(pg, options=AXE_OPTIONS)
+    return [
+        f"{v['id']} ({v['impact']}): {v['help']} at {[n['target'] for n in v['nodes'][:3]]}"
+        for v in results.response["violations"]
+    ]

@@ -13,7 +13,7 @@ import re
 
 import pytest
 
-from tests.e2e.conftest import charts_drawn, log_in, shoot
+from tests.e2e.conftest import axe_violations, charts_drawn, log_in, shoot
 
 pytestmark = pytest.mark.browser
 
@@ -27,10 +27,6 @@ PAGES = (
     "/manage/plans",
     "/manage/tokens",
 )
-AXE_OPTIONS = {
-    "runOnly": {"type": "tag", "values": ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]},
-    "resultTypes": ["violations"],
-}
 
 
 def _pages_with_ids(page) -> list[str]:
@@ -41,26 +37,16 @@ def _pages_with_ids(page) -> list[str]:
     return [*PAGES, athlete, f"{athlete}/report", session, f"/manage{athlete}"]
 
 
-def _violations(page) -> list[str]:
-    from axe_playwright_python.sync_playwright import Axe
-
-    results = Axe().run(page, options=AXE_OPTIONS)
-    return [
-        f"{v['id']} ({v['impact']}): {v['help']} at {[n['target'] for n in v['nodes'][:3]]}"
-        for v in results.response["violations"]
-    ]
-
-
 def test_every_page_passes_axe(page, server):
     page.goto("/login")
-    assert _violations(page) == [], "/login"
+    assert axe_violations(page) == [], "/login"
     log_in(page, server)
     found = {}
     for path in _pages_with_ids(page):
         page.goto(path)
         if page.locator(".plot[data-figure]").count():
             charts_drawn(page)
-        problems = _violations(page)
+        problems = axe_violations(page)
         if problems:
             found[path] = problems
     assert not found, found

@@ -11,24 +11,9 @@ from __future__ import annotations
 
 import pytest
 
-from tests.e2e.conftest import charts_drawn, log_in, shoot
+from tests.e2e.conftest import axe_violations, charts_drawn, log_in, shoot
 
 pytestmark = pytest.mark.browser
-
-AXE_OPTIONS = {
-    "runOnly": {"type": "tag", "values": ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]},
-    "resultTypes": ["violations"],
-}
-
-
-def _violations(pg) -> list[str]:
-    from axe_playwright_python.sync_playwright import Axe
-
-    results = Axe().run(pg, options=AXE_OPTIONS)
-    return [
-        f"{v['id']} ({v['impact']}): {v['help']} at {[n['target'] for n in v['nodes'][:3]]}"
-        for v in results.response["violations"]
-    ]
 
 
 def _overview(pg) -> list[dict]:
@@ -124,7 +109,7 @@ def test_the_team_table_sorts_and_filters_as_the_api_says(page, server):
     page.fill("#filter-name", name[1:4].lower())
     expected = {a["athlete_id"] for a in athletes if name[1:4].lower() in a["name"].lower()}
     assert set(_shown_ids(page)) == expected and athletes[-1]["athlete_id"] in expected
-    assert _violations(page) == []
+    assert axe_violations(page) == []
 
 
 def test_the_team_table_filters_without_javascript(browser, server):
@@ -180,7 +165,7 @@ def test_the_team_scatter_agrees_with_the_fitted_r_and_m_star_per_kg(page, serve
     transform = point.get_attribute("transform")
     drawn = [float(v) for v in transform.removeprefix("translate(").removesuffix(")").split(",")]
     assert drawn == pytest.approx(pixel, abs=1.0)
-    assert _violations(page) == []
+    assert axe_violations(page) == []
 
 
 def test_the_help_page_passes_axe_and_fits_a_phone(page, phone, server):
@@ -190,7 +175,7 @@ def test_the_help_page_passes_axe_and_fits_a_phone(page, phone, server):
     page.wait_for_url("**/help/estimates*")
     assert page.locator("#r-guidance tbody tr").count() == 3
     assert page.locator("ol.sources li").count() >= 4
-    assert _violations(page) == []
+    assert axe_violations(page) == []
     shoot(page, "help-estimates")
     log_in(phone, server)
     phone.goto("/help/estimates")

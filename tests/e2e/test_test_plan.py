@@ -8,24 +8,9 @@ import re
 
 import pytest
 
-from tests.e2e.conftest import log_in, shoot
+from tests.e2e.conftest import axe_violations, log_in, shoot
 
 pytestmark = pytest.mark.browser
-
-AXE_OPTIONS = {
-    "runOnly": {"type": "tag", "values": ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]},
-    "resultTypes": ["violations"],
-}
-
-
-def _violations(pg) -> list[str]:
-    from axe_playwright_python.sync_playwright import Axe
-
-    results = Axe().run(pg, options=AXE_OPTIONS)
-    return [
-        f"{v['id']} ({v['impact']}): {v['help']} at {[n['target'] for n in v['nodes'][:3]]}"
-        for v in results.response["violations"]
-    ]
 
 
 def _open_plan(pg, server) -> None:
@@ -39,7 +24,7 @@ def _open_plan(pg, server) -> None:
 
 def test_an_edited_load_is_predicted_as_the_coach_types(page, server):
     _open_plan(page, server)
-    assert _violations(page) == []
+    assert axe_violations(page) == []
     first = page.locator("#plan-sets input[name=load]").first
     before = page.locator("[data-plan=r-width]").inner_text()
     asked = float(first.input_value()) + 7.3  # between two of the machine's loads

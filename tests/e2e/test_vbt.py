@@ -11,25 +11,11 @@ import re
 
 import pytest
 
-from tests.e2e.conftest import charts_drawn, log_in, shoot
+from tests.e2e.conftest import axe_violations, charts_drawn, log_in, shoot
 
 pytestmark = pytest.mark.browser
 
-AXE_OPTIONS = {
-    "runOnly": {"type": "tag", "values": ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]},
-    "resultTypes": ["violations"],
-}
 LOSSES = ("mean-first-to-last", "mean-best-to-last", "peak-first-to-last", "peak-best-to-last")
-
-
-def _violations(pg) -> list[str]:
-    from axe_playwright_python.sync_playwright import Axe
-
-    results = Axe().run(pg, options=AXE_OPTIONS)
-    return [
-        f"{v['id']} ({v['impact']}): {v['help']} at {[n['target'] for n in v['nodes'][:3]]}"
-        for v in results.response["violations"]
-    ]
 
 
 def _first_athlete_and_session(pg) -> tuple[str, str]:
@@ -71,7 +57,7 @@ def test_the_velocity_loss_shown_is_the_apis(page, server):
             assert f"{expected} %" in text, f"{name} {expected} % not shown in {text!r}"
         compared += 1
     assert compared, "no set of the demo's test day shows a velocity loss"
-    assert _violations(page) == []
+    assert axe_violations(page) == []
 
 
 def test_zones_load_form_and_history_pass_axe_and_work_without_javascript(page, browser, server):
@@ -88,7 +74,7 @@ def test_zones_load_form_and_history_pass_axe_and_work_without_javascript(page, 
         assert cell.get_attribute("data-high") == f"{zone['high_mean_velocity_m_s']:.2f}"
     assert page.locator(".day-reps").count() >= 1
     charts_drawn(page)
-    assert _violations(page) == []
+    assert axe_violations(page) == []
 
     # the load form without JavaScript: a plain GET form, answered by the page itself
     context = browser.new_context(java_script_enabled=False, base_url=server.url)
@@ -111,7 +97,7 @@ def test_zones_load_form_and_history_pass_axe_and_work_without_javascript(page, 
     page.goto(f"{athlete}?target=percent_1rm&value=80")  # axe on the answered form too
     assert page.locator("#load-suggestion").is_visible()
     charts_drawn(page)
-    assert _violations(page) == []
+    assert axe_violations(page) == []
 
 
 @pytest.mark.parametrize("which", ["athlete", "session"])
