@@ -13,7 +13,7 @@ from engine.params import Athlete, Lift, Machine
 from engine.signal import analyze_bytes
 from engine.synthetic import PhoneArtifacts, synthesize_set
 from engine.synthetic_writers import write_recording
-from tests.e2e.conftest import log_in
+from tests.e2e.conftest import axe_violations, log_in
 
 #: Dispatches the events at their times (a busy wait: timers are too coarse for 100 Hz), each
 #: a DeviceMotionEvent as a phone's browser makes it.
@@ -136,11 +136,9 @@ def test_the_athlete_page_links_the_recording_page(page, server) -> None:
 
 
 def test_the_page_fits_a_phone_and_passes_axe(phone, server) -> None:
-    from tests.e2e.test_accessibility import _violations
-
     log_in(phone, server)
     phone.goto("/record")
     assert phone.evaluate("document.documentElement.scrollWidth") <= 375
     start = phone.locator("#record-start").bounding_box()
     assert start is not None and start["height"] >= 44  # a thumb's target
-    assert _violations(phone) == []
+    assert axe_violations(phone) == []
