@@ -142,6 +142,11 @@ def get_rep_history(athlete_id: PathId, actor: CurrentActor, db: DbSession) -> R
     return RepHistoryOut.of(athlete_id, vbt.rep_history(db, actor.team_id, athlete_id))
 
 
+def _window(start: dt.date | None, end: dt.date | None) -> tuple[dt.date, dt.date] | None:
+    """A coach-chosen window where both ends are given; else None (the athlete's plan's)."""
+    return (start, end) if start is not None and end is not None else None
+
+
 @router.get("/{athlete_id}/pooled-fit", response_model=PooledFitOut)
 def get_pooled_fit(
     athlete_id: PathId,
@@ -151,7 +156,7 @@ def get_pooled_fit(
     end: dt.date | None = None,
 ) -> PooledFitOut:
     """The pooled R of the athlete's test days in a window (their plan's, or start..end)."""
-    window = (start, end) if start is not None and end is not None else None
+    window = _window(start, end)
     pooled = read_model.athlete_pooled(db, actor.team_id, athlete_id, window)
     return PooledFitOut.model_validate(pooled, from_attributes=True)
 
@@ -165,7 +170,7 @@ def request_pooled_fit(
     end: dt.date | None = None,
 ) -> PooledFitOut:
     """Pool the athlete's test days in start..end (their plan's window by default)."""
-    window = (start, end) if start is not None and end is not None else None
+    window = _window(start, end)
     run = pooling.request_window(db, actor.team_id, athlete_id, window)
     db.flush()
     state = read_model.pooled_r(pooling.state(db, athlete_id, (run.window_start, run.window_end)))
